@@ -1,0 +1,162 @@
+"""Validated reading of YAML configuration (airframes, missions, gains).
+
+Every error names the file, the dotted field and what is allowed, so a user can fix a file
+from the message alone.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+_MISSING = object()
+
+
+class ConfigError(ValueError):
+    """A configuration file is unreadable or holds a value that is not allowed."""
+
+    def __init__(self, source: str, field: str, message: str) -> None:
+        self.source = source
+        self.field = field
+        self.message = message
+        where = f"{source}: {field}" if field else source
+        super().__init__(f"{where}: {message}")
+
+
+def load_yaml(path: str | Path) -> Any:
+    """Read a YAML file, turning I/O and syntax errors into :class:`ConfigError`."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise ConfigError(str(path), "", f"cannot read file ({exc.strerror})") from None
+    try:
+        return yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f"line {mark.line + 1}" if mark is not None else "YAML"
+        problem = getattr(exc, "problem", None) or "invalid YAML"
+        raise ConfigError(str(path), where, f"invalid YAML: {problem}") from None
+
+
+class Section:
+    """A YAML mapping read field by field; unknown keys are reported by :meth:`done`."""
+
+    def __init__(self, data: Any, source: str, path: str = "") -> None:
+        if data is None:
+            data = {}
+        if not isinstance(data, dict):
+            raise ConfigError(source, path or "(top level)", "must be a mapping of key: value")
+        self.data = data
+        self.source = source
+        self.path = path
+        self._used: set[str] = set()
+
+    def field(self, key: str) -> str:
+        return f"{self.path}.{key}" if self.path else key
+
+    def error(self, key: str, message: str) -> ConfigError:
+        return ConfigError(self.source, self.field(key), message)
+
+    def has(self, key: str) -> bool:
+        return key in self.data
+
+    def raw(self, key: str, default: Any = _MISSING) -> Any:
+        self._used.add(key)
+        if key not in self.data:
+            if default is _MISSING:
+                raise self.error(key, "is required")
+            return default
+        return self.data[key]
+
+    def number(
+        self,
+        key: str,
+        default: Any = _MISSING,
+        *,
+        minimum: float | None = None,
+        maximum: float | None = None,
+        positive: bool = False,
+        integer: bool = False,
+    ) -> float:
+        value = self.raw(key, default)
+        return check_number(self, key, value, minimum, maximum, positive, integer)
+
+    def string(self, key: str, default: Any = _MISSING, choices: Sequence[str] | None = None) -> str:
+        value = self.raw(key, default)
+        if not isinstance(value, str):
+            raise self.error(key, f"must be a string, got {value!r}")
+        if choices is not None and value not in choices:
+            raise self.error(key, f"must be one of {', '.join(choices)}; got {value!r}")
+        return value
+
+    def boolean(self, key: str, default: Any = _MISSING) -> bool:
+        value = self.raw(key, default)
+        if not isinstance(value, bool):
+            raise self.error(key, f"must be true or false, got {value!r}")
+        return value
+
+    def vector(
+        self,
+        key: str,
+        length: int,
+        default: Any = _MISSING,
+        *,
+        minimum: float | None = None,
+        maximum: float | None = None,
+        positive: bool = False,
+    ) -> tuple[float, ...]:
+        """A list of ``length`` numbers; a single number is broadcast to all entries."""
+        value = self.raw(key, default)
+        if isinstance(value, (int, float)) and not isinstance(value, bool):
+            value = [value] * length
+        if not isinstance(value, (list, tuple)) or len(value) != length:
+            raise self.error(key, f"must be a number or a list of {length} numbers, got {value!r}")
+        return tuple(
+            check_number(self, f"{key}[{i}]", v, minimum, maximum, positive, False)
+            for i, v in enumerate(value)
+        )
+
+    def section(self, key: str, default: Any = _MISSING) -> Section:
+        return Section(self.raw(key, default), self.source, self.field(key))
+
+    def sequence(self, key: str, default: Any = _MISSING) -> list[Any]:
+        value = self.raw(key, default)
+        if not isinstance(value, list):
+            raise self.error(key, f"must be a list, got {value!r}")
+        return value
+
+    def done(self) -> None:
+        """Raise on keys that were never read: a typo must not be silently ignored."""
+        unknown = [k for k in self.data if k not in self._used]
+        if unknown:
+            allowed = ", ".join(sorted(self._used)) or "none"
+            raise self.error(str(unknown[0]), f"unknown key (allowed here: {allowed})")
+
+
+def check_number(
+    sec: Section,
+    key: str,
+    value: Any,
+    minimum: float | None,
+    maximum: float | None,
+    positive: bool,
+    integer: bool,
+) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise sec.error(key, f"must be a number, got {value!r}")
+    if not math.isfinite(value):
+        raise sec.error(key, f"must be finite, got {value!r}")
+    if integer and int(value) != value:
+        raise sec.error(key, f"must be an integer, got {value!r}")
+    if positive and value <= 0:
+        raise sec.error(key, f"must be > 0, got {value!r}")
+    if minimum is not None and value < minimum:
+        raise sec.error(key, f"must be >= {minimum}, got {value!r}")
+    if maximum is not None and value > maximum:
+        raise sec.error(key, f"must be <= {maximum}, got {value!r}")
+    return int(value) if integer else float(value)
