@@ -404,10 +404,14 @@ class Plant:
         prev = self._rate
         acc = ((rate[2] - prev[2]) * inv_dt, (rate[3] - prev[3]) * inv_dt,
                (rate[4] - prev[4]) * inv_dt, (rate[5] - prev[5]) * inv_dt)
-        mid = [0.5 * (old[j] + new[j]) for j in range(6)]
         w_old = self._fan
         w_new = [self._fan_speed(new[0]), self._fan_speed(new[1])]
-        fan = (0.5 * (w_old[0] + w_new[0]), 0.5 * (w_old[1] + w_new[1]))
+        if fx.actuator_dynamics:
+            # actuators ramp over the step: hold their midpoint values
+            mid = [0.5 * (old[j] + new[j]) for j in range(6)]
+            fan = (0.5 * (w_old[0] + w_new[0]), 0.5 * (w_old[1] + w_new[1]))
+        else:
+            mid, fan = new, (w_new[0], w_new[1])
         dfan = ((w_new[0] - w_old[0]) * inv_dt, (w_new[1] - w_old[1]) * inv_dt)
         self._act, self._rate, self._fan = new, rate, w_new
 
