@@ -85,7 +85,8 @@ def _pwm_to_unit(pwm: float, ch: OutputChannel, thrust: bool) -> float:
     return -x if ch.reversed else x
 
 
-def controls_to_pwm(controls: tuple[float, ...] | list[float], airframe: Airframe) -> dict[int, int]:
+def controls_to_pwm(controls: tuple[float, ...] | list[float],
+                    airframe: Airframe) -> dict[int, int]:
     """Normalised controls -> {channel (1-based): PWM [us]} by the airframe's output mapping."""
     return {ch.channel: _unit_to_pwm(controls[i], ch, i < 2)
             for i, ch in enumerate(airframe.outputs)}

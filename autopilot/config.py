@@ -86,7 +86,8 @@ class Section:
         value = self.raw(key, default)
         return check_number(self, key, value, minimum, maximum, positive, integer)
 
-    def string(self, key: str, default: Any = _MISSING, choices: Sequence[str] | None = None) -> str:
+    def string(self, key: str, default: Any = _MISSING,
+               choices: Sequence[str] | None = None) -> str:
         value = self.raw(key, default)
         if not isinstance(value, str):
             raise self.error(key, f"must be a string, got {value!r}")

@@ -1,0 +1,113 @@
+"""The adaptive robust law (4.44), (4.49), (4.51), in the thesis's scalar form and per channel.
+
+Scalar (thesis): rho_hat' = gamma ||Q|| ||M^-1|| (4.49),
+u2 = -rho_hat^2 ||M^-1||^2 Q / (rho_hat ||Q|| ||M^-1|| + delta(t)) (4.51),
+delta(t) = delta0 e^(-lambda t), an L1 function (4.52).
+
+Per channel: with a bound per channel |(M^-1 d)_j| <= rho_j the Lyapunov argument of
+(4.45)-(4.56) holds channel by channel: rho_j' = gamma |Q_j|, u2_j = -rho_j^2 Q_j /
+(rho_j |Q_j| + delta). It does not push all six axes with the norm set by the smallest inertia,
+so it stays within the actuators where the scalar law saturates them (SPEC section 6).
+
+Practical additions, each switchable: a floor on delta (a boundary layer against chattering
+once delta has decayed), projection of rho_hat into [0, rho_max], adaptation frozen while the
+allocation saturates (anti-windup), a dead zone on |Q_j|, and delta restarted at each new
+mission segment (the thesis's remedy for chattering when the disturbance changes).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from autopilot.model import ControlModel, Vec6
+
+_MAX_DT = 0.1  # s, longest step integrated at once (a stalled loop must not jump rho_hat)
+
+
+@dataclass(frozen=True)
+class AdaptiveOptions:
+    """Gains and practical additions of the adaptive law (thesis 4.4.3 values as defaults)."""
+
+    per_channel: bool = True  # per-channel form; False: the thesis's scalar (4.49), (4.51)
+    gamma: float = 1.0  # adaptation gain [1/(unit of Q) per s]; the thesis does not give it
+    delta0: float = 10.0  # delta(0) of (4.51), thesis 4.4.3
+    delta_decay: float = 0.1  # lambda of delta(t) = delta0 e^(-lambda t) [1/s], thesis 4.4.3
+    delta_floor: float = 0.0  # lower bound on delta (0: thesis, asymptotic but chatters)
+    rho0: float = 0.0  # initial rho_hat
+    rho_max: tuple[float, ...] = (math.inf,) * 6  # projection bound (scalar law uses [0])
+    dead_zone: float = 0.0  # no adaptation while |Q_j| (or ||Q||) is below this
+    freeze_on_saturation: bool = False  # anti-windup: no adaptation while saturated
+    reset_delta_on_segment: bool = False  # restart delta(t) at each new mission segment
+
+
+class AdaptiveTerm:
+    """The rejection term u2 of the adaptive law, holding rho_hat.
+
+    Parameters
+    ----------
+    model : ControlModel
+        Needed by the scalar form for ||M^-1(q)||.
+    options : AdaptiveOptions
+    """
+
+    def __init__(self, model: ControlModel, options: AdaptiveOptions) -> None:
+        self.model = model
+        self.options = options
+        self.reset()
+
+    def reset(self) -> None:
+        n = 6 if self.options.per_channel else 1
+        self.rho_hat = [self.options.rho0] * n
+        self._t_prev: float | None = None
+        self._t_delta0: float | None = None
+        self._segment: int | None = None
+        self._minv_norm = 1.0
+
+    def delta(self, t: float) -> float:
+        o = self.options
+        t0 = self._t_delta0 if self._t_delta0 is not None else 0.0
+        return max(o.delta0 * math.exp(-o.delta_decay * (t - t0)), o.delta_floor)
+
+    def u2(self, t: float, q_err: Vec6, q: Vec6, segment: int) -> Vec6:
+        o = self.options
+        if self._t_delta0 is None:
+            self._t_delta0 = 0.0
+        if segment != self._segment:
+            if o.reset_delta_on_segment and self._segment is not None:
+                self._t_delta0 = t
+            self._segment = segment
+        delta = self.delta(t)
+        if o.per_channel:
+            out = [0.0] * 6
+            for j in range(6):
+                rho = self.rho_hat[j]
+                x = q_err[j]
+                out[j] = -rho * rho * x / (rho * abs(x) + delta)
+            return out
+        minv = self.model.inv_mass_norm(q)
+        self._minv_norm = minv
+        rho = self.rho_hat[0]
+        qn = math.sqrt(sum(x * x for x in q_err))
+        k = rho * rho * minv * minv / (rho * qn * minv + delta)
+        return [-k * x for x in q_err]
+
+    def adapt(self, t: float, q_err: Vec6, q: Vec6, saturated: bool) -> None:
+        o = self.options
+        dt = 0.0 if self._t_prev is None else min(max(t - self._t_prev, 0.0), _MAX_DT)
+        self._t_prev = t
+        if dt == 0.0 or (saturated and o.freeze_on_saturation):
+            return
+        if o.per_channel:
+            for j in range(6):
+                x = abs(q_err[j])
+                if x > o.dead_zone:
+                    self.rho_hat[j] = min(self.rho_hat[j] + o.gamma * x * dt, o.rho_max[j])
+            return
+        qn = math.sqrt(sum(x * x for x in q_err))
+        if qn > o.dead_zone:
+            rate = o.gamma * qn * self._minv_norm  # (4.49)
+            self.rho_hat[0] = min(self.rho_hat[0] + rate * dt, o.rho_max[0])
+
+    def estimate(self) -> tuple[float, ...]:
+        return tuple(self.rho_hat)
