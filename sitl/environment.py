@@ -92,7 +92,7 @@ class Wind:
         su, sv, sw = turb.sigma_m_s
         self._gain = (su * math.sqrt(2.0 * tu), sv * math.sqrt(tv), sw * math.sqrt(tw))
         self._lag = [0.0] * 5  # filter states: u, v1, v2, w1, w2
-        self._noise = np.empty((0, 3))
+        self._noise: list[list[float]] = []
         self._k = 0
         self.turbulence: Vec3 = ZERO3  # m/s, NED, current turbulence component
         self.value: Vec3 = self.mean  # m/s, NED, current total wind
@@ -102,7 +102,7 @@ class Wind:
     def _start_stationary(self) -> None:
         """Draw the filter states from their stationary distribution (no start-up transient)."""
         tu, tv, tw = self.time_constants
-        n = self.rng.standard_normal(5)
+        n = self.rng.standard_normal(5).tolist()
         # stationary variances of the unit-PSD lag chain x1 = w/(1+tau s), x2 = x1/(1+tau s)
         self._lag[0] = n[0] * math.sqrt(1.0 / (2.0 * tu))
         for i, tau in ((1, tv), (3, tw)):
@@ -147,7 +147,9 @@ class Wind:
         """Advance the turbulence by one ``dt`` and return the wind at ``t`` [s], m/s NED."""
         if self.turbulent:
             if self._k >= len(self._noise):
-                self._noise = self.rng.standard_normal((_NOISE_BLOCK, 3)) / math.sqrt(self.dt)
+                # Python floats: numpy scalars would slow every later operation
+                self._noise = (self.rng.standard_normal((_NOISE_BLOCK, 3))
+                               / math.sqrt(self.dt)).tolist()
                 self._k = 0
             nu, nv, nw = self._noise[self._k]
             self._k += 1
