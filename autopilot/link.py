@@ -190,6 +190,7 @@ class MavLink:
         self.rejected_signature = 0
         self.last_receive = 0.0  # time.monotonic() of the last valid packet
         self._pending: list[Any] = []  # received but not yet returned (recv_match)
+        self._out = bytearray()  # packed packets waiting for flush()
         self._udp = False
         if is_network(endpoint):
             kind, host, _ = parse_endpoint(endpoint)
@@ -237,21 +238,49 @@ class MavLink:
     # -- sending ---------------------------------------------------------------------------
 
     def send(self, msg: Any) -> None:
-        """Pack (sign) and send one message, and log it.
+        """Pack (sign) and send one message now, and log it.
 
         Parameters
         ----------
         msg : pymavlink MAVLink_message
             E.g. ``link.mav.attitude_encode(...)``.
         """
-        self.mav.send(msg)
-        buf = msg.get_msgbuf()
+        self.queue(msg)
+        self.flush()
+
+    def queue(self, msg: Any) -> None:
+        """Pack (sign) and log one message; it leaves with the next :meth:`flush`.
+
+        Messages queued together go out in one UDP datagram, as PX4 sends them: one wake-up
+        and one system call for the receiver instead of one per message.
+        """
+        buf = msg.pack(self.mav)  # pymavlink framing, CRC and signature
+        mav = self.mav
+        mav.seq = (mav.seq + 1) % 256
+        mav.total_packets_sent += 1
+        mav.total_bytes_sent += len(buf)
+        self._out += buf
         self.packets_out += 1
         self.bytes_out += len(buf)
         if self.tlog is not None and msg.id not in _NO_LOG_IDS:
             self.tlog.write(buf)
 
+    def flush(self) -> None:
+        """Send the queued packets (one datagram on UDP)."""
+        if self._out:
+            data = bytes(self._out)
+            self._out.clear()
+            try:
+                self.conn.write(data)
+            except OSError:
+                pass  # peer gone: UDP semantics, the packet is lost
+
     # -- receiving -------------------------------------------------------------------------
+
+    @property
+    def has_pending(self) -> bool:
+        """True when received messages are waiting to be returned by :meth:`recv`."""
+        return bool(self._pending)
 
     def wait(self, timeout: float) -> bool:
         """Wait up to ``timeout`` seconds for incoming data; True when some is ready."""

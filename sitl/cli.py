@@ -1,0 +1,172 @@
+"""``dualduct sitl`` / ``python -m sitl``: the simulated flight controller as a process.
+
+Mount it on another parser with :func:`build_parser` and :func:`run`, or call :func:`main`.
+Exit codes: 0 after a clean stop (duration reached, Ctrl-C, SIGTERM), 2 for bad input (mission,
+airframe, endpoint, option), with a one-line message and no traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import ctypes
+import signal
+import sys
+from pathlib import Path
+from typing import Any
+
+DEFAULT_COMPANION = "udpout:127.0.0.1:14540"
+
+
+def build_parser(parser: argparse.ArgumentParser | None = None) -> argparse.ArgumentParser:
+    """Add the SITL options to ``parser`` (a new one when omitted) and return it."""
+    from sitl.vehicle import FAILSAFE_ACTIONS, FailsafeConfig
+
+    if parser is None:
+        parser = argparse.ArgumentParser(
+            prog="python -m sitl",
+            description="Dual-duct SITL: the plant plus a PX4-like flight controller on MAVLink.")
+    d = FailsafeConfig()
+    parser.add_argument("--mission", metavar="FILE",
+                        help="mission YAML whose sim: and initial: blocks set the scenario")
+    parser.add_argument("--airframe", metavar="NAME_OR_PATH",
+                        help="airframe (default: the mission's airframe, else 'default')")
+    parser.add_argument("--companion", metavar="ENDPOINT", default=DEFAULT_COMPANION,
+                        help=f"companion-computer link (default {DEFAULT_COMPANION})")
+    parser.add_argument("--gcs", metavar="ENDPOINT", action="append", default=[],
+                        help="ground-station link, e.g. udpout:127.0.0.1:14550 (repeatable)")
+    clock = parser.add_mutually_exclusive_group()
+    clock.add_argument("--lockstep", dest="lockstep", action="store_true", default=False,
+                       help="advance one control period per actuator command (deterministic)")
+    clock.add_argument("--realtime", dest="lockstep", action="store_false",
+                       help="physics paced by the wall clock (default)")
+    parser.add_argument("--log", metavar="DIR", help="write sitl.tlog (and sitl-gcsN.tlog) here")
+    parser.add_argument("--duration", metavar="S", type=float,
+                        help="stop after S seconds of simulation time")
+    parser.add_argument("--seed", metavar="N", type=int,
+                        help="random seed (default: the mission's sim.seed, else 0)")
+    parser.add_argument("--bind-remote", action="store_true",
+                        help="allow non-loopback addresses in endpoints")
+    parser.add_argument("--offboard-loss-timeout", metavar="S", type=float,
+                        default=d.offboard_loss_timeout_s,
+                        help=f"offboard-loss failsafe delay, sim time (default "
+                             f"{d.offboard_loss_timeout_s})")
+    parser.add_argument("--failsafe-action", choices=FAILSAFE_ACTIONS, default=d.action,
+                        help=f"offboard-loss action (default {d.action})")
+    parser.add_argument("--lockstep-timeout", metavar="S", type=float,
+                        default=d.lockstep_timeout_s,
+                        help="wall-clock silence before lockstep falls back to real-time pacing "
+                             f"(default {d.lockstep_timeout_s})")
+    parser.add_argument("--max-arm-tilt", metavar="DEG", type=float,
+                        default=d.max_arm_tilt_deg, help="pre-arm level check (default "
+                                                         f"{d.max_arm_tilt_deg} deg)")
+    parser.add_argument("--signing-key", metavar="FILE",
+                        help="MAVLink 2 signing key: 32 raw bytes or a passphrase")
+    parser.add_argument("--exit-with-parent", action="store_true",
+                        help="terminate when the parent process dies (Linux)")
+    parser.add_argument("--quiet", action="store_true", help="no summary line")
+    return parser
+
+
+def _fail(message: str) -> int:
+    print(f"dualduct sitl: error: {message}", file=sys.stderr)
+    return 2
+
+
+def _mission_airframe(path: str) -> str | None:
+    from autopilot.config import load_yaml
+
+    data = load_yaml(path)
+    value = data.get("airframe") if isinstance(data, dict) else None
+    return value if isinstance(value, str) else None
+
+
+def _die_with_parent() -> None:
+    try:
+        libc = ctypes.CDLL("libc.so.6", use_errno=True)
+        libc.prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):
+        pass
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the SITL with parsed options; return the exit code."""
+    from autopilot.airframe import load_airframe
+    from autopilot.config import ConfigError
+    from autopilot.link import LinkError, MavLink, key_file_exposed, load_signing_key
+    from autopilot.tlog import TlogWriter
+    from sitl.plant import Plant
+    from sitl.scenario import SimConfig
+    from sitl.vehicle import COMPONENT_ID, SYSTEM_ID, FailsafeConfig, FlightController
+
+    if args.exit_with_parent:
+        _die_with_parent()
+    try:
+        config = SimConfig.from_mission(args.mission) if args.mission else SimConfig()
+        airframe_name = args.airframe or (
+            _mission_airframe(args.mission) if args.mission else None) or "default"
+        airframe = load_airframe(airframe_name)
+        failsafe = FailsafeConfig(offboard_loss_timeout_s=args.offboard_loss_timeout,
+                                  action=args.failsafe_action,
+                                  max_arm_tilt_deg=args.max_arm_tilt,
+                                  lockstep_timeout_s=args.lockstep_timeout)
+        if args.duration is not None and not args.duration > 0:
+            raise ValueError("--duration must be > 0")
+        key = None
+        if args.signing_key:
+            key = load_signing_key(args.signing_key)
+            if key_file_exposed(args.signing_key):
+                print(f"dualduct sitl: warning: {args.signing_key} is readable by others",
+                      file=sys.stderr)
+    except (ConfigError, LinkError, ValueError) as exc:
+        return _fail(str(exc))
+
+    logs: list[Any] = []
+    links: list[Any] = []
+    try:
+        def tlog(name: str) -> Any:
+            if not args.log:
+                return None
+            writer = TlogWriter(Path(args.log) / name)
+            logs.append(writer)
+            return writer
+
+        try:
+            companion = MavLink(args.companion, SYSTEM_ID, COMPONENT_ID, tlog=tlog("sitl.tlog"),
+                                allow_remote=args.bind_remote, signing_key=key,
+                                name="companion")
+            links.append(companion)
+            for i, endpoint in enumerate(args.gcs, start=1):
+                suffix = "" if len(args.gcs) == 1 else str(i)
+                links.append(MavLink(endpoint, SYSTEM_ID, COMPONENT_ID,
+                                     tlog=tlog(f"sitl-gcs{suffix}.tlog"),
+                                     allow_remote=args.bind_remote, signing_key=key,
+                                     name=f"gcs{suffix}"))
+        except (LinkError, OSError) as exc:
+            return _fail(str(exc))
+        if args.bind_remote:
+            print("dualduct sitl: warning: remote addresses allowed (--bind-remote)",
+                  file=sys.stderr)
+        plant = Plant(airframe, config, seed=args.seed)
+        fc = FlightController(plant, airframe, companion, links[1:], lockstep=args.lockstep,
+                              failsafe=failsafe)
+
+        def on_signal(_signum: int, _frame: Any) -> None:
+            fc.stop()
+
+        signal.signal(signal.SIGINT, on_signal)
+        signal.signal(signal.SIGTERM, on_signal)
+        fc.run(args.duration)
+        if not args.quiet:
+            print(fc.summary(), flush=True)
+        return 0
+    finally:
+        for link in links:
+            link.close()
+        for writer in logs:
+            writer.close()
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Parse ``argv`` and run; the ``python -m sitl`` entry point."""
+    parser = build_parser()
+    return run(parser.parse_args(argv))
