@@ -20,7 +20,8 @@ Loads, all in body FRD (the thesis body axes x fwd, y left, z up rotated 180 deg
   -I_d (omega_d' + omega x omega_d);
 * body drag -(k_lin v + k_quad |v| v) per body axis on the air-relative velocity;
 * the generalized disturbance d(t) of (3.49): body torque and NED force;
-* gravity, and ground contact at z = 0 NED (inelastic, Coulomb friction, never below).
+* gravity, and ground contact at z = 0 NED: a constraint applied after each step (inelastic,
+  Coulomb friction on sliding and, with lever arm l, on rotation; no tipping over).
 
 Integration: fixed-step RK4 of the rigid body with the actuator-driven loads, wind and d(t)
 held over the step (zero-order hold at the step midpoint), quaternion renormalised each step.

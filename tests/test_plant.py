@@ -503,7 +503,7 @@ initial:
     ({"disturbance": {"force_n": [1, 2]}}, None, "sim.disturbance.force_n"),
     ({"rate_hz": 10}, None, "sim.rate_hz"),
     ({"effects": {"drag": "yes"}}, None, "sim.effects.drag"),
-    ({"failsafe": {}}, None, "sim.failsafe"),
+    ({"winds": {}}, None, "sim.winds"),
     (None, {"position_m": [0, 0, 2]}, "initial.position_m[2]"),
     (None, {"attitude_deg": [0, 0, "x"]}, "initial.attitude_deg[2]"),
 ])
