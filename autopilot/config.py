@@ -83,6 +83,9 @@ class Section:
         positive: bool = False,
         integer: bool = False,
     ) -> float:
+        if key not in self.data and default is not _MISSING:
+            self._used.add(key)
+            return default  # defaults are ours, not the user's: no range check
         value = self.raw(key, default)
         return check_number(self, key, value, minimum, maximum, positive, integer)
 
