@@ -100,3 +100,16 @@ def pwm_to_controls(pwm: dict[int, float], airframe: Airframe) -> tuple[float, .
             return None
         out.append(_pwm_to_unit(float(pwm[ch.channel]), ch, i < 2))
     return tuple(out)
+
+
+def to_actuator_set(controls: tuple[float, ...] | list[float]) -> tuple[float, ...]:
+    """Normalised controls -> MAV_CMD_DO_SET_ACTUATOR values, all -1..1 as PX4 expects.
+
+    PX4 maps an "Actuator Set" output's -1..1 onto its PWM min..max, so zero thrust is -1.
+    """
+    return (2.0 * controls[0] - 1.0, 2.0 * controls[1] - 1.0, *controls[2:N_CONTROLS])
+
+
+def from_actuator_set(values: tuple[float, ...] | list[float]) -> tuple[float, ...]:
+    """MAV_CMD_DO_SET_ACTUATOR values -> normalised controls (inverse of to_actuator_set)."""
+    return (0.5 * (values[0] + 1.0), 0.5 * (values[1] + 1.0), *values[2:N_CONTROLS])

@@ -28,11 +28,12 @@ a STATUSTEXT "Arming denied: <reason>". Entering OFFBOARD needs the same fresh s
 
 Actuator commands, normalised [T1, T2, alpha1, alpha2, beta1, beta2] (thrust 0..1, tilts
 -1..1): SET_ACTUATOR_CONTROL_TARGET (controls[0..5], group_mlx 0), HIL_ACTUATOR_CONTROLS
-(controls[0..5]), DO_SET_ACTUATOR (params 1-6, param 7 = index 0; NaN is rejected, not "leave
-unchanged" as on PX4) and RC_CHANNELS_OVERRIDE (PWM by the airframe's output mapping). They
-are obeyed only when armed and in OFFBOARD; non-finite, out-of-range, wrong-target, wrong
-group/index and incomplete RC commands are rejected and counted by reason (NAMED_VALUE_INT
-``rej_<reason>`` and a STATUSTEXT at most once a second when counts change; exit summary).
+(controls[0..5]), DO_SET_ACTUATOR (params 1-6 in PX4's -1..1, so zero thrust is -1; param 7 =
+index 0; NaN is rejected, not "leave unchanged" as on PX4) and RC_CHANNELS_OVERRIDE (PWM by the
+airframe's output mapping). They are obeyed only when armed and in OFFBOARD; non-finite, out-
+of-range, wrong-target, wrong group/index and incomplete RC commands are rejected and counted
+by reason (NAMED_VALUE_INT ``rej_<reason>`` and a STATUSTEXT at most once a second when counts
+change; exit summary).
 
 Offboard-loss failsafe (PX4 COM_OF_LOSS_T): armed in OFFBOARD with no valid command for
 ``offboard_loss_timeout_s`` of simulation time -> ``disarm`` (cut thrust and disarm, default),
@@ -70,6 +71,7 @@ from __future__ import annotations
 
 import math
 import select
+import sys
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -80,6 +82,7 @@ from autopilot.actuators import (
     controls_to_pwm,
     controls_valid,
     denormalize,
+    from_actuator_set,
     pwm_to_controls,
 )
 from autopilot.airframe import Airframe
@@ -186,6 +189,7 @@ class Counters:
     ignored: int = 0  # valid but not armed/offboard
     rejected: dict[str, int] = field(default_factory=lambda: dict.fromkeys(REJECT_REASONS, 0))
     failsafes: int = 0
+    handler_errors: int = 0  # messages that raised inside a handler (a bug: reported)
 
     @property
     def rejected_total(self) -> int:
@@ -240,6 +244,7 @@ class FlightController:
         self._state_msgs: dict[int, Any] = {}
         self._measured: Any = None
         self._stop = False
+        self._error_kinds: set[tuple[str, str]] = set()
         self._started = False  # lockstep: first tick seen
         self._fallback = False  # lockstep: pacing in real time while the companion is silent
         self._last_tick_wall = 0.0
@@ -298,7 +303,10 @@ class FlightController:
             for fd in ready:
                 peer = fds[fd]
                 for msg in peer.link.recv():
-                    self._handle(msg, peer)
+                    try:
+                        self._handle(msg, peer)
+                    except Exception as exc:  # noqa: BLE001 - bad input must not stop the FC
+                        self._handler_error(msg, exc)
                     if self._stop or (end_step is not None and self.clock.step >= end_step):
                         break
             now = time.monotonic()
@@ -459,8 +467,7 @@ class FlightController:
             values += [0.0] * (32 - len(values))
             return M.MAVLink_actuator_output_status_message(self.clock.time_usec, 0x3F, values)
         if msg_id == AUTOPILOT_VERSION:
-            caps = (M.MAV_PROTOCOL_CAPABILITY_MAVLINK2 | M.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
-                    | M.MAV_PROTOCOL_CAPABILITY_SET_ACTUATOR_TARGET)
+            caps = M.MAV_PROTOCOL_CAPABILITY_MAVLINK2 | M.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
             return M.MAVLink_autopilot_version_message(caps, 0x00010000, 0, 0, 0, [0] * 8,
                                                        [0] * 8, [0] * 8, 0, 0, 0)
         raise KeyError(msg_id)
@@ -520,6 +527,14 @@ class FlightController:
                 msg.get_srcSystem(), msg.get_srcComponent(), 0, msg.mission_type))
         elif mtype == "PARAM_REQUEST_LIST" and self._for_us(msg):
             self._send_params(peer)
+
+    def _handler_error(self, msg: Any, exc: Exception) -> None:
+        """A message the handlers could not digest: count it, report each kind once."""
+        self.counters.handler_errors += 1
+        key = (msg.get_type(), type(exc).__name__)
+        if key not in self._error_kinds:
+            self._error_kinds.add(key)
+            print(f"dualduct sitl: error handling {key[0]}: {exc!r}", file=sys.stderr)
 
     @staticmethod
     def _for_us(msg: Any) -> bool:
@@ -606,7 +621,7 @@ class FlightController:
                 self._reject("target")
                 return
             reason = None if p[6] == 0 else "index"
-            self._actuator_command(tuple(p[:N_CONTROLS]), reason)
+            self._actuator_command(from_actuator_set(p[:N_CONTROLS]), reason)
             return  # streamed at the control rate: no COMMAND_ACK, like a setpoint
         if not self._for_us(msg):
             return  # not ours: no ACK (another component may answer)
@@ -800,4 +815,5 @@ class FlightController:
         wall = time.monotonic() - self._started_wall
         return (f"sitl: sim {self.clock.seconds:.3f} s in {wall:.1f} s wall, packets in "
                 f"{p_in} out {p_out}, bad data {bad}, rejected {c.rejected_total} ({parts}), "
-                f"ticks {c.ticks}, failsafes {c.failsafes}")
+                f"ticks {c.ticks}, failsafes {c.failsafes}"
+                + (f", handler errors {c.handler_errors}" if c.handler_errors else ""))
