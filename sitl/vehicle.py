@@ -299,7 +299,7 @@ class FlightController:
             else:
                 due = self._rt_base[0] + (self._next_event() - self._rt_base[1]) * self.clock.dt
                 timeout = min(0.05, max(0.0, due - now))
-            ready = self._select(fds, timeout)
+            ready = self._select(fds, min(timeout, 0.1))  # 0.1: notice stop() soon
             for fd in ready:
                 peer = fds[fd]
                 for msg in peer.link.recv():

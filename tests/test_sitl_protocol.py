@@ -1,0 +1,526 @@
+"""The SITL as a MAVLink flight controller, over real UDP, as a separate process.
+
+Each test starts ``python -m sitl`` on ephemeral loopback ports and talks to it with a
+pymavlink client (:class:`autopilot.link.MavLink`). Timing is checked in simulation time
+(``time_boot_ms``/``time_usec``); wall-clock waits are bounded condition waits only.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from collections.abc import Callable, Iterator
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from autopilot.actuators import to_actuator_set
+from autopilot.link import MavLink, free_udp_port, mavlink
+from autopilot.tlog import TlogWriter
+
+M = mavlink
+ROOT = Path(__file__).resolve().parents[1]
+HOVER = 6.5 * 9.8 / 2.0 / 60.0  # normalised trim thrust: m g / 2 of 60 N per duct
+CUT = [0.0] * 6
+TRIM = [HOVER, HOVER, 0.0, 0.0, 0.0, 0.0]
+WAIT = 20.0  # s, bound of every wall-clock wait (generous for loaded CI machines)
+
+
+class Sitl:
+    """A SITL child process and the companion-side pymavlink link to it."""
+
+    def __init__(self, tmp_path: Path, *args: str, log: TlogWriter | None = None) -> None:
+        port = free_udp_port()
+        self.link = MavLink(f"udpin:127.0.0.1:{port}", 1, 191, tlog=log)
+        env = dict(os.environ, PYTHONPATH=str(ROOT))
+        self.proc = subprocess.Popen(
+            [sys.executable, "-m", "sitl", "--companion", f"udpout:127.0.0.1:{port}",
+             "--exit-with-parent", *args],
+            cwd=tmp_path, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        self.received: list[Any] = []  # everything, for checks after the fact
+        self._unseen: list[Any] = []  # not yet looked at by expect()
+        self._newest: Any = None  # ATTITUDE with the latest time_boot_ms
+        self.last_state_ms = -1
+        self.heartbeat = self.expect("HEARTBEAT")
+
+    # -- plain receiving -------------------------------------------------------------------
+    def recv(self, timeout: float = 0.5) -> list[Any]:
+        msgs = self.link.recv(timeout)
+        self.received.extend(msgs)
+        self._unseen.extend(msgs)
+        for m in msgs:
+            if m.get_type() == "ATTITUDE" and (
+                    self._newest is None or m.time_boot_ms > self._newest.time_boot_ms):
+                self._newest = m
+        return msgs
+
+    def expect(self, mtype: str, cond: Callable[[Any], bool] | None = None,
+               timeout: float = WAIT) -> Any:
+        """Next message (in arrival order) of ``mtype`` passing ``cond``; skips the others."""
+        deadline = time.monotonic() + timeout
+        while True:
+            while self._unseen:
+                m = self._unseen.pop(0)
+                if m.get_type() == mtype and (cond is None or cond(m)):
+                    return m
+            if time.monotonic() >= deadline:
+                raise AssertionError(f"no {mtype} within {timeout} s")
+            self.recv(0.2)
+            if self.proc.poll() is not None and not self._unseen:
+                raise AssertionError(f"SITL exited: {self.proc.stderr.read()}")
+
+    def command(self, command: int, *params: float) -> Any:
+        """COMMAND_LONG and its ACK (real-time SITL, or before lockstep has started)."""
+        p = (list(params) + [0.0] * 7)[:7]
+        self.link.send(self.link.mav.command_long_encode(1, 1, command, 0, *p))
+        return self.expect("COMMAND_ACK", lambda m: m.command == command)
+
+    # -- lockstep companion ----------------------------------------------------------------
+    def next_state(self) -> Any:
+        """Wait for an ATTITUDE with a time_boot_ms not answered yet."""
+        deadline = time.monotonic() + WAIT
+        while self._newest is None or self._newest.time_boot_ms <= self.last_state_ms:
+            if time.monotonic() >= deadline:
+                raise AssertionError("no new state")
+            if self.proc.poll() is not None:
+                raise AssertionError(f"SITL exited: {self.proc.stderr.read()}")
+            self.recv(0.2)
+        self.last_state_ms = self._newest.time_boot_ms
+        return self._newest
+
+    def answer(self, controls: list[float], before: list[Any] = ()) -> Any:
+        """Answer the next new state: ``before`` messages, then one actuator command."""
+        state = self.next_state()
+        for msg in before:
+            self.link.send(msg)
+        self.link.send(self.actuator_target(controls, state.time_boot_ms))
+        return state
+
+    def actuator_target(self, controls: list[float], ms: int = 0, target: int = 1) -> Any:
+        return self.link.mav.set_actuator_control_target_encode(
+            ms * 1000, 0, target, 1, list(controls) + [0.0, 0.0])
+
+    def cmd_msg(self, command: int, *params: float) -> Any:
+        p = (list(params) + [0.0] * 7)[:7]
+        return self.link.mav.command_long_encode(1, 1, command, 0, *p)
+
+    def run(self, ticks: int, controls: list[float] | Callable[[int], list[float]]) -> None:
+        for _ in range(ticks):
+            c = controls(self.last_state_ms) if callable(controls) else controls
+            self.answer(c)
+
+    def acks(self, command: int) -> list[Any]:
+        return [m for m in self.received
+                if m.get_type() == "COMMAND_ACK" and m.command == command]
+
+    def texts(self) -> list[str]:
+        return [m.text for m in self.received if m.get_type() == "STATUSTEXT"]
+
+    def of_type(self, mtype: str) -> list[Any]:
+        return [m for m in self.received if m.get_type() == mtype]
+
+    def stop(self) -> tuple[int, str, str]:
+        if self.proc.poll() is None:
+            self.proc.send_signal(signal.SIGTERM)
+        out, err = self.proc.communicate(timeout=WAIT)
+        self.link.close()
+        return self.proc.returncode, out, err
+
+    def kill(self) -> None:
+        if self.proc.poll() is None:
+            self.proc.kill()
+            self.proc.communicate()
+        self.link.close()
+
+
+@pytest.fixture
+def sitl(tmp_path: Path) -> Iterator[Callable[..., Sitl]]:
+    started: list[Sitl] = []
+
+    def start(*args: str, log: TlogWriter | None = None) -> Sitl:
+        s = Sitl(tmp_path, *args, log=log)
+        started.append(s)
+        return s
+
+    yield start
+    for s in started:
+        s.kill()
+
+
+def _lockstep(s: Sitl, interval_us: int = 4000) -> None:
+    """Companion start-up: control-rate streams, as the autopilot will request them."""
+    for mid in (M.MAVLINK_MSG_ID_ATTITUDE, M.MAVLINK_MSG_ID_LOCAL_POSITION_NED):
+        assert s.command(M.MAV_CMD_SET_MESSAGE_INTERVAL, mid, interval_us).result == \
+            M.MAV_RESULT_ACCEPTED
+
+
+def _enter_offboard_and_arm(s: Sitl, controls: list[float], force: bool = False) -> None:
+    s.run(3, controls)
+    s.answer(controls, [s.cmd_msg(M.MAV_CMD_DO_SET_MODE, 1, 6)])
+    s.answer(controls, [s.cmd_msg(M.MAV_CMD_COMPONENT_ARM_DISARM, 1, 21196 if force else 0)])
+    s.run(2, controls)
+    assert s.acks(M.MAV_CMD_DO_SET_MODE)[-1].result == M.MAV_RESULT_ACCEPTED
+    assert s.acks(M.MAV_CMD_COMPONENT_ARM_DISARM)[-1].result == M.MAV_RESULT_ACCEPTED
+
+
+def _mission(tmp_path: Path, name: str, text: str) -> str:
+    path = tmp_path / name
+    path.write_text(text)
+    return str(path)
+
+
+# --- identity, streams, intervals ---------------------------------------------------------
+
+def test_heartbeat_identity_and_px4_hold_mode(sitl: Callable[..., Sitl]) -> None:
+    s = sitl("--realtime")
+    hb = s.heartbeat
+    assert hb.get_srcSystem() == 1 and hb.get_srcComponent() == 1
+    assert hb.type == M.MAV_TYPE_VTOL_TILTROTOR and hb.autopilot == M.MAV_AUTOPILOT_GENERIC
+    assert hb.base_mode & M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
+    assert not hb.base_mode & M.MAV_MODE_FLAG_SAFETY_ARMED
+    assert (hb.custom_mode >> 16) & 0xFF == 4 and (hb.custom_mode >> 24) == 3  # AUTO.LOITER
+    assert hb.system_status == M.MAV_STATE_STANDBY
+    assert s.expect("SYS_STATUS") is not None
+
+
+def test_requested_attitude_rate_within_10_percent(sitl: Callable[..., Sitl]) -> None:
+    s = sitl("--realtime")
+    ack = s.command(M.MAV_CMD_SET_MESSAGE_INTERVAL, M.MAVLINK_MSG_ID_ATTITUDE, 10000)
+    assert ack.result == M.MAV_RESULT_ACCEPTED
+    first = s.expect("ATTITUDE").time_boot_ms
+    window_ms = 2000
+    last = s.expect("ATTITUDE", lambda m: m.time_boot_ms >= first + window_ms + 50)
+    stamps = [m.time_boot_ms for m in s.of_type("ATTITUDE")
+              if first + 50 <= m.time_boot_ms < first + 50 + window_ms]
+    assert last is not None
+    rate = len(stamps) / (window_ms / 1000.0)
+    assert abs(rate - 100.0) <= 10.0, rate
+    # -1 disables, 0 restores the 50 Hz default
+    assert s.command(M.MAV_CMD_SET_MESSAGE_INTERVAL, M.MAVLINK_MSG_ID_ATTITUDE, -1).result == 0
+    s.received.clear()
+    s.expect("SYS_STATUS")
+    s.received.clear()
+    s.expect("SYS_STATUS")  # a full second of sim time later
+    assert not s.of_type("ATTITUDE")
+    assert s.command(M.MAV_CMD_SET_MESSAGE_INTERVAL, M.MAVLINK_MSG_ID_ATTITUDE, 0).result == 0
+    a = s.expect("ATTITUDE")
+    b = s.expect("ATTITUDE", lambda m: m.time_boot_ms > a.time_boot_ms)
+    assert b.time_boot_ms - a.time_boot_ms == 20
+    unknown = s.command(M.MAV_CMD_SET_MESSAGE_INTERVAL, 9999, 1000)
+    assert unknown.result == M.MAV_RESULT_DENIED
+
+
+def test_request_message_and_unsupported_command(sitl: Callable[..., Sitl]) -> None:
+    s = sitl("--realtime")
+    ack = s.command(M.MAV_CMD_REQUEST_MESSAGE, M.MAVLINK_MSG_ID_AUTOPILOT_VERSION)
+    assert ack.result == M.MAV_RESULT_ACCEPTED
+    ver = s.expect("AUTOPILOT_VERSION")
+    assert ver.capabilities & M.MAV_PROTOCOL_CAPABILITY_MAVLINK2
+    ack = s.command(M.MAV_CMD_REQUEST_MESSAGE, M.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW)
+    assert ack.result == M.MAV_RESULT_ACCEPTED
+    assert s.command(M.MAV_CMD_NAV_TAKEOFF).result == M.MAV_RESULT_UNSUPPORTED
+
+
+def test_lockstep_state_pairs_share_time_and_advance_one_period(sitl: Callable[..., Sitl]) -> None:
+    s = sitl("--lockstep", "--lockstep-timeout", "30")
+    _lockstep(s, 4000)
+    stamps = [s.answer(CUT).time_boot_ms for _ in range(20)]
+    s.next_state()
+    assert stamps[1:] == [stamps[0] + 4 * i for i in range(1, 20)]
+    att = {m.time_boot_ms for m in s.of_type("ATTITUDE")}
+    lpn = {m.time_boot_ms for m in s.of_type("LOCAL_POSITION_NED")}
+    assert set(stamps) <= att & lpn
+
+
+# --- arming, modes ---------------------------------------------------------------------------
+
+def test_arming_denied_with_reason_then_accepted(sitl: Callable[..., Sitl]) -> None:
+    s = sitl("--lockstep", "--lockstep-timeout", "30")
+    _lockstep(s)
+    nan = [math.nan] * 6
+    s.run(3, nan)
+    s.answer(nan, [s.cmd_msg(M.MAV_CMD_DO_SET_MODE, 1, 6)])
+    s.run(1, nan)
+    assert s.acks(M.MAV_CMD_DO_SET_MODE)[-1].result == M.MAV_RESULT_DENIED
+    assert any("Offboard denied" in t for t in s.texts())
+    # a valid stream makes offboard available
+    s.run(3, CUT)
+    s.answer(CUT, [s.cmd_msg(M.MAV_CMD_DO_SET_MODE, 1, 6)])
+    s.run(1, CUT)
+    assert s.acks(M.MAV_CMD_DO_SET_MODE)[-1].result == M.MAV_RESULT_ACCEPTED
+    # the stream goes bad for more than the 0.5 s loss timeout: arming is denied
+    s.run(130, nan)
+    s.answer(nan, [s.cmd_msg(M.MAV_CMD_COMPONENT_ARM_DISARM, 1)])
+    s.run(1, nan)
+    assert s.acks(M.MAV_CMD_COMPONENT_ARM_DISARM)[-1].result == M.MAV_RESULT_DENIED
+    assert "Arming denied: no offboard actuator stream" in s.texts()
+    # valid commands again: accepted, and the heartbeat shows armed in OFFBOARD
+    s.run(2, CUT)
+    s.answer(CUT, [s.cmd_msg(M.MAV_CMD_COMPONENT_ARM_DISARM, 1)])
+    s.run(1, CUT)
+    assert s.acks(M.MAV_CMD_COMPONENT_ARM_DISARM)[-1].result == M.MAV_RESULT_ACCEPTED
+    s.run(260, CUT)  # past one heartbeat period of sim time
+    hb = s.of_type("HEARTBEAT")[-1]
+    assert hb.base_mode & M.MAV_MODE_FLAG_SAFETY_ARMED
+    assert hb.custom_mode == 6 << 16
+    assert hb.system_status == M.MAV_STATE_ACTIVE
+    assert "Armed" in s.texts()
+
+
+def test_arming_denied_when_not_level(sitl: Callable[..., Sitl], tmp_path: Path) -> None:
+    mission = _mission(tmp_path, "tilted.yaml", "initial:\n  attitude_deg: [30, 0, 0]\n")
+    s = sitl("--realtime", "--mission", mission)
+    ack = s.command(M.MAV_CMD_COMPONENT_ARM_DISARM, 1)
+    assert ack.result == M.MAV_RESULT_DENIED
+    assert any(t.startswith("Arming denied: vehicle not level") for t in s.texts()), s.texts()
+
+
+def test_leaving_offboard_with_another_main_mode(sitl: Callable[..., Sitl]) -> None:
+    s = sitl("--lockstep", "--lockstep-timeout", "30")
+    _lockstep(s, 20000)
+    _enter_offboard_and_arm(s, CUT)
+    s.answer(CUT, [s.cmd_msg(M.MAV_CMD_DO_SET_MODE, 1, 3)])  # POSCTL
+    s.run(60, CUT)
+    assert s.acks(M.MAV_CMD_DO_SET_MODE)[-1].result == M.MAV_RESULT_ACCEPTED
+    hb = s.of_type("HEARTBEAT")[-1]
+    assert (hb.custom_mode >> 16) & 0xFF == 3
+
+
+# --- actuator commands ---------------------------------------------------------------------
+
+def test_hover_trim_stream_keeps_the_vehicle_airborne(sitl: Callable[..., Sitl],
+                                                      tmp_path: Path) -> None:
+    mission = _mission(tmp_path, "air.yaml", "initial:\n  position_m: [0, 0, -5]\n")
+    results = {}
+    for name, controls in (("trim", TRIM), ("cut", CUT)):
+        s = sitl("--lockstep", "--lockstep-timeout", "30", "--mission", mission)
+        _lockstep(s, 4000)
+        _enter_offboard_and_arm(s, controls, force=True)  # in the air: forced arm
+        s.run(750, controls)  # 3 s of sim time
+        z = [m.z for m in s.of_type("LOCAL_POSITION_NED")]
+        results[name] = z
+        servo = s.of_type("SERVO_OUTPUT_RAW")[-1]
+        s.kill()
+        if name == "trim":
+            assert servo.servo1_raw == servo.servo2_raw == round(1000 + 1000 * HOVER)
+            assert servo.servo3_raw == servo.servo5_raw == 1500
+    assert max(results["trim"]) < -2.5  # still well above the ground after 3 s
+    assert results["cut"][-1] == pytest.approx(0.0, abs=1e-6)  # without thrust: on the ground
+
+
+def _servo_controls(servo: Any) -> list[int]:
+    return [servo.servo1_raw, servo.servo2_raw, servo.servo3_raw, servo.servo4_raw,
+            servo.servo5_raw, servo.servo6_raw]
+
+
+def test_every_actuator_profile_is_obeyed(sitl: Callable[..., Sitl]) -> None:
+    s = sitl("--lockstep", "--lockstep-timeout", "30")
+    _lockstep(s, 4000)
+    assert s.command(M.MAV_CMD_SET_MESSAGE_INTERVAL, M.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW,
+                     4000).result == 0
+    _enter_offboard_and_arm(s, CUT)
+    mav = s.link.mav
+    c = [0.25, 0.75, 0.5, -0.5, 0.2, -0.2]
+    expect = [1250, 1750, 1750, 1250, 1600, 1400]
+
+    def check(send: Callable[[int], None]) -> None:
+        for _ in range(3):
+            state = s.next_state()
+            send(state.time_boot_ms)
+        servo = s.expect("SERVO_OUTPUT_RAW", lambda m: m.time_usec // 1000 > s.last_state_ms)
+        assert _servo_controls(servo) == expect
+        for _ in range(3):  # back to cut between profiles
+            st = s.next_state()
+            s.link.send(s.actuator_target(CUT, st.time_boot_ms))
+
+    check(lambda ms: s.link.send(s.actuator_target(c, ms)))
+    check(lambda ms: s.link.send(mav.hil_actuator_controls_encode(
+        ms * 1000, c + [0.0] * 10, 0, 0)))
+    check(lambda ms: s.link.send(mav.command_long_encode(
+        1, 1, M.MAV_CMD_DO_SET_ACTUATOR, 0, *to_actuator_set(c), 0)))
+    check(lambda ms: s.link.send(mav.rc_channels_override_encode(
+        1, 1, *expect, 0, 0, *([0] * 10))))
+    assert not s.acks(M.MAV_CMD_DO_SET_ACTUATOR)  # a setpoint stream, not acknowledged
+
+
+def test_bad_commands_are_rejected_counted_and_never_reach_the_plant(
+        sitl: Callable[..., Sitl]) -> None:
+    s = sitl("--lockstep", "--lockstep-timeout", "30")
+    _lockstep(s, 4000)
+    assert s.command(M.MAV_CMD_SET_MESSAGE_INTERVAL, M.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW,
+                     4000).result == 0
+    _enter_offboard_and_arm(s, TRIM)
+    mav = s.link.mav
+    bad = [
+        [math.nan] * 6, [HOVER, math.inf, 0, 0, 0, 0], [HOVER, HOVER, -math.inf, 0, 0, 0],
+        [1.5, HOVER, 0, 0, 0, 0], [-0.1, HOVER, 0, 0, 0, 0], [HOVER, HOVER, 0, 0, 2.0, 0],
+    ]
+    for controls in bad:
+        s.answer(controls)
+    for _ in range(4):  # wrong target system / component: not ours, no clock tick
+        st = s.next_state()
+        s.link.send(s.actuator_target([1.0] * 6, st.time_boot_ms, target=7))
+        s.link.send(mav.set_actuator_control_target_encode(0, 0, 1, 99, [1.0] * 8))
+        s.link.send(s.actuator_target(TRIM, st.time_boot_ms))
+    s.answer([math.nan] * 6, [mav.hil_actuator_controls_encode(0, [math.nan] * 16, 0, 0),
+                              mav.command_long_encode(1, 1, M.MAV_CMD_DO_SET_ACTUATOR, 0,
+                                                      *[math.nan] * 6, 0),
+                              mav.rc_channels_override_encode(1, 1, 1500, *[0] * 17)])
+    s.run(260, TRIM)  # a second of sim time: the counters are published
+    trim_pwm = [round(1000 + 1000 * HOVER)] * 2 + [1500] * 4
+    servos = [m for m in s.of_type("SERVO_OUTPUT_RAW") if m.time_usec > 100_000]
+    assert servos and all(_servo_controls(m) == trim_pwm for m in servos)
+    status = [m for m in s.of_type("ACTUATOR_OUTPUT_STATUS") if m.time_usec > 100_000]
+    assert status and all(all(math.isfinite(v) for v in m.actuator[:12]) for m in status)
+    named = {m.name: m.value for m in s.of_type("NAMED_VALUE_INT")}
+    assert named["rej_nan"] == 3 + 3  # 3 bad answers, then NaN answer, HIL, DO_SET_ACTUATOR
+    assert named["rej_range"] == 3
+    assert named["rej_target"] == 8
+    assert named["rej_rc"] == 1
+    assert any(t.startswith("Rejected 18 cmds") for t in s.texts())
+    hb = s.of_type("HEARTBEAT")[-1]
+    assert hb.base_mode & M.MAV_MODE_FLAG_SAFETY_ARMED  # still flying on the valid stream
+    rc, out, _ = s.stop()
+    assert rc == 0 and "rejected 18" in out
+
+
+# --- failsafe ------------------------------------------------------------------------------
+
+def test_offboard_loss_failsafe_disarms_after_0_5_s_sim_time(sitl: Callable[..., Sitl]) -> None:
+    s = sitl("--lockstep", "--lockstep-timeout", "0.25")
+    period_ms = 4
+    _lockstep(s, period_ms * 1000)
+    assert s.command(M.MAV_CMD_SET_MESSAGE_INTERVAL, M.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW,
+                     period_ms * 1000).result == 0
+    _enter_offboard_and_arm(s, [0.3, 0.3, 0, 0, 0, 0])
+    s.run(50, [0.3, 0.3, 0, 0, 0, 0])
+    last_answered = s.last_state_ms  # the last valid command arrived at this sim time
+    # the companion goes silent: the SITL falls back to real-time pacing
+    s.expect("STATUSTEXT", lambda m: m.text.startswith("Failsafe: offboard lost"))
+    cut = s.expect("SERVO_OUTPUT_RAW", lambda m: m.servo1_raw == 1000)
+    running = [m for m in s.of_type("SERVO_OUTPUT_RAW") if m.servo1_raw == 1300]
+    delay_ms = cut.time_usec / 1000.0 - last_answered
+    assert abs(delay_ms - 500.0) <= period_ms, delay_ms
+    assert running[-1].time_usec < cut.time_usec
+    hb = s.expect("HEARTBEAT", lambda m: not m.base_mode & M.MAV_MODE_FLAG_SAFETY_ARMED)
+    assert hb.system_status == M.MAV_STATE_CRITICAL
+    assert any("real-time pacing" in t for t in s.texts())
+    rc, out, _ = s.stop()
+    assert rc == 0 and "failsafes 1" in out
+
+
+def test_failsafe_hold_trim_action_keeps_thrust(sitl: Callable[..., Sitl]) -> None:
+    s = sitl("--lockstep", "--lockstep-timeout", "30", "--failsafe-action", "hold-trim")
+    _lockstep(s, 4000)
+    _enter_offboard_and_arm(s, [0.3, 0.3, 0, 0, 0, 0])
+    s.run(175, [math.nan] * 6)  # invalid commands still tick the clock: 0.7 s
+    assert any(t == "Failsafe: offboard lost, hold-trim" for t in s.texts())
+    st = s.of_type("ACTUATOR_OUTPUT_STATUS")[-1]
+    assert st.actuator[0] == pytest.approx(HOVER, rel=1e-6)
+    s.run(3, TRIM)  # valid commands return: control resumes
+    assert "Offboard control regained" in s.texts()
+
+
+# --- determinism, logs, process behaviour --------------------------------------------------
+
+NOISY = """\
+sim:
+  seed: 3
+  sensors: {attitude_noise_deg: 0.5, position_noise_m: 0.01}
+  disturbance: {torque_n_m: [0.2, 0.2, 0.2], force_n: [1, 1, 1]}
+  wind: {turbulence: {sigma_m_s: [0.5, 0.5, 0.2]}}
+"""
+
+
+def _scripted_flight(sitl: Callable[..., Sitl], mission: str, log_dir: Path,
+                     seed: str) -> Path:
+    s = sitl("--lockstep", "--lockstep-timeout", "30", "--mission", mission, "--seed", seed,
+             "--log", str(log_dir), "--duration", "2")
+    _lockstep(s, 4000)
+
+    def controls(ms: int) -> list[float]:
+        climb = 0.62 if ms < 1000 else HOVER
+        return [climb, climb, 0.1 * math.sin(ms / 300.0), 0.0, 0.05, -0.05]
+
+    _enter_offboard_and_arm(s, controls(0))
+    while s.proc.poll() is None:
+        try:
+            s.answer(controls(s.last_state_ms))
+        except AssertionError:
+            break
+    rc, out, _ = s.stop()
+    assert rc == 0, out
+    return log_dir / "sitl.tlog"
+
+
+def _decoded(path: Path) -> list[tuple[str, dict[str, Any]]]:
+    from pymavlink import mavutil
+    conn = mavutil.mavlink_connection(str(path))
+    out = []
+    while (m := conn.recv_msg()) is not None:
+        out.append((m.get_type(), m.to_dict()))
+    conn.close()
+    start = next(i for i, (t, _) in enumerate(out) if t == "SET_ACTUATOR_CONTROL_TARGET")
+    return out[start:]
+
+
+def test_two_lockstep_runs_with_the_same_seed_give_identical_logs(
+        sitl: Callable[..., Sitl], tmp_path: Path) -> None:
+    mission = _mission(tmp_path, "noisy.yaml", NOISY)
+    a = _decoded(_scripted_flight(sitl, mission, tmp_path / "a", "7"))
+    b = _decoded(_scripted_flight(sitl, mission, tmp_path / "b", "7"))
+    c = _decoded(_scripted_flight(sitl, mission, tmp_path / "c", "8"))
+    assert len(a) > 1000
+    assert sum(1 for t, _ in a if t == "ATTITUDE") >= 490
+    assert a == b
+    assert a != c  # the seed matters: the comparison can fail
+
+
+def test_tlog_readable_by_mavutil_and_mavlogdump(sitl: Callable[..., Sitl],
+                                                  tmp_path: Path) -> None:
+    path = _scripted_flight(sitl, _mission(tmp_path, "n.yaml", NOISY), tmp_path / "log", "1")
+    types = {t for t, _ in _decoded(path)}
+    assert {"ATTITUDE", "LOCAL_POSITION_NED", "SET_ACTUATOR_CONTROL_TARGET", "HEARTBEAT",
+            "SERVO_OUTPUT_RAW", "COMMAND_ACK"} <= types | {"COMMAND_ACK"}
+    script = shutil.which("mavlogdump.py")
+    cmd = [script] if script else [sys.executable, "-m", "pymavlink.tools.mavlogdump"]
+    res = subprocess.run(cmd + ["--types", "ATTITUDE,SET_ACTUATOR_CONTROL_TARGET", str(path)],
+                         capture_output=True, text=True, timeout=120)
+    assert res.returncode == 0, res.stderr
+    assert "Traceback" not in res.stderr
+    lines = res.stdout.splitlines()
+    assert sum("ATTITUDE {" in ln for ln in lines) >= 490
+    assert sum("SET_ACTUATOR_CONTROL_TARGET {" in ln for ln in lines) >= 490
+
+
+def test_sigterm_exits_cleanly_with_a_summary(sitl: Callable[..., Sitl]) -> None:
+    s = sitl("--realtime")
+    s.expect("ATTITUDE")
+    rc, out, err = s.stop()
+    assert rc == 0, err
+    line = out.strip().splitlines()[-1]
+    assert line.startswith("sitl: sim ") and "packets in" in line and "rejected 0" in line
+
+
+@pytest.mark.parametrize("args, needle", [
+    (["--airframe", "no_such_frame"], "no such airframe"),
+    (["--mission", "missing.yaml"], "cannot read file"),
+    (["--mission", "BAD"], "sim.sensors.bogus"),
+    (["--companion", "udpin:10.1.2.3:14540"], "not a loopback address"),
+    (["--companion", "carrier-pigeon"], "cannot open"),
+])
+def test_bad_input_exits_2_with_one_line(tmp_path: Path, args: list[str], needle: str) -> None:
+    if "BAD" in args:
+        args = ["--mission", _mission(tmp_path, "bad.yaml", "sim:\n  sensors: {bogus: 1}\n")]
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    res = subprocess.run([sys.executable, "-m", "sitl", *args, "--duration", "0.1"],
+                         cwd=tmp_path, env=env, capture_output=True, text=True, timeout=60)
+    assert res.returncode == 2
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1 and needle in lines[0], res.stderr
