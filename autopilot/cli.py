@@ -109,6 +109,97 @@ def _reproduce_plots(run: object, out_dir: Path) -> None:
          out_dir / f"{stem}_actuators.png")
 
 
+def _flight_config(args: argparse.Namespace):
+    from autopilot.failsafe import FailsafeConfig
+    from autopilot.flight import FlightConfig
+
+    return FlightConfig(output=args.output, failsafe=FailsafeConfig(
+        telemetry_timeout_s=args.telemetry_timeout))
+
+
+def _print_summary(summary: dict, as_json: bool) -> None:
+    if as_json:
+        print(json.dumps(summary, indent=2, default=str))
+        return
+    m = summary.get("metrics", {})
+    verdict = "PASSED" if summary.get("passed") else "FAILED"
+    print(f"{summary['mission']}: {verdict}", end="")
+    if m.get("samples"):
+        print(f"  RMS position {m['rms_position_m'] * 100:.2f} cm, RMS attitude "
+              f"{m['rms_attitude_deg']:.2f} deg (scored), max position "
+              f"{m['max_position_m'] * 100:.2f} cm, saturated {m['saturation_share']:.1%}")
+    else:
+        print()
+    for f in summary.get("failures", []):
+        print(f"  {f}")
+    if "realtime_factor" in summary:
+        print(f"  sim time {summary['sim_time_s']:.1f} s in {summary['wall_time_s']:.1f} s "
+              f"({summary['realtime_factor']:.1f}x real time)")
+    print(f"  run folder: {summary['run_folder']}")
+
+
+def _sim(args: argparse.Namespace) -> int:
+    from autopilot.mission import load_mission
+    from autopilot.sim import ProgressLine, run_folder, sim
+    from sitl.scenario import SimConfig
+
+    mission = load_mission(args.mission)
+    SimConfig.from_mission(args.mission)  # the SITL's part of the file, checked before start
+    folder = run_folder(mission, args.log)
+    code, summary = sim(mission, folder, not args.realtime, args.gcs, _flight_config(args),
+                        ProgressLine(not args.json))
+    _print_summary(summary, args.json)
+    return code
+
+
+def _fly(args: argparse.Namespace) -> int:
+    from autopilot.link import LinkError
+    from autopilot.mission import load_mission
+    from autopilot.sim import ProgressLine, fly, run_folder
+
+    mission = load_mission(args.mission)
+    folder = run_folder(mission, args.log)
+    try:
+        code, summary = fly(mission, args.connect, folder, _flight_config(args),
+                            ProgressLine(not args.json), allow_remote=args.allow_remote)
+    except LinkError as exc:
+        print(f"dualduct: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    _print_summary(summary, args.json)
+    return code
+
+
+def _flight_arguments(p: argparse.ArgumentParser) -> None:
+    from autopilot.outputs import PROFILES
+
+    p.add_argument("mission", help="mission YAML file")
+    p.add_argument("--output", choices=PROFILES, default="actuator-target",
+                   help="actuator message profile (default: actuator-target)")
+    p.add_argument("--log", metavar="DIR", help="run folder (default runs/<mission>-<time>)")
+    p.add_argument("--telemetry-timeout", metavar="S", type=float, default=0.3,
+                   help="state age that triggers the telemetry-loss failsafe (default 0.3)")
+    p.add_argument("--json", action="store_true", help="print summary.json instead")
+
+
+def _add_sim(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("sim", help="fly a mission against the SITL (lockstep by default)")
+    _flight_arguments(p)
+    p.add_argument("--realtime", action="store_true", help="wall-clock SITL instead of lockstep")
+    p.add_argument("--gcs", metavar="ENDPOINT", action="append", default=[],
+                   help="extra GCS stream from the SITL, e.g. udpout:127.0.0.1:14550")
+    p.set_defaults(func=_sim)
+
+
+def _add_fly(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("fly", help="fly a mission on any MAVLink endpoint")
+    _flight_arguments(p)
+    p.add_argument("--connect", metavar="ENDPOINT", default="udpin:127.0.0.1:14540",
+                   help="flight controller link (default udpin:127.0.0.1:14540)")
+    p.add_argument("--allow-remote", action="store_true",
+                   help="permit a non-loopback network endpoint")
+    p.set_defaults(func=_fly)
+
+
 def _add_trim(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("trim", help="hover trim and feasibility at an attitude")
     p.add_argument("--airframe", default="default", help="packaged name or YAML path")
@@ -142,7 +233,7 @@ def _add_sitl(sub: argparse._SubParsersAction) -> None:
 
 
 _COMMANDS: tuple[Callable[[argparse._SubParsersAction], None], ...] = (
-    _add_trim, _add_reproduce, _add_sitl)
+    _add_sim, _add_fly, _add_sitl, _add_trim, _add_reproduce)
 
 
 def build_parser() -> argparse.ArgumentParser:

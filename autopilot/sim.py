@@ -1,0 +1,164 @@
+"""``dualduct sim`` and ``dualduct fly``: fly a mission and write a run folder.
+
+``sim`` starts the SITL as a child process (lockstep by default) with the mission's ``sim:``
+block, connects the autopilot to it over UDP on 127.0.0.1 and flies; ``fly`` connects to any
+MAVLink endpoint (a PX4 or ArduPilot flight controller, or a SITL started by hand). The run
+folder (default ``runs/<mission>-<timestamp>/``) holds both processes' ``.tlog`` files and
+``summary.json`` (metrics, acceptance verdict, versions, seed).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import platform
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from autopilot import __version__
+from autopilot.flight import (
+    AUTOPILOT_COMPONENT,
+    Flight,
+    FlightConfig,
+    FlightError,
+    acceptance_verdict,
+    tracking_metrics,
+)
+from autopilot.link import MavLink, free_udp_port
+from autopilot.mission import Mission
+from autopilot.tlog import TlogWriter
+
+EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
+
+
+def run_folder(mission: Mission, log_dir: str | None) -> Path:
+    """The run folder: ``log_dir`` or ``runs/<mission>-<timestamp>``."""
+    path = Path(log_dir) if log_dir else Path("runs") / (
+        f"{mission.name}-{time.strftime('%Y%m%d-%H%M%S')}")
+    path.mkdir(parents=True, exist_ok=True)
+    return path
+
+
+class ProgressLine:
+    """A one-line live display on stderr (rewritten in place on a terminal)."""
+
+    def __init__(self, enabled: bool) -> None:
+        self.enabled = enabled
+        self.tty = sys.stderr.isatty()
+        self._last = 0.0
+
+    def __call__(self, t: float, phase: str, pos_err: float, att_err: float, rho: float,
+                 rtf: float) -> None:
+        if not self.enabled:
+            return
+        line = (f"t {t:6.1f} s  {phase:9s}  pos err {pos_err * 100:6.2f} cm  att err "
+                f"{att_err:5.2f} deg  rho_hat {rho:5.2f}  {rtf:5.1f}x real time")
+        if self.tty:
+            sys.stderr.write("\r" + line)
+        elif time.monotonic() - self._last > 2.0:  # logs: a line every 2 s
+            self._last = time.monotonic()
+            sys.stderr.write(line + "\n")
+        sys.stderr.flush()
+
+    def close(self) -> None:
+        if self.enabled and self.tty:
+            sys.stderr.write("\n")
+
+
+def versions() -> dict[str, str]:
+    import pymavlink
+
+    return {"dualduct": __version__, "python": platform.python_version(),
+            "pymavlink": getattr(pymavlink, "__version__", "unknown"),
+            "numpy": np.__version__}
+
+
+def fly(mission: Mission, endpoint: str, folder: Path, config: FlightConfig,
+        progress: ProgressLine, extra: dict[str, Any] | None = None,
+        allow_remote: bool = False) -> tuple[int, dict]:
+    """Fly ``mission`` over ``endpoint``; write ``autopilot.tlog`` and ``summary.json``."""
+    with TlogWriter(folder / "autopilot.tlog") as tlog:
+        link = MavLink(endpoint, 1, AUTOPILOT_COMPONENT, tlog=tlog, allow_remote=allow_remote,
+                       name="autopilot")
+        try:
+            result = Flight(link, mission, config, progress).run()
+            error = None
+        except FlightError as exc:
+            result, error = None, str(exc)
+        finally:
+            progress.close()
+            link.close()
+    summary: dict[str, Any] = {
+        "mission": mission.name, "mission_file": mission.source, "airframe": mission.airframe.name,
+        "law": mission.controller.law, "rate_hz": mission.controller.rate_hz,
+        "output": config.output, "endpoint": endpoint, "seed": mission.seed,
+        "versions": versions(), "run_folder": str(folder), **(extra or {}),
+    }
+    if result is None:
+        summary.update(completed=False, reason=error, passed=False, failures=[error])
+        code = EXIT_FAILED
+    else:
+        metrics = tracking_metrics(mission, result.log)
+        passed, failures = acceptance_verdict(mission, metrics)
+        passed = passed and result.completed
+        if not result.completed:
+            failures.append(f"flight not completed: {result.reason}")
+        summary.update(
+            completed=result.completed, reason=result.reason, passed=passed, failures=failures,
+            metrics=metrics, acceptance={k: v for k, v in vars(mission.acceptance).items()
+                                         if not isinstance(v, float) or np.isfinite(v)},
+            events=result.events, rejected_state=result.rejected,
+            telemetry_failsafes=result.failsafe_entries, link=result.link_stats,
+            sim_time_s=result.sim_time_s, wall_time_s=result.wall_time_s,
+            realtime_factor=result.sim_time_s / result.wall_time_s if result.wall_time_s else 0)
+        code = EXIT_OK if passed else EXIT_FAILED
+    (folder / "summary.json").write_text(json.dumps(summary, indent=2, default=str) + "\n")
+    return code, summary
+
+
+def start_sitl(mission: Mission, port: int, folder: Path, lockstep: bool,
+               gcs: list[str], extra_args: list[str]) -> subprocess.Popen:
+    """Start ``python -m sitl`` for the mission, streaming to 127.0.0.1:port."""
+    cmd = [sys.executable, "-m", "sitl", "--mission", mission.source,
+           "--companion", f"udpout:127.0.0.1:{port}", "--log", str(folder),
+           "--lockstep" if lockstep else "--realtime", "--exit-with-parent", *extra_args]
+    for endpoint in gcs:
+        cmd += ["--gcs", endpoint]
+    out = open(folder / "sitl.out", "w")  # noqa: SIM115 - closed with the child
+    return subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT,
+                            start_new_session=False, env={**os.environ, "PYTHONUNBUFFERED": "1"})
+
+
+def stop_sitl(child: subprocess.Popen) -> str:
+    """Stop the child SITL (SIGINT for its summary, then harder) and return its summary line."""
+    if child.poll() is None:
+        child.send_signal(signal.SIGINT)
+        try:
+            child.wait(timeout=5)
+        except subprocess.TimeoutExpired:
+            child.kill()
+            child.wait()
+    return ""
+
+
+def sim(mission: Mission, folder: Path, lockstep: bool, gcs: list[str], config: FlightConfig,
+        progress: ProgressLine, sitl_args: list[str] | None = None) -> tuple[int, dict]:
+    """SITL child + autopilot in this process; the child never outlives us."""
+    port = free_udp_port()
+    child = start_sitl(mission, port, folder, lockstep, gcs, sitl_args or [])
+    try:
+        code, summary = fly(mission, f"udpin:127.0.0.1:{port}", folder, config, progress,
+                            {"clock": "lockstep" if lockstep else "realtime"})
+    finally:
+        stop_sitl(child)
+    sitl_out = (folder / "sitl.out").read_text(errors="replace").strip().splitlines()
+    summary["sitl"] = sitl_out[-1] if sitl_out else ""
+    summary["sitl_exit_code"] = child.returncode
+    (folder / "summary.json").write_text(json.dumps(summary, indent=2, default=str) + "\n")
+    return code, summary
