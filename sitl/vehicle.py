@@ -451,8 +451,9 @@ class FlightController:
             return self._heartbeat()
         if msg_id == SYS_STATUS:
             rej = min(self.counters.rejected_total, 65535)
-            health = _SENSORS if not self.failsafe_active else _SENSORS & ~(
-                M.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS)
+            health = _SENSORS | M.MAV_SYS_STATUS_GEOFENCE  # no fence: never in breach
+            if self.failsafe_active:
+                health &= ~M.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS
             return M.MAVLink_sys_status_message(_SENSORS, _SENSORS, health, 0, 65535, -1, -1,
                                                 0, rej, rej, 0, 0, 0)
         if msg_id == SERVO_OUTPUT_RAW:

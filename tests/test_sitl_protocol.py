@@ -13,6 +13,7 @@ import shutil
 import signal
 import subprocess
 import sys
+import threading
 import time
 from collections.abc import Callable, Iterator
 from pathlib import Path
@@ -524,3 +525,52 @@ def test_bad_input_exits_2_with_one_line(tmp_path: Path, args: list[str], needle
     assert res.returncode == 2
     lines = res.stderr.strip().splitlines()
     assert len(lines) == 1 and needle in lines[0], res.stderr
+
+
+# --- MAVProxy ------------------------------------------------------------------------------
+
+def test_mavproxy_sees_the_vehicle_on_the_gcs_stream(sitl: Callable[..., Sitl],
+                                                     tmp_path: Path) -> None:
+    mavproxy = shutil.which("mavproxy.py")
+    if mavproxy is None:
+        pytest.skip("MAVProxy not installed (pip install mavproxy)")
+    port = free_udp_port()
+    logfile = tmp_path / "mavproxy.tlog"
+    proxy = subprocess.Popen(
+        [mavproxy, f"--master=udpin:127.0.0.1:{port}", "--non-interactive",
+         f"--state-basedir={tmp_path}", f"--logfile={logfile}"],
+        cwd=tmp_path, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT, text=True)
+    lines: list[str] = []
+    reader = threading.Thread(target=lambda: lines.extend(iter(proxy.stdout.readline, "")),
+                              daemon=True)
+    reader.start()
+    try:
+        sitl("--realtime", "--gcs", f"udpout:127.0.0.1:{port}")
+
+        def attitude_logged() -> bool:
+            from pymavlink import mavutil
+            if not logfile.exists():
+                return False
+            conn = mavutil.mavlink_connection(str(logfile))
+            try:
+                m = conn.recv_match(type="ATTITUDE")
+                return m is not None and m.get_srcSystem() == 1
+            finally:
+                conn.close()
+
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline and not (
+                any("online system 1" in ln for ln in lines) and attitude_logged()):
+            time.sleep(0.2)
+        text = "".join(lines)
+        assert "Detected vehicle 1:1" in text, text
+        assert "online system 1" in text, text
+        assert attitude_logged(), text
+    finally:
+        proxy.terminate()
+        try:
+            proxy.wait(timeout=WAIT)
+        except subprocess.TimeoutExpired:
+            proxy.kill()
+            proxy.wait()
