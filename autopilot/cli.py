@@ -161,7 +161,8 @@ def _fly(args: argparse.Namespace) -> int:
     folder = run_folder(mission, args.log)
     try:
         code, summary = fly(mission, args.connect, folder, _flight_config(args),
-                            ProgressLine(not args.json), allow_remote=args.allow_remote)
+                            ProgressLine(not args.json), allow_remote=args.allow_remote,
+                            system_id=args.system_id)
     except LinkError as exc:
         print(f"dualduct: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
@@ -197,6 +198,8 @@ def _add_fly(sub: argparse._SubParsersAction) -> None:
                    help="flight controller link (default udpin:127.0.0.1:14540)")
     p.add_argument("--allow-remote", action="store_true",
                    help="permit a non-loopback network endpoint")
+    p.add_argument("--system-id", type=int, default=1, metavar="N",
+                   help="our MAVLink system id (ArduPilot takes RC overrides from SYSID_MYGCS)")
     p.set_defaults(func=_fly)
 
 

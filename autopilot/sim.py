@@ -81,11 +81,11 @@ def versions() -> dict[str, str]:
 
 def fly(mission: Mission, endpoint: str, folder: Path, config: FlightConfig,
         progress: ProgressLine, extra: dict[str, Any] | None = None,
-        allow_remote: bool = False) -> tuple[int, dict]:
+        allow_remote: bool = False, system_id: int = 1) -> tuple[int, dict]:
     """Fly ``mission`` over ``endpoint``; write ``autopilot.tlog`` and ``summary.json``."""
     with TlogWriter(folder / "autopilot.tlog") as tlog:
-        link = MavLink(endpoint, 1, AUTOPILOT_COMPONENT, tlog=tlog, allow_remote=allow_remote,
-                       name="autopilot")
+        link = MavLink(endpoint, system_id, AUTOPILOT_COMPONENT, tlog=tlog,
+                       allow_remote=allow_remote, name="autopilot")
         try:
             result = Flight(link, mission, config, progress).run()
             error = None
