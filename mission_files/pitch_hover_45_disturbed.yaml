@@ -15,15 +15,21 @@ initial:
 controller:
   law: adaptive
   rate_hz: 250
-  L1: [4, 3, 4, 4, 4, 4]          # 1/s; roll, pitch, yaw, north, east, down
-  L2: [4, 3, 4, 4, 4, 4]          # pitch moderate: weak, non-minimum-phase channel
+  # 1/s; roll, pitch, yaw, north, east, down. Moderate nominal gains: the measured position
+  # noise goes through L1 L2 into the duct tilts, whose reaction moments land on the weak
+  # pitch axis (pitch/north above ~8 go unstable); pitch stays low (non-minimum-phase).
+  L1: [8, 4, 8, 4, 4, 4]
+  L2: [8, 4, 8, 4, 4, 4]
   adaptive:
     form: channel
     gamma: 5.0
-    delta0: 10.0
-    delta_decay_per_s: 0.1
+    delta0: 1.0                   # delta(t) = delta0 e^(-0.5 t), restarted per segment
+    delta_decay_per_s: 0.5
     delta_floor: 0.02
-    rho_max: [3, 3, 3, 2, 2, 2]
+    rho_max: [3, 3, 3, 2, 2, 2]   # above the disturbance per channel (rad/s^2, m/s^2)
+    max_gain_per_s: 60            # boundary layer delta_j >= rho_j^2 / 60
+    q_filter_rad_s: 1.0           # u2 and adaptation on low-passed Q: full gain at the
+                                  # disturbance (1 rad/s), integrator-like roll-off above
     freeze_on_saturation: true
     reset_delta_on_segment: true
 segments:
@@ -32,8 +38,8 @@ segments:
   - land: {duration_s: 6.0, level_s: 8.0}
 acceptance:                       # over the pitched hold, after its transition
   scored: [hold]
-  rms_position_m: 0.05
-  rms_attitude_deg: 2.0
+  rms_position_m: 0.02            # SPEC section 10 goal
+  rms_attitude_deg: 1.0           # SPEC section 10 goal
 sim:
   effects: {actuator_dynamics: true, gyroscopic: true, reaction: true, drag: true, wind: true, disturbance: true, ground: true}
   sensors:

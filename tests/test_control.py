@@ -69,3 +69,67 @@ def test_bad_controller_config_names_field():
         controller_config(Section({"law": "lqr"}, "m.yaml", "controller"))
     with pytest.raises(ConfigError, match="controller.adaptive.gama"):
         controller_config(Section({"adaptive": {"gama": 1}}, "m.yaml", "controller"))
+
+
+def _adaptive_term(model, **adaptive):
+    from autopilot.control.adaptive import AdaptiveTerm
+    cfg = controller_config(Section({"adaptive": adaptive}, "m.yaml", "controller"))
+    return AdaptiveTerm(model, cfg.adaptive)
+
+
+def test_max_gain_caps_the_small_signal_gain_of_u2(model):
+    q = [0.0] * 6
+    term = _adaptive_term(model, delta0=0.001, delta_decay_per_s=0.0, rho0=2.0,
+                          max_gain_per_s=[10, 20, 30, 40, 50, 60])
+    small = [1e-6] * 6
+    u2 = term.u2(0.0, small, q, 0)
+    for j, cap in enumerate((10, 20, 30, 40, 50, 60)):
+        assert -u2[j] / small[j] == pytest.approx(cap, rel=1e-3)
+    big = [100.0] * 6  # far outside the boundary layer u2 still tends to -rho sign(Q) (4.51)
+    assert all(-x == pytest.approx(2.0, rel=0.01) for x in term.u2(0.0, big, q, 0))
+    plain = _adaptive_term(model, delta0=0.001, delta_decay_per_s=0.0, rho0=2.0)
+    assert -plain.u2(0.0, small, q, 0)[0] / small[0] == pytest.approx(4.0 / 0.001, rel=1e-2)
+
+
+def test_q_filter_low_passes_q_for_u2_and_adaptation(model):
+    q = [0.0] * 6
+    w = 2.0
+    term = _adaptive_term(model, gamma=1.0, delta0=1.0, delta_decay_per_s=0.0, rho0=1.0,
+                          q_filter_rad_s=[w, w, w, w, w, 0.0])
+    plain = _adaptive_term(model, gamma=1.0, delta0=1.0, delta_decay_per_s=0.0, rho0=1.0)
+    dt = 0.004
+    for a in (term, plain):  # the filter starts at the first Q seen
+        a.u2(0.0, [0.0] * 6, q, 0)
+        a.adapt(0.0, [0.0] * 6, q, False)
+    step = [0.1] * 6
+    for k in range(1, 126):  # 0.5 s of a step in Q
+        t = k * dt
+        rho = term.estimate()  # the estimate u2 uses this step
+        u2 = term.u2(t, step, q, 0)
+        term.adapt(t, step, q, False)
+        plain.u2(t, step, q, 0)
+        plain.adapt(t, step, q, False)
+    qf = 0.1 * (1.0 - math.exp(-w * 0.5))  # first-order response to the step
+    assert u2[0] == pytest.approx(-rho[0] ** 2 * qf / (rho[0] * qf + 1.0), rel=1e-9)
+    assert u2[5] == pytest.approx(-rho[5] ** 2 * 0.1 / (rho[5] * 0.1 + 1.0), rel=1e-9)  # off
+    rho = term.estimate()
+    assert rho[5] == pytest.approx(plain.estimate()[5])
+    assert 1.0 < rho[0] < plain.estimate()[0]  # adaptation integrated |Q_f| < |Q|
+    # noise alone hardly moves a filtered estimate: zero-mean alternating Q
+    noisy = _adaptive_term(model, gamma=1.0, rho0=0.0, q_filter_rad_s=1.0)
+    raw = _adaptive_term(model, gamma=1.0, rho0=0.0)
+    for k in range(2500):
+        x = [0.05 * (-1) ** k if k else 0.0] * 6
+        for a in (noisy, raw):
+            a.u2(k * dt, x, q, 0)
+            a.adapt(k * dt, x, q, False)
+    assert noisy.estimate()[0] < 0.05 * raw.estimate()[0]
+
+
+def test_adaptive_filter_and_gain_options_are_validated():
+    with pytest.raises(ConfigError, match="controller.adaptive.q_filter_rad_s"):
+        controller_config(Section({"adaptive": {"q_filter_rad_s": -1}}, "m.yaml", "controller"))
+    with pytest.raises(ConfigError, match="controller.adaptive.max_gain_per_s"):
+        controller_config(Section({"adaptive": {"max_gain_per_s": 0}}, "m.yaml", "controller"))
+    cfg = controller_config(Section({}, "m.yaml", "controller")).adaptive
+    assert cfg.q_filter == (0.0,) * 6 and cfg.max_gain == (math.inf,) * 6  # thesis behaviour

@@ -42,7 +42,15 @@ class ControllerConfig:
 
 
 def controller_config(sec: Section) -> ControllerConfig:
-    """Read and validate a ``controller:`` block (errors name the field)."""
+    """Read and validate a ``controller:`` block (errors name the field).
+
+    ``adaptive:`` keys: ``form`` (channel | scalar), ``gamma``, ``delta0``,
+    ``delta_decay_per_s``, ``delta_floor``, ``rho0``, ``rho_max``, ``dead_zone``,
+    ``freeze_on_saturation``, ``reset_delta_on_segment``, and the noise additions of
+    :mod:`autopilot.control.adaptive`: ``q_filter_rad_s`` (low-pass cutoff on Q per channel,
+    0 = off) and ``max_gain_per_s`` (cap on rho_j^2 / delta_j per channel; one number with
+    the scalar form). Omitted, both keep the thesis law.
+    """
     law = sec.string("law", "adaptive", choices=LAWS)
     rate = sec.number("rate_hz", 250.0, minimum=10.0, maximum=2000.0)
     l1 = sec.vector("L1", 6, 4.0, positive=True)
@@ -56,6 +64,7 @@ def controller_config(sec: Section) -> ControllerConfig:
     n = 6 if form == "channel" else 1
     rho_max_default = [math.inf] * n
     rho_max = ad.raw("rho_max", None)
+    max_gain = ad.raw("max_gain_per_s", None)
     adaptive = AdaptiveOptions(
         per_channel=form == "channel",
         gamma=ad.number("gamma", 1.0, minimum=0.0),
@@ -68,6 +77,9 @@ def controller_config(sec: Section) -> ControllerConfig:
         dead_zone=ad.number("dead_zone", 0.0, minimum=0.0),
         freeze_on_saturation=ad.boolean("freeze_on_saturation", False),
         reset_delta_on_segment=ad.boolean("reset_delta_on_segment", False),
+        q_filter=ad.vector("q_filter_rad_s", 6, 0.0, minimum=0.0),
+        max_gain=(math.inf,) * n if max_gain is None
+        else ad.vector("max_gain_per_s", n, positive=True),
     )
     if adaptive.delta0 == 0.0 and adaptive.delta_floor == 0.0:
         raise ad.error("delta_floor", "delta0 and delta_floor cannot both be 0 (division by 0)")

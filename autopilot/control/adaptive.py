@@ -13,6 +13,21 @@ Practical additions, each switchable: a floor on delta (a boundary layer against
 once delta has decayed), projection of rho_hat into [0, rho_max], adaptation frozen while the
 allocation saturates (anti-windup), a dead zone on |Q_j|, and delta restarted at each new
 mission segment (the thesis's remedy for chattering when the disturbance changes).
+
+Two further practical additions against sensor noise, both off by default (thesis behaviour):
+
+* ``q_filter`` (rad/s per channel): u2 and the adaptation see Q_f, Q through a first-order
+  low-pass Q_f' = w_f (Q - Q_f), instead of Q. Inside the boundary layer (4.51) is a linear gain
+  k = rho^2 / delta on Q; with measured position and rate noise that gain goes straight into
+  the actuators (a noisy position channel jitters the duct tilts, whose reaction moments
+  (3.43) land on the weak pitch axis). Through the filter the term keeps its full gain at the
+  disturbance frequencies (well below w_f it is (4.51) itself) while above w_f it rolls off like
+  an integrator k w_f / s, so a small delta no longer amplifies noise. The adaptation (4.49)
+  integrates |Q_f| instead of |Q|, so noise alone no longer pumps rho_hat up.
+* ``max_gain`` (1/s per channel): a boundary layer that scales with the estimate,
+  delta_j = max(delta(t), rho_j^2 / max_gain_j), so the small-signal gain of u2_j never exceeds
+  max_gain_j, whatever rho_j has grown to. The ultimate bound argument of (4.53)-(4.56) holds
+  with this larger (bounded) delta_j in place of delta(t), as it does for the delta floor.
 """
 
 from __future__ import annotations
@@ -39,6 +54,8 @@ class AdaptiveOptions:
     dead_zone: float = 0.0  # no adaptation while |Q_j| (or ||Q||) is below this
     freeze_on_saturation: bool = False  # anti-windup: no adaptation while saturated
     reset_delta_on_segment: bool = False  # restart delta(t) at each new mission segment
+    q_filter: tuple[float, ...] = (0.0,) * 6  # low-pass cutoff on Q per channel [rad/s], 0: off
+    max_gain: tuple[float, ...] = (math.inf,) * 6  # cap on rho_j^2 / delta_j per channel [1/s]
 
 
 class AdaptiveTerm:
@@ -63,6 +80,26 @@ class AdaptiveTerm:
         self._t_delta0: float | None = None
         self._segment: int | None = None
         self._minv_norm = 1.0
+        self._q_f: list[float] | None = None
+        self._t_filter: float | None = None
+
+    def _filtered(self, t: float, q_err: Vec6) -> Vec6:
+        """Q through the per-channel first-order low-pass (identity where the cutoff is 0)."""
+        w = self.options.q_filter
+        if not any(w):
+            return q_err
+        if self._q_f is None or self._t_filter is None:
+            self._q_f = [float(x) for x in q_err]
+        else:
+            dt = min(max(t - self._t_filter, 0.0), _MAX_DT)
+            qf = self._q_f
+            for j in range(6):
+                if w[j] > 0.0:
+                    qf[j] += (1.0 - math.exp(-w[j] * dt)) * (q_err[j] - qf[j])
+                else:
+                    qf[j] = q_err[j]
+        self._t_filter = t
+        return list(self._q_f)
 
     def delta(self, t: float) -> float:
         o = self.options
@@ -78,18 +115,21 @@ class AdaptiveTerm:
                 self._t_delta0 = t
             self._segment = segment
         delta = self.delta(t)
+        q_err = self._filtered(t, q_err)
         if o.per_channel:
             out = [0.0] * 6
             for j in range(6):
                 rho = self.rho_hat[j]
                 x = q_err[j]
-                out[j] = -rho * rho * x / (rho * abs(x) + delta)
+                den = rho * abs(x) + max(delta, rho * rho / o.max_gain[j])
+                out[j] = -rho * rho * x / den if den > 0.0 else 0.0
             return out
         minv = self.model.inv_mass_norm(q)
         self._minv_norm = minv
         rho = self.rho_hat[0]
         qn = math.sqrt(sum(x * x for x in q_err))
-        k = rho * rho * minv * minv / (rho * qn * minv + delta)
+        k2 = rho * rho * minv * minv
+        k = k2 / (rho * qn * minv + max(delta, k2 / o.max_gain[0]))
         return [-k * x for x in q_err]
 
     def adapt(self, t: float, q_err: Vec6, q: Vec6, saturated: bool) -> None:
@@ -98,6 +138,8 @@ class AdaptiveTerm:
         self._t_prev = t
         if dt == 0.0 or (saturated and o.freeze_on_saturation):
             return
+        if self._q_f is not None:
+            q_err = self._q_f  # the Q_f that u2 used this step
         if o.per_channel:
             for j in range(6):
                 x = abs(q_err[j])
