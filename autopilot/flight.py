@@ -184,7 +184,11 @@ class Flight:
         return None
 
     def _heartbeat(self) -> None:
-        now = time.monotonic()
+        """1 Hz HEARTBEAT: by simulation time once state flows (repeatable lockstep logs),
+        by the wall clock before."""
+        now = self._sim_t if self._last_state is not None else time.monotonic()
+        if self._last_state is not None and self._next_heartbeat > now + 1.0:
+            self._next_heartbeat = now  # switched from wall to simulation time
         if now >= self._next_heartbeat:
             self._next_heartbeat = now + 1.0
             self.link.queue(self.link.mav.heartbeat_encode(

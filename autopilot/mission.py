@@ -26,6 +26,7 @@ from typing import Any
 from autopilot.airframe import Airframe, load_airframe
 from autopilot.config import ConfigError, Section, load_yaml
 from autopilot.control import ControllerConfig, controller_config
+from autopilot.plan_import import load_plan, load_waypoints
 from autopilot.references import Helix, Pose, Segment, Trajectory, Transition, hold
 from autopilot.trim import hover_trim
 
@@ -217,10 +218,17 @@ def mission_from_dict(data: Any, source: str) -> Mission:
 
 
 def load_mission(path: str | Path) -> Mission:
-    """Load and validate a mission file (raises ConfigError naming file and field)."""
+    """Load and validate a mission: YAML, QGroundControl ``.plan`` or ``.waypoints`` (WPL 110).
+
+    Raises ConfigError naming the file and field.
+    """
     path = Path(path)
     if not path.exists():
         raise ConfigError(str(path), "", "no such mission file")
+    if path.suffix == ".plan":
+        return mission_from_dict(load_plan(path), str(path))
+    if path.suffix == ".waypoints":
+        return mission_from_dict(load_waypoints(path), str(path))
     return mission_from_dict(load_yaml(path), str(path))
 
 
