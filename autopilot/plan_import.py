@@ -116,6 +116,8 @@ def load_waypoints(path: str | Path) -> dict[str, Any]:
         if not line.strip():
             continue
         cols = line.split("\t")
+        if len(cols) < 12:
+            raise ConfigError(source, f"line {n}", "expected 12 tab-separated columns")
         try:
             rows.append((int(cols[3]), int(cols[2]), [float(c) for c in cols[4:11]]))
         except (IndexError, ValueError):
