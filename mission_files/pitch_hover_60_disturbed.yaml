@@ -23,7 +23,7 @@ controller:
   adaptive:
     form: channel
     gamma: 5.0
-    delta0: 1.0                   # delta(t) = delta0 e^(-0.5 t), restarted per segment
+    delta0: 1.0                   # delta(t) = delta0 e^(-0.5 t): at the cap before the takeoff ends
     delta_decay_per_s: 0.5
     delta_floor: 0.02
     rho_max: [3, 3, 3, 2, 2, 2]   # above the disturbance per channel (rad/s^2, m/s^2)
@@ -31,7 +31,7 @@ controller:
     q_filter_rad_s: 1.0           # u2 and adaptation on low-passed Q: full gain at the
                                   # disturbance (1 rad/s), integrator-like roll-off above
     freeze_on_saturation: true
-    reset_delta_on_segment: true
+    reset_delta_on_segment: false  # not needed with the gain cap; a reset weakens u2 at each segment
 segments:
   - takeoff: {altitude_m: 2.0, duration_s: 6.0}
   - hold: {position_m: [0.0, 0.0, -2.0], attitude_deg: [0.0, 60.0, 0.0], transition_s: 8.0, duration_s: 20.0}

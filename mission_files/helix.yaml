@@ -1,0 +1,57 @@
+name: helix
+description: >
+  Take off to 2 m, tilt to the helix attitude over 8 s, then fly the thesis helix (thesis
+  4.3.1: position (cos 0.1t, sin 0.1t, 0.1t), i.e. radius 1 m, 0.1 rad/s, climbing 0.1 m/s,
+  counter-clockwise seen from above) for 40 s (climbing to 6 m), its phase rate ramped up over 5 s so the flight
+  starts from rest; level out, land and disarm. Attitude: the thesis's reading [roll, pitch]
+  = [45, 60] deg (pi/4, pi/3) needs about 68 deg of longitudinal and 21 deg of lateral duct
+  tilt at trim and keeps the roll channel's estimate pinned at its bound even without a
+  disturbance; in this SITL it does fly (in-process harness, one-period state delay: 0.68 deg
+  clean, 0.84 deg disturbed RMS), but a three-period delay already takes it to 1.2 / 1.7 deg:
+  little margin to the 1 deg goal, with a large pitch on the weak, non-minimum-phase pitch
+  channel while translating, which is not a safe first real flight.
+  This mission holds roll 0, pitch 15 deg nose-up instead: the thrust is still tilted against
+  the body the whole time, so it exercises the fully actuated decoupling of attitude and
+  position, with margin left for the disturbance and the real vehicle.
+  Realistic SITL: actuator lag, rate and range limits, gyroscopic and duct reaction moments,
+  body drag, sensor noise.
+airframe: default
+seed: 1
+initial:
+  position_m: [0.0, 0.0, 0.0]     # on the ground
+  attitude_deg: [0.0, 0.0, 0.0]
+controller:
+  law: adaptive
+  rate_hz: 250
+  # 1/s; roll, pitch, yaw, north, east, down. Moderate nominal gains: the measured position
+  # noise goes through L1 L2 into the duct tilts, whose reaction moments land on the weak
+  # pitch axis (pitch/north above ~8 go unstable); pitch stays low (non-minimum-phase).
+  L1: [8, 4, 8, 4, 4, 4]
+  L2: [8, 4, 8, 4, 4, 4]
+  adaptive:
+    form: channel
+    gamma: 5.0
+    delta0: 1.0                   # delta(t) = delta0 e^(-0.5 t): at the cap before the takeoff ends
+    delta_decay_per_s: 0.5
+    delta_floor: 0.02
+    rho_max: [3, 3, 3, 2, 2, 2]   # above the disturbance per channel (rad/s^2, m/s^2)
+    max_gain_per_s: 60            # boundary layer delta_j >= rho_j^2 / 60
+    q_filter_rad_s: 1.0           # u2 and adaptation on low-passed Q: full gain at the
+                                  # disturbance (1 rad/s), integrator-like roll-off above
+    freeze_on_saturation: true
+    reset_delta_on_segment: false  # not needed with the gain cap; a reset weakens u2 at each segment
+segments:
+  - takeoff: {altitude_m: 2.0, duration_s: 6.0}
+  - helix: {radius_m: 1.0, rate_rad_s: 0.1, climb_m_s: 0.1, attitude_deg: [0.0, 15.0, 0.0], duration_s: 40.0, ramp_s: 5.0, direction: ccw, transition_s: 8.0}
+  - land: {duration_s: 10.0, level_s: 6.0}
+acceptance:                       # over the helix (after the attitude transition)
+  scored: [helix]
+  rms_position_m: 0.02            # SPEC section 10 goal
+  rms_attitude_deg: 1.0           # SPEC section 10 goal
+sim:
+  effects: {actuator_dynamics: true, gyroscopic: true, reaction: true, drag: true, wind: true, disturbance: true, ground: true}
+  sensors:
+    attitude_noise_deg: 0.05
+    rate_noise_deg_s: 0.3
+    position_noise_m: 0.003
+    velocity_noise_m_s: 0.01

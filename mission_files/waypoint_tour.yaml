@@ -1,0 +1,56 @@
+name: waypoint_tour
+description: >
+  Take off to 2 m and fly a 6-DOF waypoint tour: each waypoint is reached over a smooth 6 s
+  minimum-jerk transition and held for 4 s. It changes position and yaw together, holds a
+  pitched (15 deg nose-up) pose while climbing, a rolled (10 deg) pose while sidestepping,
+  and turns through 180 deg of yaw, all while the position is held independently of the
+  attitude (fully actuated). Then level out, land and disarm. Realistic SITL: actuator lag,
+  rate and range limits, gyroscopic and duct reaction moments, body drag, sensor noise.
+airframe: default
+seed: 1
+initial:
+  position_m: [0.0, 0.0, 0.0]     # on the ground
+  attitude_deg: [0.0, 0.0, 0.0]
+controller:
+  law: adaptive
+  rate_hz: 250
+  # 1/s; roll, pitch, yaw, north, east, down. Moderate nominal gains: the measured position
+  # noise goes through L1 L2 into the duct tilts, whose reaction moments land on the weak
+  # pitch axis (pitch/north above ~8 go unstable); pitch stays low (non-minimum-phase).
+  L1: [8, 4, 8, 4, 4, 4]
+  L2: [8, 4, 8, 4, 4, 4]
+  adaptive:
+    form: channel
+    gamma: 5.0
+    delta0: 1.0                   # delta(t) = delta0 e^(-0.5 t): at the cap before the takeoff ends
+    delta_decay_per_s: 0.5
+    delta_floor: 0.02
+    rho_max: [3, 3, 3, 2, 2, 2]   # above the disturbance per channel (rad/s^2, m/s^2)
+    max_gain_per_s: 60            # boundary layer delta_j >= rho_j^2 / 60
+    q_filter_rad_s: 1.0           # u2 and adaptation on low-passed Q: full gain at the
+                                  # disturbance (1 rad/s), integrator-like roll-off above
+    freeze_on_saturation: true
+    reset_delta_on_segment: false  # not needed with the gain cap; a reset weakens u2 at each segment
+segments:
+  - takeoff: {altitude_m: 2.0, duration_s: 6.0}
+  - waypoints:
+      transition_s: 6.0
+      dwell_s: 4.0
+      points:
+        - {position_m: [1.0, 0.0, -2.0], attitude_deg: [0.0, 0.0, 45.0]}
+        - {position_m: [1.0, 1.0, -2.5], attitude_deg: [0.0, 15.0, 90.0]}
+        - {position_m: [0.0, 1.0, -2.5], attitude_deg: [10.0, 0.0, 180.0]}
+        - {position_m: [0.0, 0.0, -2.0], attitude_deg: [0.0, 0.0, 90.0]}
+        - {position_m: [0.0, 0.0, -2.0], attitude_deg: [0.0, 0.0, 0.0]}
+  - land: {duration_s: 6.0}
+acceptance:                       # over each waypoint's dwell (after its transition)
+  scored: [waypoints]
+  rms_position_m: 0.02            # SPEC section 10 goal
+  rms_attitude_deg: 1.0           # SPEC section 10 goal
+sim:
+  effects: {actuator_dynamics: true, gyroscopic: true, reaction: true, drag: true, wind: true, disturbance: true, ground: true}
+  sensors:
+    attitude_noise_deg: 0.05
+    rate_noise_deg_s: 0.3
+    position_noise_m: 0.003
+    velocity_noise_m_s: 0.01
