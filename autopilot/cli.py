@@ -235,8 +235,37 @@ def _add_sitl(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=sitl_cli.run)
 
 
+def _add_replay(sub: argparse._SubParsersAction) -> None:
+    from autopilot.replay import REFERENCES, run_replay
+
+    p = sub.add_parser("replay", help="shadow-mode replay of a log, or re-publish it (--to)")
+    p.add_argument("log", help=".tlog, ArduPilot .bin or PX4 .ulg")
+    p.add_argument("--mission", help="mission YAML (default: the one summary.json names)")
+    p.add_argument("--reference", choices=REFERENCES, default="auto",
+                   help="reference: mission, the log's targets, or hold the first pose")
+    p.add_argument("--to", metavar="ENDPOINT",
+                   help="re-publish the log's packets instead, e.g. udpout:127.0.0.1:14550")
+    p.add_argument("--speed", type=float, default=1.0, help="time scale with --to (default 1)")
+    p.add_argument("--allow-remote", action="store_true",
+                   help="permit a non-loopback --to endpoint")
+    p.add_argument("--json", action="store_true", help="print JSON")
+    p.set_defaults(func=run_replay)
+
+
+def _add_report(sub: argparse._SubParsersAction) -> None:
+    from autopilot.report import run_report
+
+    p = sub.add_parser("report", help="metrics and thesis-style plots of a log")
+    p.add_argument("log", help=".tlog, ArduPilot .bin or PX4 .ulg")
+    p.add_argument("--out", metavar="DIR", help="write report.json and PNG plots here")
+    p.add_argument("--mission", help="mission YAML (default: the one summary.json names)")
+    p.add_argument("--json", action="store_true", help="print JSON")
+    p.set_defaults(func=run_report)
+
+
 _COMMANDS: tuple[Callable[[argparse._SubParsersAction], None], ...] = (
-    _add_sim, _add_fly, _add_sitl, _add_trim, _add_reproduce)
+    _add_sim, _add_fly, _add_sitl, _add_trim, _add_reproduce, _add_replay,
+    _add_report)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -1,0 +1,499 @@
+"""Shadow-mode replay and re-publishing of flight logs (``dualduct replay``, SPEC section 8).
+
+Shadow mode re-runs the controller offline on a log's state stream and compares what it
+commands with what was logged. Our own autopilot marks every control step (NAMED_VALUE_FLOAT
+``q_norm`` with the state's ``time_boot_ms``), so exactly those states are replayed and mission
+time 0 is the first of them, as in flight; for other logs every state is replayed from the
+first one. The reference is, in this order of preference:
+
+* ``mission``: a mission file (``--mission``, or the one named by ``summary.json`` next to the
+  log): the same reference the flight used, so a log of our own run reproduces its commands
+  (to 1e-9 after rounding to float32 as on the wire);
+* ``log``: the logged POSITION_TARGET_LOCAL_NED / ATTITUDE_TARGET (float32 on the wire and
+  without attitude accelerations, so commands agree only approximately);
+* ``hold``: hold the first logged pose (foreign logs without targets).
+
+Re-publishing sends a tlog's raw packets unchanged (no re-framing, signatures kept) onto a
+MAVLink endpoint with the recorded timing scaled by ``speed``.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from autopilot.actuators import (
+    N_CONTROLS,
+    controls_to_pwm,
+    controls_valid,
+    normalize,
+    to_actuator_set,
+)
+from autopilot.airframe import Airframe, load_airframe
+from autopilot.config import ConfigError
+from autopilot.control import ControllerConfig, make_controller
+from autopilot.failsafe import FailsafeConfig, telemetry_loss_command
+from autopilot.flight import FlightLog, tracking_metrics
+from autopilot.logs import FlightData, LogError, read_log
+from autopilot.mission import Acceptance, Mission, load_mission
+from autopilot.model import ControlModel
+from autopilot.references import Pose, Trajectory, hold
+from autopilot.types import Reference
+
+REFERENCES = ("auto", "mission", "log", "hold")
+MATCH_TOLERANCE = 1e-9  # largest |replayed - logged| wire value counted as a match
+CONTROL_NAMES = ("T1", "T2", "alpha1", "alpha2", "beta1", "beta2")
+
+
+@dataclass
+class ShadowRun:
+    """The controller re-run on a log."""
+
+    data: FlightData
+    mission: Mission  # the mission flown, or a synthetic one (hold / log reference)
+    reference: str  # "mission", "log" or "hold"
+    notes: list[str]  # why a reference was chosen, what was not found
+    index: np.ndarray  # indices of the replayed states in data.states
+    t0: float  # s, vehicle time of mission time 0
+    log: FlightLog  # per replayed step, as the flight records it
+    q_norm: np.ndarray  # ||Q|| per step
+    wall_s: float  # s, wall time of the controller re-run
+
+    @property
+    def keys(self) -> np.ndarray:
+        """time_boot_ms of the replayed states (-1 for logs without it)."""
+        return self.data.states.key[self.index]
+
+
+# -- setting up ----------------------------------------------------------------------------------
+
+def find_mission(log_path: Path) -> tuple[Path | None, str]:
+    """The mission file named by ``summary.json`` beside the log, and a note when not found."""
+    summary_path = log_path.parent / "summary.json"
+    if not summary_path.exists():
+        return None, ""
+    try:
+        summary = json.loads(summary_path.read_text())
+        name = summary.get("mission_file") or ""
+    except (OSError, ValueError, AttributeError):
+        return None, f"{summary_path}: unreadable, mission not known"
+    if not name:
+        return None, f"{summary_path}: names no mission file"
+    p = Path(name)
+    candidates = [p] if p.is_absolute() else [Path.cwd() / p, log_path.parent / p,
+                                             *(d / p for d in log_path.resolve().parents)]
+    for c in candidates:
+        if c.is_file():
+            return c, ""
+    return None, f"mission file {name} named by {summary_path} not found"
+
+
+def hold_mission(data: FlightData, airframe: Airframe | None = None,
+                 controller: ControllerConfig | None = None) -> Mission:
+    """A mission holding the log's first pose for the whole log, every step scored."""
+    s = data.states
+    pose = Pose(s.state(0).position, s.state(0).attitude)
+    duration = max(data.duration, 1e-3)
+    airframe = airframe or load_airframe("default")
+    return Mission("hold-first-pose", "hold the first logged pose", str(data.path), airframe, 0,
+                   pose, controller or ControllerConfig(), Trajectory([hold(pose, duration)]),
+                   ("hold",), ((0.0, duration),), Acceptance(), {})
+
+
+def replay_steps(data: FlightData) -> tuple[np.ndarray, float]:
+    """Indices of the states the controller answers, and the vehicle time of mission t = 0."""
+    s = data.states
+    if data.step_keys is not None and len(data.step_keys):
+        index = np.flatnonzero(np.isin(s.key, data.step_keys))
+        if len(index):
+            return index, float(s.t[index[0]])
+    return np.arange(len(s)), float(s.t[0])
+
+
+def _log_reference(data: FlightData, index: np.ndarray) -> list[Reference]:
+    """The logged target at each replayed state (same time_boot_ms, else the latest before)."""
+    tg = data.targets
+    assert tg is not None
+    s = data.states
+    pos = {int(k): i for i, k in enumerate(tg.key)}
+    out = []
+    for i in index:
+        j = pos.get(int(s.key[i]))
+        if j is None:
+            j = max(0, int(np.searchsorted(tg.t, s.t[i], side="right")) - 1)
+        out.append(tg.reference(j))
+    return out
+
+
+# -- the shadow run ------------------------------------------------------------------------------
+
+def shadow(log: str | Path | FlightData, mission: str | Path | Mission | None = None,
+           reference: str = "auto") -> ShadowRun:
+    """Re-run the controller on a log's state stream.
+
+    Parameters
+    ----------
+    log : str, Path or FlightData
+        The log (read with :func:`autopilot.logs.read_log`) or its data.
+    mission : str, Path or Mission, optional
+        Reference, controller and airframe; default: the mission of ``summary.json`` beside the
+        log, if any.
+    reference : {"auto", "mission", "log", "hold"}
+        Where the reference comes from; ``auto`` prefers mission, then log targets, then hold.
+
+    Returns
+    -------
+    ShadowRun
+
+    Raises
+    ------
+    LogError
+        Unreadable log, or the reference asked for is not available.
+    ConfigError
+        Invalid mission file.
+    """
+    if reference not in REFERENCES:
+        raise ValueError(f"reference must be one of {', '.join(REFERENCES)}")
+    notes: list[str] = []
+    path = log.path if isinstance(log, FlightData) else Path(log)
+    if mission is None and reference in ("auto", "mission"):
+        found, note = find_mission(path)
+        if note:
+            notes.append(note)
+        mission = found
+    if isinstance(mission, (str, Path)):
+        mission = load_mission(mission)
+    data = log if isinstance(log, FlightData) else read_log(
+        path, mission.airframe if mission is not None else None)
+    if reference == "mission" and mission is None:
+        raise LogError(f"{path}: no mission: pass --mission FILE (no summary.json names one)")
+    if reference == "log" and data.targets is None:
+        raise LogError(f"{path}: lacks reference targets: no POSITION_TARGET_LOCAL_NED")
+    if reference == "auto":
+        reference = "mission" if mission is not None else "log" if data.targets is not None \
+            else "hold"
+    flown = mission if reference == "mission" else hold_mission(
+        data, mission.airframe if mission else None, mission.controller if mission else None)
+    index, t0 = replay_steps(data)
+    refs = _log_reference(data, index) if reference == "log" else None
+    airframe = flown.airframe
+    controller = make_controller(flown.controller, ControlModel(airframe))
+    trim = normalize(telemetry_loss_command(airframe, 0.0, FailsafeConfig()), airframe)
+    out_log = FlightLog()
+    q_norm = np.empty(len(index))
+    states = data.states
+    w_start = time.perf_counter()
+    for n, i in enumerate(index):
+        state = states.state(int(i))
+        tm = state.t - t0
+        ref = refs[n] if refs is not None else flown.trajectory.update(tm)
+        w0 = time.perf_counter()
+        out = controller.update(tm, state, ref)
+        dt_us = (time.perf_counter() - w0) * 1e6
+        controls = normalize(out.command, airframe)
+        if not controls_valid(controls):  # as in flight: never NaN, the level trim instead
+            controls = trim
+        out_log.t.append(tm)
+        out_log.position.append(state.position)
+        out_log.attitude.append(state.attitude)
+        out_log.ref_position.append(ref.position)
+        out_log.ref_attitude.append(ref.attitude)
+        out_log.error.append(out.error)
+        out_log.controls.append(controls)
+        out_log.saturated.append(out.saturated)
+        out_log.rho_hat.append(max(out.rho_hat) if out.rho_hat else 0.0)
+        out_log.step_time_us.append(dt_us)
+        q_norm[n] = out.q_norm
+    wall = time.perf_counter() - w_start
+    return ShadowRun(data, flown, reference, notes, index, t0, out_log, q_norm, wall)
+
+
+def wire_values(controls: np.ndarray, profile: str, airframe: Airframe) -> np.ndarray:
+    """Normalised controls (N, 6) as the profile puts them on the wire (float32, or PWM)."""
+    if profile == "ardupilot-rc-override":
+        channels = [ch.channel for ch in airframe.outputs]
+        return np.array([[controls_to_pwm(tuple(c), airframe)[ch] for ch in channels]
+                         for c in controls], dtype=float).reshape(-1, N_CONTROLS)
+    if profile == "px4-actuator-set":
+        controls = np.array([to_actuator_set(tuple(c)) for c in controls]).reshape(-1,
+                                                                                   N_CONTROLS)
+    return np.asarray(controls, dtype=np.float32).astype(float)
+
+
+def compare_commands(run: ShadowRun, tolerance: float = MATCH_TOLERANCE) -> dict[str, Any]:
+    """Replayed vs logged commands, step by step, on the wire and normalised."""
+    cmds = run.data.commands
+    if cmds is None or not len(cmds):
+        return {"compared": 0, "note": "the log holds no actuator commands to compare"}
+    pos = {int(k): i for i, k in enumerate(cmds.key)}
+    pairs = [(n, pos[int(k)]) for n, k in enumerate(run.keys) if int(k) in pos]
+    if not pairs:
+        return {"compared": 0, "profile": cmds.profile,
+                "note": "no logged command answers a replayed state"}
+    mine = np.array([p[0] for p in pairs])
+    theirs = np.array([p[1] for p in pairs])
+    replayed = np.asarray(run.log.controls)[mine]
+    wire = wire_values(replayed, cmds.profile, run.mission.airframe)
+    d_wire = np.abs(wire - cmds.wire[theirs])
+    d_norm = np.abs(np.asarray(replayed, dtype=np.float32).astype(float)
+                    - cmds.controls[theirs])
+    bad = np.flatnonzero(d_wire.max(axis=1) > tolerance)
+    t = np.asarray(run.log.t)[mine]
+    first = []
+    for b in bad[:5]:
+        ch = int(np.argmax(d_wire[b]))
+        first.append({"t_s": float(t[b]), "channel": CONTROL_NAMES[ch],
+                      "logged": float(cmds.wire[theirs[b], ch]), "replayed": float(wire[b, ch])})
+    return {
+        "compared": len(pairs), "profile": cmds.profile, "tolerance": tolerance,
+        "max_abs_diff_wire": float(d_wire.max()),
+        "max_abs_diff_normalised": float(d_norm.max()),
+        "rms_diff_normalised": float(np.sqrt(np.mean(d_norm ** 2))),
+        "max_abs_diff_per_channel": dict(zip(CONTROL_NAMES, (float(x) for x in
+                                                             d_wire.max(axis=0)), strict=True)),
+        "mismatched_steps": len(bad), "match": len(bad) == 0, "first_mismatches": first,
+    }
+
+
+def loop_timing(data: FlightData) -> dict[str, Any]:
+    """Loop timing of the logged flight: state period, arrival jitter, command latency.
+
+    Latency is the log-record time of a command minus that of the state it answers (in the
+    autopilot's log: receive -> send inside the autopilot; in the SITL's: the round trip).
+    """
+    s = data.states
+    out: dict[str, Any] = {}
+    if len(s) > 1:
+        period = np.diff(s.t)
+        out.update(state_period_ms=float(np.median(period) * 1e3),
+                   state_period_std_ms=float(np.std(period) * 1e3),
+                   state_rate_hz=float(1.0 / np.median(period)) if np.median(period) > 0 else 0)
+    rx = s.received
+    if np.isfinite(rx).sum() > 2:
+        gaps = np.diff(rx[np.isfinite(rx)])
+        out.update(arrival_interval_ms=float(np.mean(gaps) * 1e3),
+                   arrival_jitter_ms=float(np.std(gaps) * 1e3),
+                   arrival_max_gap_ms=float(gaps.max() * 1e3))
+    lat_us = latencies_us(data)
+    if len(lat_us):
+        out.update(command_latency_median_us=float(np.median(lat_us)),
+                   command_latency_p95_us=float(np.percentile(lat_us, 95)),
+                   command_latency_max_us=float(lat_us.max()),
+                   command_latency_jitter_us=float(np.std(lat_us)),
+                   latency_samples=len(lat_us))
+    cmds = data.commands
+    if cmds is not None and len(cmds) > 2:
+        out["command_interval_jitter_ms"] = float(np.std(np.diff(cmds.sent)) * 1e3)
+    return out
+
+
+def latencies_us(data: FlightData) -> np.ndarray:
+    """Per-command latency [us] (empty when the log has no timed commands)."""
+    s, cmds = data.states, data.commands
+    if cmds is None or not np.isfinite(s.received).any():
+        return np.zeros(0)
+    pos = {int(k): i for i, k in enumerate(s.key)}
+    lat = np.array([cmds.sent[j] - s.received[pos[int(k)]] for j, k in enumerate(cmds.key)
+                    if int(k) in pos]) * 1e6
+    return lat[np.isfinite(lat)]
+
+
+def replay_result(run: ShadowRun) -> dict[str, Any]:
+    """Everything ``dualduct replay`` prints, as a JSON-ready mapping."""
+    steps = len(run.index)
+    span = float(run.log.t[-1] - run.log.t[0]) if steps > 1 else 0.0
+    return {
+        "log": run.data.summary(),
+        "reference": run.reference,
+        "mission": run.mission.name, "mission_file": run.mission.source,
+        "law": run.mission.controller.law, "notes": run.notes,
+        "steps": steps, "commands": compare_commands(run),
+        "tracking": tracking_metrics(run.mission, run.log),
+        "timing": {"replay_wall_s": run.wall_s,
+                   "replay_steps_per_s": steps / run.wall_s if run.wall_s > 0 else 0.0,
+                   "replay_realtime_factor": span / run.wall_s if run.wall_s > 0 else 0.0,
+                   "controller_step_median_us": float(np.median(run.log.step_time_us))
+                   if steps else 0.0,
+                   "logged_loop": loop_timing(run.data)},
+    }
+
+
+# -- re-publishing --------------------------------------------------------------------------------
+
+def republish(data: FlightData, endpoint: str, speed: float = 1.0,
+              progress: Callable[[float, float], None] | None = None,
+              allow_remote: bool = False) -> dict[str, Any]:
+    """Send a tlog's raw packets onto ``endpoint`` with the recorded timing divided by ``speed``.
+
+    Parameters
+    ----------
+    data : FlightData
+        A tlog's data (its ``records``).
+    endpoint : str
+        pymavlink device string, e.g. ``udpout:127.0.0.1:14550`` for QGroundControl/MAVProxy.
+    speed : float
+        Time scale: 2 plays twice as fast.
+    progress : callable, optional
+        ``progress(elapsed_log_s, total_log_s)``, called a few times a second and at the end.
+    allow_remote : bool
+        Permit a non-loopback endpoint.
+
+    Returns
+    -------
+    dict
+        Packets sent, log span and wall time.
+    """
+    from autopilot.link import MavLink
+
+    if not data.records:
+        raise LogError(f"{data.path}: re-publishing needs MAVLink packets; a {data.kind} log "
+                       "holds none (use a .tlog)")
+    if not speed > 0:
+        raise LogError(f"--speed must be > 0, got {speed:g}")
+    link = MavLink(endpoint, 255, 0, allow_remote=allow_remote, name="replay")
+    first = data.records[0][0]
+    total = (data.records[-1][0] - first) * 1e-6
+    wall0 = time.monotonic()
+    next_progress = 0.0
+    sent = 0
+    try:
+        for stamp, packet in data.records:
+            elapsed = (stamp - first) * 1e-6
+            delay = wall0 + elapsed / speed - time.monotonic()
+            if delay > 0:
+                time.sleep(delay)
+            try:
+                link.conn.write(packet)  # the logged bytes as they are: no re-framing
+                sent += 1
+            except OSError:
+                pass  # nobody listening yet: UDP drops it, as a live link would
+            if progress is not None and time.monotonic() >= next_progress:
+                next_progress = time.monotonic() + 0.2
+                progress(elapsed, total)
+    finally:
+        link.close()
+    wall = time.monotonic() - wall0
+    if progress is not None:
+        progress(total, total)
+    return {"endpoint": endpoint, "speed": speed, "packets": len(data.records), "sent": sent,
+            "log_span_s": total, "wall_s": wall}
+
+
+class _ProgressLine:
+    """``re-publishing  12.3 / 48.6 s`` on stderr, rewritten in place on a terminal."""
+
+    def __init__(self, speed: float) -> None:
+        self.speed = speed
+        self.tty = sys.stderr.isatty()
+        self._last = -1e9
+
+    def __call__(self, elapsed: float, total: float) -> None:
+        line = f"re-publishing {elapsed:7.1f} / {total:.1f} s  ({self.speed:g}x)"
+        if self.tty:
+            sys.stderr.write("\r" + line + ("\n" if elapsed >= total else ""))
+        elif elapsed >= total or time.monotonic() - self._last > 2.0:
+            self._last = time.monotonic()
+            sys.stderr.write(line + "\n")
+        sys.stderr.flush()
+
+
+# -- command line ---------------------------------------------------------------------------------
+
+def _print_result(r: dict[str, Any]) -> None:
+    lg = r["log"]
+    dmg = lg["damage"]
+    state = "intact" if not dmg["damaged"] else "DAMAGED, read around: " + "; ".join(
+        x for x in (f"{dmg['skipped_bytes']} bytes skipped in {dmg['skipped_regions']} places"
+                    if dmg["skipped_bytes"] else "",
+                    f"{dmg['truncated_bytes']} bytes of an incomplete last record"
+                    if dmg["truncated_bytes"] else "", *dmg["notes"]) if x)
+    print(f"replay {lg['path']} ({lg['format']}, {lg['duration_s']:.1f} s, {lg['states']} "
+          f"states, {state})")
+    print(f"reference: {r['reference']} ({r['mission']}), controller {r['law']}")
+    for note in r["notes"]:
+        print(f"  note: {note}")
+    c = r["commands"]
+    print(f"shadow: {r['steps']} steps re-run, {c['compared']} logged commands compared"
+          + (f" ({c['profile']})" if c.get("profile") else ""))
+    if c["compared"]:
+        verdict = "all match" if c["match"] else f"{c['mismatched_steps']} steps differ"
+        print(f"  {verdict} (tolerance {c['tolerance']:g}): max |replayed - logged| "
+              f"{c['max_abs_diff_wire']:.3g} on the wire, {c['max_abs_diff_normalised']:.3g} "
+              f"normalised (RMS {c['rms_diff_normalised']:.3g})")
+        print("  per channel: " + "  ".join(f"{k} {v:.3g}" for k, v in
+                                            c["max_abs_diff_per_channel"].items()))
+        for m in c["first_mismatches"]:
+            print(f"    t {m['t_s']:8.3f} s  {m['channel']:6s} logged {m['logged']:.9g}  "
+                  f"replayed {m['replayed']:.9g}")
+    elif c.get("note"):
+        print(f"  {c['note']}")
+    m = r["tracking"]
+    if m.get("samples"):
+        print(f"tracking ({m['samples']} scored steps): RMS position "
+              f"{m['rms_position_m'] * 100:.2f} cm, max {m['max_position_m'] * 100:.2f} cm; "
+              f"RMS attitude "
+              f"{m['rms_attitude_deg']:.2f} deg, max {m['max_attitude_deg']:.2f} deg; saturated "
+              f"{m['saturation_share']:.1%}; final rho_hat {m['final_rho_hat']:.3g}")
+    t = r["timing"]
+    print(f"timing: replay {t['replay_wall_s']:.2f} s ({t['replay_steps_per_s']:.0f} steps/s, "
+          f"{t['replay_realtime_factor']:.1f}x real time), controller step median "
+          f"{t['controller_step_median_us']:.0f} us")
+    lt = t["logged_loop"]
+    if "state_rate_hz" in lt:
+        line = (f"  logged loop: state {lt['state_rate_hz']:.1f} Hz (period std "
+                f"{lt['state_period_std_ms']:.3f} ms)")
+        if "arrival_jitter_ms" in lt:
+            line += f", arrival jitter {lt['arrival_jitter_ms']:.3f} ms"
+        if "command_latency_median_us" in lt:
+            line += (f", command latency median {lt['command_latency_median_us']:.0f} us, p95 "
+                     f"{lt['command_latency_p95_us']:.0f} us, max "
+                     f"{lt['command_latency_max_us']:.0f} us")
+        print(line)
+
+
+def json_safe(x: Any) -> Any:
+    """Non-finite floats as None (JSON has no NaN or inf), recursively."""
+    if isinstance(x, float) and not np.isfinite(x):
+        return None
+    if isinstance(x, dict):
+        return {k: json_safe(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [json_safe(v) for v in x]
+    return x
+
+
+def run_replay(args: Any) -> int:
+    """``dualduct replay``: shadow mode, or re-publishing with ``--to``."""
+    from autopilot.link import LinkError
+
+    try:
+        if args.to:
+            data = read_log(args.log)
+            result = republish(data, args.to, args.speed,
+                               None if args.json else _ProgressLine(args.speed),
+                               allow_remote=args.allow_remote)
+            if args.json:
+                print(json.dumps(result, indent=2))
+            else:
+                print(f"sent {result['sent']} packets ({result['log_span_s']:.1f} s of log) to "
+                      f"{args.to} in {result['wall_s']:.1f} s")
+            return 0
+        run = shadow(args.log, args.mission, args.reference)
+    except (LogError, LinkError) as exc:
+        print(f"dualduct: {exc}", file=sys.stderr)
+        return 2
+    except ConfigError:
+        raise  # the CLI prints it and exits 2
+    result = replay_result(run)
+    if args.json:
+        print(json.dumps(json_safe(result), indent=2))
+    else:
+        _print_result(result)
+    return 0

@@ -1,0 +1,339 @@
+"""Flight reports: metrics JSON and thesis-style PNG plots (``dualduct report``, SPEC section 8).
+
+A report reads the log (:mod:`autopilot.logs`), re-runs the controller in shadow mode on it
+(:mod:`autopilot.replay`: this gives the tracking error exactly as the controller computed it,
+the allocation's saturation flag and the adaptive estimate) and measures:
+
+* tracking: RMS and max position/attitude error over the mission's scored windows (after each
+  transition), by :func:`autopilot.flight.tracking_metrics`, the same function that writes
+  ``summary.json``; for a log of our own run the numbers are the summary's;
+* settling: per scored segment, the time from its start until the error stays inside a band;
+* actuators: share of steps at a range limit (per channel and any), control effort;
+* rho_hat: the logged adaptive estimate and the replayed one;
+* loop timing: command latency (state receive -> command send) and jitter from the log's
+  record times;
+* the shadow comparison of replayed and logged commands.
+
+Plots: attitude and position vs reference, tilts, thrusts, 3-D path, rho_hat, saturation and,
+when the log has timed commands, the latency histogram.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from autopilot.actuators import N_CONTROLS, denormalize
+from autopilot.config import ConfigError
+from autopilot.flight import tracking_metrics
+from autopilot.logs import LogError
+from autopilot.mission import Mission
+from autopilot.replay import (
+    CONTROL_NAMES,
+    ShadowRun,
+    compare_commands,
+    json_safe,
+    latencies_us,
+    loop_timing,
+    shadow,
+)
+
+SETTLE_POSITION_M = 0.02  # m, settling band of the position error norm (SPEC section 10)
+SETTLE_ATTITUDE_DEG = 1.0  # deg, settling band of the attitude error norm
+_LIMIT_EPS = 1e-6  # normalised distance from a range end that counts as "at the limit"
+PLOTS = ("attitude", "position", "tilts", "thrust", "path3d", "rho_hat", "saturation",
+         "latency")
+
+
+def _errors_deg_m(run: ShadowRun) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Mission time, position error norm [m] and attitude error norm [deg] per step."""
+    e = np.asarray(run.log.error, dtype=float).reshape(-1, 6)
+    return (np.asarray(run.log.t), np.linalg.norm(e[:, 3:], axis=1),
+            np.degrees(np.linalg.norm(e[:, :3], axis=1)))
+
+
+def settling_times(run: ShadowRun, position_band_m: float = SETTLE_POSITION_M,
+                   attitude_band_deg: float = SETTLE_ATTITUDE_DEG) -> list[dict[str, Any]]:
+    """Per scored window: time from the segment's start until the error stays in its band.
+
+    Parameters
+    ----------
+    run : ShadowRun
+    position_band_m, attitude_band_deg : float
+        Bands of the error norms.
+
+    Returns
+    -------
+    list of dict
+        ``segment_start_s``, ``window`` and ``position_s`` / ``attitude_s`` (None when the
+        error is outside the band at the window's end).
+    """
+    t, pos, att = _errors_deg_m(run)
+    starts = run.mission.trajectory.starts
+    out = []
+    for a, b in run.mission.score_windows:
+        seg_start = max([s for s in starts if s <= a + 1e-9], default=a)
+        sel = (t >= seg_start) & (t <= b)
+        entry: dict[str, Any] = {"segment_start_s": seg_start, "window": [a, b]}
+        for key, err, band in (("position_s", pos, position_band_m),
+                               ("attitude_s", att, attitude_band_deg)):
+            ts, es = t[sel], err[sel]
+            if not len(ts) or es[-1] > band:
+                entry[key] = None
+                continue
+            outside = np.flatnonzero(es > band)
+            entry[key] = float((ts[outside[-1] + 1] if len(outside) else ts[0]) - seg_start)
+        entry["position_band_m"] = position_band_m
+        entry["attitude_band_deg"] = attitude_band_deg
+        out.append(entry)
+    return out
+
+
+def _flown_controls(run: ShadowRun) -> tuple[np.ndarray, str]:
+    """Normalised commands per replayed step: the logged ones where logged, else the shadow's."""
+    replayed = np.asarray(run.log.controls, dtype=float).reshape(-1, N_CONTROLS)
+    cmds = run.data.commands
+    if cmds is None or not len(cmds):
+        return replayed, "shadow"
+    pos = {int(k): i for i, k in enumerate(cmds.key)}
+    rows = [cmds.controls[pos[int(k)]] if int(k) in pos else replayed[n]
+            for n, k in enumerate(run.keys)]
+    return np.asarray(rows).reshape(-1, N_CONTROLS), "logged"
+
+
+def actuator_metrics(run: ShadowRun) -> dict[str, Any]:
+    """Share of steps at a range limit and control effort of the flown (or shadow) commands."""
+    controls, source = _flown_controls(run)
+    t = np.asarray(run.log.t)
+    lo = np.array([0.0, 0.0, -1.0, -1.0, -1.0, -1.0])
+    at_limit = (controls <= lo + _LIMIT_EPS) | (controls >= 1.0 - _LIMIT_EPS)
+    airframe = run.mission.airframe
+    phys = [denormalize(tuple(c), airframe) for c in controls]
+    thrust = np.array([p.thrust for p in phys]).reshape(-1, 2)
+    alpha = np.array([p.alpha for p in phys]).reshape(-1, 2)
+    beta = np.array([p.beta for p in phys]).reshape(-1, 2)
+    out: dict[str, Any] = {
+        "source": source,
+        "at_limit_share": float(at_limit.any(axis=1).mean()) if len(t) else 0.0,
+        "at_limit_share_per_channel": dict(zip(CONTROL_NAMES, (float(x) for x in
+                                                               at_limit.mean(axis=0)),
+                                               strict=True)) if len(t) else {},
+        "mean_thrust_n": [float(x) for x in thrust.mean(axis=0)] if len(t) else [0.0, 0.0],
+        "peak_thrust_n": float(thrust.max()) if len(t) else 0.0,
+    }
+    if len(t) > 1:
+        dt = np.diff(t)
+        total = thrust.sum(axis=1)
+        out["thrust_impulse_n_s"] = float(np.sum(0.5 * (total[1:] + total[:-1]) * dt))
+        ok = dt > 0
+        for name, data in (("alpha", alpha), ("beta", beta)):
+            rate = np.degrees(np.diff(data, axis=0)[ok] / dt[ok, None])
+            out[f"rms_{name}_rate_deg_s"] = float(np.sqrt(np.mean(rate ** 2))) if len(rate) \
+                else 0.0
+    return out
+
+
+def rho_hat_metrics(run: ShadowRun) -> dict[str, Any]:
+    """The logged (NAMED_VALUE_FLOAT) and the replayed adaptive estimate."""
+    shadow_rho = np.asarray(run.log.rho_hat)
+    out: dict[str, Any] = {"replayed_final": float(shadow_rho[-1]) if len(shadow_rho) else None,
+                           "replayed_max": float(shadow_rho.max()) if len(shadow_rho) else None}
+    logged = run.data.named.get("rho_hat")
+    if logged is not None and len(logged[1]):
+        out.update(logged_final=float(logged[1][-1]), logged_max=float(logged[1].max()),
+                   logged_samples=len(logged[1]))
+    return out
+
+
+def report_metrics(run: ShadowRun) -> dict[str, Any]:
+    """Every report number of a shadow run, JSON-ready."""
+    return {
+        "log": run.data.summary(),
+        "reference": run.reference, "mission": run.mission.name,
+        "mission_file": run.mission.source, "law": run.mission.controller.law,
+        "notes": run.notes,
+        "tracking": tracking_metrics(run.mission, run.log),
+        "settling": settling_times(run),
+        "actuators": actuator_metrics(run),
+        "rho_hat": rho_hat_metrics(run),
+        "timing": loop_timing(run.data),
+        "shadow": compare_commands(run),
+    }
+
+
+def write_plots(run: ShadowRun, out_dir: Path) -> list[str]:
+    """Write the report's PNG figures into ``out_dir``; returns the file names."""
+    from autopilot import plots
+
+    out_dir.mkdir(parents=True, exist_ok=True)
+    t = np.asarray(run.log.t)
+    att = np.asarray(run.log.attitude).reshape(-1, 3)
+    ref_att = np.asarray(run.log.ref_attitude).reshape(-1, 3)
+    pos = np.asarray(run.log.position).reshape(-1, 3)
+    ref_pos = np.asarray(run.log.ref_position).reshape(-1, 3)
+    name = f"{run.data.path.name}, {run.mission.name}"
+    controls, source = _flown_controls(run)
+    airframe = run.mission.airframe
+    phys = [denormalize(tuple(c), airframe) for c in controls]
+    thrust = np.array([p.thrust for p in phys]).reshape(-1, 2)
+    alpha = np.array([p.alpha for p in phys]).reshape(-1, 2)
+    beta = np.array([p.beta for p in phys]).reshape(-1, 2)
+    unwrap_att = np.degrees(np.unwrap(att, axis=0))
+    unwrap_ref = np.degrees(np.unwrap(ref_att, axis=0))
+    figures = {
+        "attitude": plots.tracking_figure(t, unwrap_att, unwrap_ref, plots.ANGLE_NAMES, "deg",
+                                          f"attitude, {name}"),
+        "position": plots.tracking_figure(t, pos, ref_pos, plots.AXIS_NAMES, "m",
+                                          f"position, {name}"),
+        "tilts": plots.tilt_figure(
+            t, alpha, beta,
+            ((np.degrees(airframe.alpha.minimum), np.degrees(airframe.alpha.maximum)),
+             (np.degrees(airframe.beta.minimum), np.degrees(airframe.beta.maximum))),
+            f"duct tilts ({source}), {name}"),
+        "thrust": plots.thrust_figure(t, thrust, airframe.thrust.maximum,
+                                      f"thrusts ({source}), {name}"),
+        "path3d": plots.path_figure(pos, ref_pos, f"path, {name}"),
+    }
+    rho = {"replayed": np.asarray(run.log.rho_hat)}
+    logged = run.data.named.get("rho_hat")
+    if logged is not None and len(logged[1]):
+        keys = {int(k): v for k, v in zip(logged[0], logged[1], strict=True)}
+        if all(int(k) in keys for k in run.keys):
+            rho = {"logged": np.array([keys[int(k)] for k in run.keys]), **rho}
+    figures["rho_hat"] = plots.series_figure(t, rho, "rho_hat (max over channels)",
+                                             f"adaptive estimate, {name}")
+    lo = np.array([0.0, 0.0, -1.0, -1.0, -1.0, -1.0])
+    at_limit = (controls <= lo + _LIMIT_EPS) | (controls >= 1.0 - _LIMIT_EPS)
+    figures["saturation"] = plots.saturation_figure(
+        t, at_limit, np.asarray(run.log.saturated, dtype=bool), CONTROL_NAMES,
+        f"saturation ({source} commands), {name}")
+    lat = latencies_us(run.data)
+    if len(lat) > 1:
+        figures["latency"] = plots.histogram_figure(
+            lat, "command latency, state received -> command sent [us]",
+            f"loop timing, {run.data.path.name}")
+    written = []
+    for key, fig in figures.items():
+        plots.save(fig, out_dir / f"{key}.png")
+        written.append(f"{key}.png")
+    return written
+
+
+def build_report(log_path: str | Path, out_dir: str | Path | None = None,
+                 mission: str | Path | Mission | None = None,
+                 reference: str = "auto") -> dict[str, Any]:
+    """Metrics (and, with ``out_dir``, ``report.json`` and plots) of one log.
+
+    Parameters
+    ----------
+    log_path : str or Path
+        ``.tlog``, ``.bin`` or ``.ulg``.
+    out_dir : str or Path, optional
+        Folder for ``report.json`` and the PNG plots; nothing is written when omitted.
+    mission : str, Path or Mission, optional
+        Default: the mission named by ``summary.json`` beside the log, if any.
+    reference : str
+        See :func:`autopilot.replay.shadow`.
+
+    Returns
+    -------
+    dict
+        The report (``plots`` lists the files written).
+
+    Raises
+    ------
+    LogError, ConfigError
+        Unreadable or insufficient log, invalid mission.
+    """
+    run = shadow(log_path, mission, reference)
+    report = report_metrics(run)
+    report["plots"] = []
+    if out_dir is not None:
+        out = Path(out_dir)
+        report["plots"] = write_plots(run, out)
+        (out / "report.json").write_text(json.dumps(json_safe(report), indent=2) + "\n")
+    return report
+
+
+def write_report(log_path: str | Path, out_dir: str | Path,
+                 mission: str | Path | Mission | None = None) -> dict[str, Any]:
+    """Write ``report.json`` and the plots of a run's log into ``out_dir`` (for ``dualduct sim``).
+
+    Parameters
+    ----------
+    log_path : str or Path
+        The run's ``autopilot.tlog``.
+    out_dir : str or Path
+        The run folder (plots go into it, next to ``summary.json``).
+    mission : str, Path or Mission, optional
+        The mission flown (default: the one ``summary.json`` names).
+
+    Returns
+    -------
+    dict
+        The report.
+    """
+    return build_report(log_path, out_dir, mission)
+
+
+def _print_report(r: dict[str, Any], out_dir: str | None) -> None:
+    lg = r["log"]
+    print(f"report {lg['path']} ({lg['format']}, {lg['duration_s']:.1f} s, {lg['states']} "
+          f"states{', DAMAGED: read around' if lg['damage']['damaged'] else ''})")
+    print(f"reference: {r['reference']} ({r['mission']}), controller {r['law']}")
+    for note in r["notes"]:
+        print(f"  note: {note}")
+    m = r["tracking"]
+    if m.get("samples"):
+        print(f"  tracking: RMS position {m['rms_position_m'] * 100:.2f} cm (max "
+              f"{m['max_position_m'] * 100:.2f} cm), RMS attitude {m['rms_attitude_deg']:.2f} "
+              f"deg (max {m['max_attitude_deg']:.2f} deg), allocation saturated "
+              f"{m['saturation_share']:.1%}")
+    for s in r["settling"]:
+        def fmt(v: float | None) -> str:
+            return "not settled" if v is None else f"{v:.2f} s"
+        print(f"  settling of the segment at {s['segment_start_s']:.1f} s: position "
+              f"{fmt(s['position_s'])} (band {s['position_band_m'] * 100:g} cm), attitude "
+              f"{fmt(s['attitude_s'])} (band {s['attitude_band_deg']:g} deg)")
+    a = r["actuators"]
+    print(f"  actuators ({a['source']}): at a limit {a['at_limit_share']:.1%} of steps, mean "
+          f"thrust {a['mean_thrust_n'][0]:.2f} / {a['mean_thrust_n'][1]:.2f} N, peak "
+          f"{a['peak_thrust_n']:.2f} N")
+    rho = r["rho_hat"]
+    if rho.get("replayed_final") is not None:
+        logged = f", logged final {rho['logged_final']:.3g}" if "logged_final" in rho else ""
+        print(f"  rho_hat: replayed final {rho['replayed_final']:.3g} (max "
+              f"{rho['replayed_max']:.3g}){logged}")
+    t = r["timing"]
+    if "command_latency_median_us" in t:
+        print(f"  loop: command latency median {t['command_latency_median_us']:.0f} us, p95 "
+              f"{t['command_latency_p95_us']:.0f} us, jitter {t['command_latency_jitter_us']:.0f}"
+              f" us; state {t['state_rate_hz']:.1f} Hz")
+    elif "state_rate_hz" in t:
+        print(f"  loop: state {t['state_rate_hz']:.1f} Hz (no timed commands in this log)")
+    c = r["shadow"]
+    if c.get("compared"):
+        print(f"  shadow: {c['compared']} commands compared, max |replayed - logged| "
+              f"{c['max_abs_diff_wire']:.3g} ({'match' if c['match'] else 'differ'})")
+    if out_dir:
+        print(f"  written to {out_dir}/: report.json, {', '.join(r['plots'])}")
+
+
+def run_report(args: Any) -> int:
+    """``dualduct report``."""
+    try:
+        report = build_report(args.log, args.out, args.mission)
+    except LogError as exc:
+        print(f"dualduct: {exc}", file=sys.stderr)
+        return 2
+    except ConfigError:
+        raise  # the CLI prints it and exits 2
+    if args.json:
+        print(json.dumps(json_safe(report), indent=2))
+    else:
+        _print_report(report, args.out)
+    return 0
