@@ -2,17 +2,17 @@ name: helix
 description: >
   Take off to 2 m, tilt to the helix attitude over 8 s, then fly the thesis helix (thesis
   4.3.1: position (cos 0.1t, sin 0.1t, 0.1t), i.e. radius 1 m, 0.1 rad/s, climbing 0.1 m/s,
-  counter-clockwise seen from above) for 40 s (climbing to 6 m), its phase rate ramped up over 5 s so the flight
-  starts from rest; level out, land and disarm. Attitude: the thesis's reading [roll, pitch]
-  = [45, 60] deg (pi/4, pi/3) needs about 68 deg of longitudinal and 21 deg of lateral duct
-  tilt at trim and keeps the roll channel's estimate pinned at its bound even without a
-  disturbance; in this SITL it does fly (in-process harness, one-period state delay: 0.68 deg
-  clean, 0.84 deg disturbed RMS), but a three-period delay already takes it to 1.2 / 1.7 deg:
-  little margin to the 1 deg goal, with a large pitch on the weak, non-minimum-phase pitch
-  channel while translating, which is not a safe first real flight.
-  This mission holds roll 0, pitch 15 deg nose-up instead: the thrust is still tilted against
-  the body the whole time, so it exercises the fully actuated decoupling of attitude and
-  position, with margin left for the disturbance and the real vehicle.
+  counter-clockwise seen from above) for 40 s, climbing to 6 m, its phase rate ramped up over 5
+  s so the flight starts from rest; level out, land and disarm. Attitude: the thesis's reading
+  [roll, pitch] = [45, 60] deg (pi/4, pi/3) needs about 68 deg of longitudinal and 21 deg of
+  lateral duct tilt at trim and keeps the roll channel's estimate pinned at its bound even
+  without a disturbance; in this SITL it does fly (in-process harness, one-period state delay:
+  0.68 deg clean, 0.84 deg disturbed RMS), but a three-period delay already takes it to 1.2 /
+  1.7 deg: little margin to the 1 deg goal, with a large pitch on the weak, non-minimum-phase
+  pitch channel while translating, which is not a safe first real flight. This mission holds
+  roll 0, pitch 15 deg nose-up instead: the thrust is still tilted against the body the whole
+  time, so it exercises the fully actuated decoupling of attitude and position, with margin
+  left for the disturbance and the real vehicle.
   Realistic SITL: actuator lag, rate and range limits, gyroscopic and duct reaction moments,
   body drag, sensor noise.
 airframe: default

@@ -26,7 +26,7 @@ Two further practical additions against sensor noise, both off by default (thesi
   integrates |Q_f| instead of |Q|, so noise alone no longer pumps rho_hat up.
 * ``max_gain`` (1/s per channel): a boundary layer that scales with the estimate,
   delta_j = max(delta(t), rho_j^2 / max_gain_j), so the small-signal gain of u2_j never exceeds
-  max_gain_j, whatever rho_j has grown to. The ultimate bound argument of (4.53)-(4.56) holds
+  max_gain_j, whatever rho_j has grown to. The Lyapunov argument of (4.45)-(4.56) then holds
   with this larger (bounded) delta_j in place of delta(t), as it does for the delta floor.
 """
 
