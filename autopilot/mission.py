@@ -151,8 +151,8 @@ def _segments(top: Section, airframe: Airframe, start: Pose) -> tuple[list[Segme
             level = Pose(current.position, (0.0, 0.0, current.attitude[2]))
             tilt = max(abs(current.attitude[0]), abs(current.attitude[1]))
             new = []
+            level_time = s.number("level_s", 5.0, positive=True)
             if tilt > 0.0:  # level out first: pitch is the weak channel (SPEC section 6)
-                level_time = s.number("level_s", 5.0, positive=True)
                 new.append((Transition(current, level, level_time), kind, level_time))
             # aim a little below the start height so the vehicle settles on the ground
             goal = Pose((current.position[0], current.position[1],
