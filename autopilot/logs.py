@@ -305,9 +305,19 @@ def _record_at(data: bytes, pos: int, mav: Any, prev_stamp: int | None,
         msg = mav.decode(bytearray(data[pos + 8:pos + 8 + length]))
     except Exception:  # noqa: BLE001 - pymavlink raises MAVError, struct.error, ...: bad record
         return None
-    if strict and msg.get_type().startswith("UNKNOWN"):
-        return None
+    if msg.get_type().startswith("UNKNOWN"):
+        # an id this dialect lacks: no CRC to check, so the next record must line up
+        nxt = pos + 8 + length
+        if strict or (nxt < len(data) and not _plausible_start(data, nxt, stamp)):
+            return None
     return stamp, msg, 8 + length
+
+
+def _plausible_start(data: bytes, pos: int, prev_stamp: int) -> bool:
+    """A record could start at ``pos``: a magic byte after a timestamp near the previous one."""
+    if pos + 9 > len(data) or data[pos + 8] not in (_MAGIC_V1, _MAGIC_V2):
+        return False
+    return abs(_STAMP.unpack_from(data, pos)[0] - prev_stamp) <= _MAX_STAMP_STEP_US
 
 
 def _next_record(data: bytes, pos: int, mav: Any, prev_stamp: int | None) -> int:
@@ -366,6 +376,33 @@ def scan_tlog(path: str | Path) -> tuple[list[tuple[int, Any, bytes]], Damage]:
     return out, damage
 
 
+def read_packets(path: str | Path) -> tuple[list[tuple[int, bytes]], Damage]:
+    """A tlog's raw packets with their timestamps [us] (for re-publishing), and the damage.
+
+    Raises
+    ------
+    LogError
+        Not a tlog, or no readable record.
+    """
+    path = Path(path)
+    try:
+        with open(path, "rb") as f:
+            head = f.read(16)
+    except OSError as exc:
+        raise LogError(f"{path}: cannot read log ({exc.strerror})") from None
+    if not head:
+        raise LogError(f"{path}: empty file")
+    kind = detect_format(path, head)
+    if kind != "tlog":
+        raise LogError(f"{path}: re-publishing needs MAVLink packets; a {kind} log holds none "
+                       "(use a .tlog)")
+    with _gc_paused():
+        records, damage = scan_tlog(path)
+    if not records:
+        raise LogError(f"{path}: no readable MAVLink records in {path.stat().st_size} bytes")
+    return [(stamp, raw) for stamp, _, raw in records], damage
+
+
 def _state_source(records: list[tuple[int, Any, bytes]]) -> tuple[int, int]:
     """(system, component) sending most ATTITUDE messages (a GCS log may hold several)."""
     sources = Counter((m.get_srcSystem(), m.get_srcComponent()) for _, m, _ in records
@@ -376,8 +413,8 @@ def _state_source(records: list[tuple[int, Any, bytes]]) -> tuple[int, int]:
 def _read_tlog(path: Path, airframe: Airframe | None) -> FlightData:
     records, damage = scan_tlog(path)
     if not records:
-        raise LogError(f"{path}: no readable MAVLink records"
-                       + (f" ({damage.describe()})" if damage.damaged else ""))
+        raise LogError(f"{path}: no readable MAVLink records in {path.stat().st_size} bytes "
+                       "(not a tlog, or damaged beyond reading)")
     counts = Counter(m.get_type() for _, m, _ in records)
     present = ("ATTITUDE", "ATTITUDE_QUATERNION", "LOCAL_POSITION_NED", "GLOBAL_POSITION_INT")
     if not counts.get("ATTITUDE"):
@@ -502,6 +539,13 @@ def _increasing(t: np.ndarray) -> np.ndarray:
 def _interpolated(t_att: np.ndarray, attitude: np.ndarray, rates: np.ndarray | None,
                   t_pos: np.ndarray, position: np.ndarray, velocity: np.ndarray) -> StateSeries:
     """States at the attitude times inside the position span, position interpolated."""
+    ok = np.isfinite(attitude).all(axis=1) & np.isfinite(t_att)
+    if rates is not None:
+        ok &= np.isfinite(rates).all(axis=1)
+        rates = rates[ok]
+    t_att, attitude = t_att[ok], attitude[ok]
+    good = np.isfinite(position).all(axis=1) & np.isfinite(velocity).all(axis=1)
+    t_pos, position, velocity = t_pos[good], position[good], velocity[good]
     sel = (t_att >= t_pos[0]) & (t_att <= t_pos[-1]) if len(t_pos) else np.zeros(0, bool)
     t = t_att[sel]
     att = attitude[sel]

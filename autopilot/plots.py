@@ -104,9 +104,11 @@ def path_figure(position: np.ndarray, reference: np.ndarray | None, title: str) 
     """3-D path (north, east, up) of the vehicle and the reference, like the thesis helix."""
     fig = plt.figure(figsize=(6.4, 5.6))
     ax = fig.add_subplot(projection="3d")
-    if reference is not None:
-        ax.plot(reference[:, 0], reference[:, 1], -reference[:, 2], "r--", label="reference")
     ax.plot(position[:, 0], position[:, 1], -position[:, 2], "b-", label="vehicle")
+    if reference is not None:  # dashed on top, so a well-tracked reference stays visible
+        ax.plot(reference[:, 0], reference[:, 1], -reference[:, 2], "r--", label="reference")
+        ax.scatter([reference[-1, 0]], [reference[-1, 1]], [-reference[-1, 2]], color="r",
+                   marker="x", s=40, label="reference end")
     ax.scatter([position[0, 0]], [position[0, 1]], [-position[0, 2]], color="k", s=12,
                label="start")
     ax.set_xlabel("north [m]")
@@ -173,7 +175,7 @@ def histogram_figure(values: np.ndarray, xlabel: str, title: str) -> plt.Figure:
     """Histogram with median and 95th percentile marked (loop timing)."""
     fig, ax = plt.subplots(1, 1, figsize=(7, 2.8))
     hi = float(np.percentile(values, 99.5))
-    ax.hist(np.clip(values, None, hi), bins=60, color="b", alpha=0.7)
+    ax.hist(np.clip(values, None, hi), bins=60, color="b")
     for q, style, label in ((50, "r--", "median"), (95, "k:", "95 %")):
         v = float(np.percentile(values, q))
         ax.axvline(v, color=style[0], ls=style[1:], label=f"{label} {v:.0f}")

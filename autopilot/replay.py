@@ -41,7 +41,7 @@ from autopilot.config import ConfigError
 from autopilot.control import ControllerConfig, make_controller
 from autopilot.failsafe import FailsafeConfig, telemetry_loss_command
 from autopilot.flight import FlightLog, tracking_metrics
-from autopilot.logs import FlightData, LogError, read_log
+from autopilot.logs import FlightData, LogError, read_log, read_packets
 from autopilot.mission import Acceptance, Mission, load_mission
 from autopilot.model import ControlModel
 from autopilot.references import Pose, Trajectory, hold
@@ -327,15 +327,15 @@ def replay_result(run: ShadowRun) -> dict[str, Any]:
 
 # -- re-publishing --------------------------------------------------------------------------------
 
-def republish(data: FlightData, endpoint: str, speed: float = 1.0,
+def republish(path: str | Path, endpoint: str, speed: float = 1.0,
               progress: Callable[[float, float], None] | None = None,
               allow_remote: bool = False) -> dict[str, Any]:
     """Send a tlog's raw packets onto ``endpoint`` with the recorded timing divided by ``speed``.
 
     Parameters
     ----------
-    data : FlightData
-        A tlog's data (its ``records``).
+    path : str or Path
+        The tlog (damaged ones are read around, as everywhere).
     endpoint : str
         pymavlink device string, e.g. ``udpout:127.0.0.1:14550`` for QGroundControl/MAVProxy.
     speed : float
@@ -349,22 +349,27 @@ def republish(data: FlightData, endpoint: str, speed: float = 1.0,
     -------
     dict
         Packets sent, log span and wall time.
+
+    Raises
+    ------
+    LogError
+        Not a tlog, nothing readable, or a speed that is not positive.
+    LinkError
+        Unusable endpoint.
     """
     from autopilot.link import MavLink
 
-    if not data.records:
-        raise LogError(f"{data.path}: re-publishing needs MAVLink packets; a {data.kind} log "
-                       "holds none (use a .tlog)")
     if not speed > 0:
         raise LogError(f"--speed must be > 0, got {speed:g}")
+    records, damage = read_packets(path)
     link = MavLink(endpoint, 255, 0, allow_remote=allow_remote, name="replay")
-    first = data.records[0][0]
-    total = (data.records[-1][0] - first) * 1e-6
+    first = records[0][0]
+    total = (records[-1][0] - first) * 1e-6
     wall0 = time.monotonic()
     next_progress = 0.0
     sent = 0
     try:
-        for stamp, packet in data.records:
+        for stamp, packet in records:
             elapsed = (stamp - first) * 1e-6
             delay = wall0 + elapsed / speed - time.monotonic()
             if delay > 0:
@@ -382,8 +387,8 @@ def republish(data: FlightData, endpoint: str, speed: float = 1.0,
     wall = time.monotonic() - wall0
     if progress is not None:
         progress(total, total)
-    return {"endpoint": endpoint, "speed": speed, "packets": len(data.records), "sent": sent,
-            "log_span_s": total, "wall_s": wall}
+    return {"endpoint": endpoint, "speed": speed, "packets": len(records), "sent": sent,
+            "log_span_s": total, "wall_s": wall, "damage": damage.as_dict()}
 
 
 class _ProgressLine:
@@ -475,8 +480,7 @@ def run_replay(args: Any) -> int:
 
     try:
         if args.to:
-            data = read_log(args.log)
-            result = republish(data, args.to, args.speed,
+            result = republish(args.log, args.to, args.speed,
                                None if args.json else _ProgressLine(args.speed),
                                allow_remote=args.allow_remote)
             if args.json:
