@@ -56,6 +56,22 @@ def input_matrix(airframe: Airframe) -> np.ndarray:
     ])
 
 
+def _min_eig_sym3(a00: float, a11: float, a22: float, a01: float, a02: float,
+                  a12: float) -> float:
+    """Smallest eigenvalue of a symmetric 3x3 matrix (trigonometric closed form)."""
+    off = a01 * a01 + a02 * a02 + a12 * a12
+    tr = (a00 + a11 + a22) / 3.0
+    if off == 0.0:
+        return min(a00, a11, a22)
+    b00, b11, b22 = a00 - tr, a11 - tr, a22 - tr
+    p = math.sqrt((b00 * b00 + b11 * b11 + b22 * b22 + 2.0 * off) / 6.0)
+    det = (b00 * (b11 * b22 - a12 * a12) - a01 * (a01 * b22 - a12 * a02)
+           + a02 * (a01 * a12 - b11 * a02))
+    r = max(-1.0, min(1.0, det / (2.0 * p ** 3)))
+    phi = math.acos(r) / 3.0
+    return tr + 2.0 * p * math.cos(phi + 2.0 * math.pi / 3.0)
+
+
 def _matvec6(rows: tuple[tuple[float, ...], ...], v: Vec6) -> Vec6:
     a, b, c, d, e, f = v
     return [r[0] * a + r[1] * b + r[2] * c + r[3] * d + r[4] * e + r[5] * f for r in rows]
@@ -99,10 +115,24 @@ class ControlModel:
         return [0.0, 0.0, 0.0, 0.0, 0.0, self.mass * self.g]
 
     def inv_mass_norm(self, q: Vec6) -> float:
-        """Spectral norm ||M^-1(q)|| used by the scalar adaptive law (4.49), (4.51)."""
-        ipj = np.diag(self.inertia) @ euler_matrix(q[0], q[1])
-        sigma_min = np.linalg.svd(ipj, compute_uv=False)[-1]
-        return max(1.0 / sigma_min, 1.0 / self.mass)
+        """Spectral norm ||M^-1(q)|| used by the scalar adaptive law (4.49), (4.51).
+
+        ||M^-1|| = max(1 / sigma_min(I_p J), 1 / m); sigma_min^2 is the smallest eigenvalue
+        of A = (I_p J)^T (I_p J), from the closed form for symmetric 3x3 matrices.
+        """
+        sp, cp = math.sin(q[0]), math.cos(q[0])
+        st, ct = math.sin(q[1]), math.cos(q[1])
+        ix, iy, iz = self.inertia
+        # columns of I_p J (3.18)
+        c0 = (ix, 0.0, 0.0)
+        c1 = (0.0, iy * cp, -iz * sp)
+        c2 = (-ix * st, iy * sp * ct, iz * cp * ct)
+        a00, a11, a22 = (sum(x * x for x in c) for c in (c0, c1, c2))
+        a01 = sum(x * y for x, y in zip(c0, c1, strict=True))
+        a02 = sum(x * y for x, y in zip(c0, c2, strict=True))
+        a12 = sum(x * y for x, y in zip(c1, c2, strict=True))
+        return max(1.0 / math.sqrt(max(_min_eig_sym3(a00, a11, a22, a01, a02, a12), 1e-300)),
+                   1.0 / self.mass)
 
     # --- hot path ----------------------------------------------------------------------------
     def coriolis(self, q: Vec6, qdot: Vec6) -> Vec6:

@@ -1,4 +1,4 @@
-"""Median time of one control step: model + per-channel adaptive law + allocation.
+"""Median time of one control step: model + adaptive law + allocation (and other laws).
 
 Run: ``python benchmarks/bench_controller.py`` (prints one JSON line, then a summary).
 The state varies every step (a pitched hover with noise) so nothing is cached between calls.
@@ -10,15 +10,17 @@ import json
 import math
 import statistics
 import time
+from pathlib import Path
 
 import numpy as np
 
 from autopilot.airframe import load_airframe
-from autopilot.config import Section
+from autopilot.config import Section, load_yaml
 from autopilot.control import controller_config, make_controller
 from autopilot.model import ControlModel
 from autopilot.types import Reference, VehicleState
 
+ROOT = Path(__file__).resolve().parents[1]
 STEPS = 20000
 REPEATS = 7
 
@@ -32,12 +34,11 @@ def main() -> None:
                            (n[6], math.radians(30) + n[7], n[8]), (n[9], n[10], n[11]))
               for k, n in enumerate(noise)]
     ref = Reference(position=(0.0, 0.0, -2.0), attitude=(0.0, math.radians(30), 0.0))
-    for law, extra in (("adaptive", {"adaptive": {"delta_floor": 0.02, "gamma": 5.0,
-                                                  "rho_max": [3, 3, 3, 2, 2, 2],
-                                                  "freeze_on_saturation": True}}),
-                       ("adaptive-scalar", {"adaptive": {"form": "scalar"}}),
-                       ("nominal", {}), ("pid", {})):
-        cfg = controller_config(Section({"law": law.split("-")[0], **extra}, "bench"))
+    flight = load_yaml(ROOT / "mission_files" / "pitch_hover_30.yaml")["controller"]
+    for law, block in (("adaptive", flight),  # the flight configuration, per channel
+                       ("adaptive-scalar", {"law": "adaptive", "adaptive": {"form": "scalar"}}),
+                       ("nominal", {"law": "nominal"}), ("pid", {"law": "pid"})):
+        cfg = controller_config(Section(block, "bench"))
         controller = make_controller(cfg, model)
         per_step = []
         for _ in range(REPEATS):

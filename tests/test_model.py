@@ -68,6 +68,9 @@ def test_virtual_input_realises_the_wanted_acceleration(model):
 
 
 def test_inv_mass_norm_matches_matrix_norm(model):
-    q = [0.3, -0.9, 0.2, 0, 0, 0]
-    assert model.inv_mass_norm(q) == pytest.approx(
-        np.linalg.norm(np.linalg.inv(model.mass_matrix(q)), 2))
+    rng = np.random.default_rng(5)
+    for q in rng.uniform(-1.5, 1.5, (300, 6)):
+        assert model.inv_mass_norm(list(q)) == pytest.approx(
+            np.linalg.norm(np.linalg.inv(model.mass_matrix(list(q))), 2), rel=1e-10)
+    level = [0.0] * 6  # diagonal M: the closed form's degenerate branch
+    assert model.inv_mass_norm(level) == pytest.approx(1.0 / min(model.inertia))
