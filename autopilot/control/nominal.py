@@ -7,11 +7,8 @@ from autopilot.model import Vec6
 _ZERO6 = [0.0] * 6
 
 
-class NominalTerm:
-    """u2 = 0: Q' = -L2 Q, so e -> 0 exponentially when d = 0."""
-
-    def u2(self, t: float, q_err: Vec6, q: Vec6, segment: int) -> Vec6:
-        return _ZERO6
+class StaticTerm:
+    """A rejection term without adaptive state (the shared no-op half of the interface)."""
 
     def adapt(self, t: float, q_err: Vec6, q: Vec6, saturated: bool) -> None:
         return None
@@ -21,3 +18,10 @@ class NominalTerm:
 
     def reset(self) -> None:
         return None
+
+
+class NominalTerm(StaticTerm):
+    """u2 = 0: Q' = -L2 Q, so e -> 0 exponentially when d = 0."""
+
+    def u2(self, t: float, q_err: Vec6, q: Vec6, segment: int) -> Vec6:
+        return _ZERO6

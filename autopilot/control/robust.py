@@ -7,6 +7,7 @@ With V = Q^T Q / 2, V' <= -lambda_min(L2) ||Q||^2 - eps ||Q||^2 + rho ||Q||
 
 from __future__ import annotations
 
+from autopilot.control.nominal import StaticTerm
 from autopilot.model import Vec6
 
 
@@ -15,7 +16,7 @@ def robust_gain(rho: float, ultimate_bound: float, l2_min: float) -> float:
     return rho * rho / (4.0 * l2_min * ultimate_bound * ultimate_bound)
 
 
-class RobustTerm:
+class RobustTerm(StaticTerm):
     """u2 = -eps Q (4.31).
 
     Parameters
@@ -36,12 +37,3 @@ class RobustTerm:
     def u2(self, t: float, q_err: Vec6, q: Vec6, segment: int) -> Vec6:
         eps = self.eps
         return [-eps * x for x in q_err]
-
-    def adapt(self, t: float, q_err: Vec6, q: Vec6, saturated: bool) -> None:
-        return None
-
-    def estimate(self) -> tuple[float, ...]:
-        return ()
-
-    def reset(self) -> None:
-        return None
