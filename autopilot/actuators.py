@@ -33,7 +33,9 @@ def normalize(cmd: ActuatorCommand, airframe: Airframe) -> tuple[float, ...]:
            _tilt_to_unit(cmd.alpha[1], a.minimum, a.maximum),
            _tilt_to_unit(cmd.beta[0], b.minimum, b.maximum),
            _tilt_to_unit(cmd.beta[1], b.minimum, b.maximum))
-    return tuple(min(1.0, max(0.0 if i < 2 else -1.0, x)) for i, x in enumerate(raw))
+    # clamp, but let NaN through (max(0.0, nan) is 0.0) so controls_valid rejects it
+    return tuple(x if x != x else min(1.0, max(0.0 if i < 2 else -1.0, x))
+                 for i, x in enumerate(raw))
 
 
 def controls_valid(controls: tuple[float, ...] | list[float]) -> bool:

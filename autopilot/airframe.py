@@ -10,6 +10,8 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+
 from autopilot.config import ConfigError, Section, load_yaml
 
 AIRFRAME_DIR = Path(__file__).parent / "airframes"
@@ -177,8 +179,9 @@ def airframe_from_dict(data: object, source: str) -> Airframe:
     alpha = _limits(act, "alpha", "deg", angle=True)
     beta = _limits(act, "beta", "deg", angle=True)
     act.done()
-    if thrust.minimum < 0:
-        raise ConfigError(source, "actuators.thrust_n.min", "must be >= 0 (fans cannot pull)")
+    if thrust.minimum != 0.0:
+        raise ConfigError(source, "actuators.thrust_n.min",
+                          "must be 0: fans cannot pull, and a cut must stop them")
     for key, lim in (("alpha", alpha), ("beta", beta)):
         if not lim.minimum < 0 < lim.maximum:
             raise ConfigError(source, f"actuators.{key}", "range must include 0 deg")
@@ -186,5 +189,13 @@ def airframe_from_dict(data: object, source: str) -> Airframe:
             raise ConfigError(source, f"actuators.{key}", "range must lie within -180..180 deg")
     outputs = _outputs(top)
     top.done()
-    return Airframe(name, mass, gravity, ixx, iyy, izz, arm, s, h, c, k_t, i_r, i_d,
-                    thrust, alpha, beta, outputs, source)
+    frame = Airframe(name, mass, gravity, ixx, iyy, izz, arm, s, h, c, k_t, i_r, i_d,
+                     thrust, alpha, beta, outputs, source)
+    from autopilot.model import input_matrix  # here: the model module imports this one
+
+    if np.linalg.cond(input_matrix(frame)) > 1e12:
+        raise ConfigError(source, "fan.drag_torque_ratio_m",
+                          "this geometry cannot produce every torque (N is singular): with the "
+                          "pivots through the centre of mass the fans' drag torque is the only "
+                          "pitch torque, so it must be > 0")
+    return frame

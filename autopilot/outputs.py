@@ -17,8 +17,10 @@ from autopilot.actuators import controls_to_pwm, to_actuator_set
 from autopilot.airframe import Airframe
 
 PROFILES = ("actuator-target", "px4-actuator-set", "ardupilot-rc-override")
-_RC_IGNORE = 65535  # RC_CHANNELS_OVERRIDE: leave channels 1-8 to the radio
-_RC_IGNORE_HIGH = 65534  # channels 9-18 use 65534 for "ignore" (0 releases them)
+# RC_CHANNELS_OVERRIDE "ignore this channel": 0 or UINT16_MAX on channels 1-8, 0 or UINT16_MAX
+# on 9-18 as well (there UINT16_MAX - 1 means "release back to the radio")
+_RC_IGNORE = 65535
+_RC_IGNORE_HIGH = 0
 
 
 class OutputProfile:

@@ -12,13 +12,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
+from pathlib import Path
 
 import numpy as np
 
 from autopilot.airframe import Airframe, load_airframe
 from autopilot.control import ControllerConfig, make_controller
 from autopilot.control.adaptive import AdaptiveOptions
-from autopilot.frames import thesis_to_state
+from autopilot.frames import reference_to_thesis, thesis_to_state
 from autopilot.model import ControlModel, Vec6
 from autopilot.references import Helix, Pose, Trajectory, hold
 
@@ -43,8 +44,8 @@ class Run:
 
     case: Case
     t: np.ndarray  # s
-    q: np.ndarray  # thesis q, (n, 6)
-    qd: np.ndarray  # thesis q_d, (n, 6)
+    pose: np.ndarray  # NED (roll, pitch, yaw [rad], north, east, down [m]), (n, 6)
+    pose_ref: np.ndarray  # the reference's, same layout
     error: np.ndarray  # e, (n, 6)
     thrust: np.ndarray  # N, (n, 2)
     alpha: np.ndarray  # rad, (n, 2)
@@ -74,7 +75,7 @@ def thesis_controller_config(law: str, model: ControlModel, trajectory: Trajecto
     l1, l2 = (20.0,) * 6, (10.0,) * 6
     if law == "robust":
         samples = np.linspace(trajectory.t0, trajectory.t_end, 50)
-        minv = max(model.inv_mass_norm([r.attitude[0], -r.attitude[1], -r.attitude[2], 0, 0, 0])
+        minv = max(model.inv_mass_norm(reference_to_thesis(r)[0])
                    for r in map(trajectory.update, samples))
         # a margin for ||M^-1(q)|| off the reference; r = 1 keeps eps dt < 1 at 1 kHz
         rho = max(disturbance, 1e-3) * math.sqrt(6.0) * minv * 1.1
@@ -111,7 +112,7 @@ def simulate(case: Case, airframe: Airframe | None = None, rate_hz: float = 1000
     n = int(round(case.duration * rate_hz)) + 1
     q, qdot = [0.0] * 6, [0.0] * 6
     rec = {k: np.zeros((n, w)) for k, w in
-           (("q", 6), ("qd", 6), ("e", 6), ("T", 2), ("a", 2), ("b", 2), ("rho", 1), ("Q", 1))}
+           (("pose", 6), ("ref", 6), ("e", 6), ("T", 2), ("a", 2), ("b", 2), ("rho", 1), ("Q", 1))}
 
     def deriv(t: float, x: Vec6, v: Vec6, u: Vec6) -> Vec6:
         s = amp * math.sin(t)
@@ -120,10 +121,11 @@ def simulate(case: Case, airframe: Airframe | None = None, rate_hz: float = 1000
     for k in range(n):
         t = k * dt
         ref = traj.update(t)
-        out = controller.update(t, thesis_to_state(t, q, qdot), ref)
-        qd = [ref.attitude[0], -ref.attitude[1], -ref.attitude[2],
-              ref.position[0], -ref.position[1], -ref.position[2]]
-        rec["q"][k], rec["qd"][k], rec["e"][k] = q, qd, out.error
+        state = thesis_to_state(t, q, qdot)
+        out = controller.update(t, state, ref)
+        rec["pose"][k] = (*state.attitude, *state.position)
+        rec["ref"][k] = (*ref.attitude, *ref.position)
+        rec["e"][k] = out.error
         rec["T"][k], rec["a"][k], rec["b"][k] = (out.command.thrust, out.command.alpha,
                                                  out.command.beta)
         rec["rho"][k] = out.rho_hat[0] if out.rho_hat else 0.0
@@ -146,7 +148,7 @@ def simulate(case: Case, airframe: Airframe | None = None, rate_hz: float = 1000
             n = k + 1
             break
     t = np.arange(n) * dt
-    run = Run(case, t, rec["q"][:n], rec["qd"][:n], rec["e"][:n], rec["T"][:n], rec["a"][:n],
+    run = Run(case, t, rec["pose"][:n], rec["ref"][:n], rec["e"][:n], rec["T"][:n], rec["a"][:n],
               rec["b"][:n], rec["rho"][:n, 0], rec["Q"][:n, 0])
     run.metrics = metrics(run)
     return run
@@ -187,3 +189,20 @@ def all_cases(duration: float = 30.0) -> list[Case]:
     """Every thesis case: 4 missions x 3 laws x (undisturbed, disturbed)."""
     return [Case(m, law, dist, duration) for m in MISSIONS for dist in (False, True)
             for law in LAWS]
+
+
+def write_plots(run: Run, out_dir: Path) -> list[Path]:
+    """Thesis-style PNGs of one run: attitude and position vs reference, tilts and thrusts."""
+    from autopilot.plots import ANGLE_NAMES, AXIS_NAMES, actuator_figure, save, tracking_figure
+
+    c = run.case
+    stem = f"{c.mission}_{c.law}_{'disturbed' if c.disturbed else 'clean'}"
+    title = f"{c.mission}, {c.law}, {'d = 5 sin t' if c.disturbed else 'no disturbance'}"
+    return [
+        save(tracking_figure(run.t, np.degrees(run.pose[:, :3]), np.degrees(run.pose_ref[:, :3]),
+                             ANGLE_NAMES, "deg", title), out_dir / f"{stem}_attitude.png"),
+        save(tracking_figure(run.t, run.pose[:, 3:], run.pose_ref[:, 3:], AXIS_NAMES, "m",
+                             title), out_dir / f"{stem}_position.png"),
+        save(actuator_figure(run.t, run.thrust, run.alpha, run.beta, title),
+             out_dir / f"{stem}_actuators.png"),
+    ]

@@ -34,6 +34,8 @@ def test_packaged_airframes_load_with_thesis_values():
     (lambda r: r["actuators"]["alpha"].update(max_deg=-120.0), "actuators.alpha.max_deg"),
     (lambda r: r["actuators"]["beta"].update(rate_deg_s=0), "actuators.beta.rate_deg_s"),
     (lambda r: r["actuators"]["thrust_n"].update(min=-5.0), "actuators.thrust_n.min"),
+    (lambda r: r["actuators"]["thrust_n"].update(min=2.0), "actuators.thrust_n.min"),
+    (lambda r: r["fan"].update(drag_torque_ratio_m=0.0), "fan.drag_torque_ratio_m"),
     (lambda r: r["outputs"][0].update(function="T3"), "outputs[0].function"),
     (lambda r: r["outputs"][1].update(channel=1), "outputs"),
     (lambda r: r["outputs"][2].update(pwm_trim=2100), "outputs[2].pwm_trim"),
@@ -45,6 +47,13 @@ def test_bad_fields_are_named(raw, mutate, field):
         airframe_from_dict(bad, "bad.yaml")
     assert err.value.field == field
     assert str(err.value).startswith(f"bad.yaml: {field}")
+
+
+def test_non_utf8_file_is_a_config_error(tmp_path):
+    p = tmp_path / "latin1.yaml"
+    p.write_bytes("name: caf\xe9\n".encode("latin-1"))
+    with pytest.raises(ConfigError, match="not a UTF-8 text file"):
+        load_airframe(p)
 
 
 def test_broken_yaml_and_missing_file(tmp_path):
