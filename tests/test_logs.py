@@ -57,6 +57,8 @@ def run_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
 def shared(name: str) -> Path:
     path = SHARED_LOGS / name
     if not path.exists():
+        if os.environ.get("CI"):  # CI always has shared/ beside the clone: absence is a failure
+            pytest.fail(f"{path} absent in CI")
         pytest.skip(f"{path} absent: the shared test logs are not beside the repository")
     return path
 

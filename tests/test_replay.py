@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 import yaml
 from pymavlink import mavutil
-from test_logs import ROOT, SHARED_LOGS, fly_short, packet_offsets, shared
+from test_logs import ROOT, fly_short, packet_offsets, shared
 
 from autopilot.link import free_udp_port
 from autopilot.logs import scan_tlog
@@ -145,8 +145,6 @@ def test_every_shared_log_replays_or_names_what_it_lacks(name):
 
 
 def test_republish_at_10x_delivers_the_same_messages_in_order_and_time(tmp_path):
-    if not SHARED_LOGS.exists():
-        pytest.skip(f"{SHARED_LOGS} absent")
     log = shared("mavlink_log_tlog_data_0.tlog")  # 11.5 s of real ArduSub traffic
     records, _ = scan_tlog(log)
     port = free_udp_port()
