@@ -100,12 +100,18 @@ class Transition:
         )
 
 
+def _ramp_integral(x: float) -> float:
+    """Integral over [0, x] of the minimum-jerk profile (0.5 at x = 1)."""
+    return x ** 4 * (2.5 - 3.0 * x + x * x)
+
+
 class Helix:
     """Helix about a vertical axis at constant attitude; the thesis's is radius 1 m,
     0.1 rad/s, climbing 0.1 m/s, counter-clockwise seen from above (thesis 4.3.1).
 
-    The phase rate ramps up with a minimum-jerk profile over ``ramp`` seconds, so a flown
-    helix starts from rest; ``ramp = 0`` is the thesis's (velocity step at t = 0).
+    The phase rate ramps up and, at the end, down with a minimum-jerk profile over ``ramp``
+    seconds, so a flown helix starts and ends at rest; ``ramp = 0`` is the thesis's (velocity
+    step at t = 0).
 
     Parameters
     ----------
@@ -134,20 +140,23 @@ class Helix:
         self.attitude = attitude
         self.duration = duration
         self.sign = -1.0 if counter_clockwise else 1.0  # NED y is east: ccw turns toward -y
-        self.ramp = max(ramp, 0.0)
+        self.ramp = min(max(ramp, 0.0), 0.5 * duration)
 
     def start_position(self) -> Vec3:
         c = self.center
         return (c[0] + self.radius, c[1], c[2])
 
     def _phase(self, tau: float) -> tuple[float, float, float]:
-        """Phase [rad] and its derivatives."""
-        w, tr = self.rate, self.ramp
+        """Phase [rad] and its derivatives: ramp up, constant rate, ramp down."""
+        w, tr, end = self.rate, self.ramp, self.duration
         if tr > 0.0 and tau < tr:
             x = max(tau, 0.0) / tr
-            big_h = x ** 4 * (2.5 - 3.0 * x + x * x)  # integral of the minimum-jerk profile
             h, dh, _ = minimum_jerk(x)
-            return w * tr * big_h, w * h, w * dh / tr
+            return w * tr * _ramp_integral(x), w * h, w * dh / tr
+        if tr > 0.0 and tau > end - tr:
+            x = max(end - tau, 0.0) / tr
+            h, dh, _ = minimum_jerk(x)
+            return w * (end - tr) - w * tr * _ramp_integral(x), w * h, -w * dh / tr
         return w * (tau - 0.5 * tr), w, 0.0
 
     @property

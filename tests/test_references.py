@@ -53,7 +53,10 @@ def test_helix_derivatives(ramp):
     check_derivatives(Trajectory([h]), 0.0, 20.0)
     if ramp:
         assert np.allclose(h.at(0.0).velocity, 0.0)
+        assert np.allclose(h.at(20.0).velocity, 0.0)  # ends at rest for the next segment
         assert np.allclose(h.at(0.0).position, h.start_position())
+        # full rate in between: 0.4 rad/s on a 1 m radius
+        assert np.linalg.norm(h.at(10.0).velocity[:2]) == pytest.approx(0.4)
 
 
 def test_thesis_helix_shape():
