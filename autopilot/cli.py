@@ -52,7 +52,7 @@ def _trim(args: argparse.Namespace) -> int:
 
 def _reproduce(args: argparse.Namespace) -> int:
     from autopilot.airframe import load_airframe
-    from autopilot.reproduce import LAWS, MISSIONS, Case, simulate
+    from autopilot.reproduce import LAWS, MISSIONS, Case, simulate, write_plots
 
     airframe = load_airframe(args.airframe)
     missions = args.missions or list(MISSIONS)
@@ -70,7 +70,7 @@ def _reproduce(args: argparse.Namespace) -> int:
         run = simulate(case, airframe)
         rows.append(run.metrics)
         if out_dir:
-            _reproduce_plots(run, out_dir)
+            write_plots(run, out_dir)
         if not args.json:
             m = run.metrics
             dist = "5 sin t" if case.disturbed else "none"
@@ -89,24 +89,6 @@ def _json_default(x: object) -> object:
     if isinstance(x, float) and not math.isfinite(x):
         return None
     raise TypeError(type(x))
-
-
-def _reproduce_plots(run: object, out_dir: Path) -> None:
-    import numpy as np
-
-    from autopilot.plots import ANGLE_NAMES, AXIS_NAMES, actuator_figure, save, tracking_figure
-
-    c = run.case
-    stem = f"{c.mission}_{c.law}_{'disturbed' if c.disturbed else 'clean'}"
-    title = f"{c.mission}, {c.law}, {'d = 5 sin t' if c.disturbed else 'no disturbance'}"
-    # thesis frame -> NED for display: roll, pitch = -theta, yaw = -psi; north, east = -Y, down
-    sign = np.array([1.0, -1.0, -1.0])
-    save(tracking_figure(run.t, np.degrees(run.q[:, :3] * sign), np.degrees(run.qd[:, :3] * sign),
-                         ANGLE_NAMES, "deg", title), out_dir / f"{stem}_attitude.png")
-    save(tracking_figure(run.t, run.q[:, 3:] * sign, run.qd[:, 3:] * sign, AXIS_NAMES, "m",
-                         title), out_dir / f"{stem}_position.png")
-    save(actuator_figure(run.t, run.thrust, run.alpha, run.beta, title),
-         out_dir / f"{stem}_actuators.png")
 
 
 def _flight_config(args: argparse.Namespace):
@@ -138,16 +120,40 @@ def _print_summary(summary: dict, as_json: bool) -> None:
     print(f"  run folder: {summary['run_folder']}")
 
 
+def _signing_key(args: argparse.Namespace) -> bytes | None:
+    """The --signing-key file's key (LinkError when unusable), warning when others can read it."""
+    from autopilot.link import LinkError, key_file_exposed, load_signing_key
+
+    if not args.signing_key:
+        if args.require_signed:
+            raise LinkError("--require-signed needs --signing-key")
+        return None
+    key = load_signing_key(args.signing_key)
+    if key_file_exposed(args.signing_key):
+        print(f"dualduct: warning: {args.signing_key} is readable by others "
+              f"(chmod 600 {args.signing_key})", file=sys.stderr)
+    return key
+
+
 def _sim(args: argparse.Namespace) -> int:
+    from autopilot.link import LinkError
     from autopilot.mission import load_mission
+    from autopilot.proxy import faults_from_args
     from autopilot.sim import ProgressLine, run_folder, sim
     from sitl.scenario import SimConfig
 
     mission = load_mission(args.mission)
     SimConfig.from_mission(args.mission)  # the SITL's part of the file, checked before start
+    try:
+        faults = faults_from_args(args)
+        _signing_key(args)
+    except (LinkError, ValueError) as exc:
+        print(f"dualduct: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
     folder = run_folder(mission, args.log)
     code, summary = sim(mission, folder, not args.realtime, args.gcs, _flight_config(args),
-                        ProgressLine(not args.json))
+                        ProgressLine(not args.json), faults=faults, fault_seed=args.fault_seed,
+                        signing_key_file=args.signing_key, require_signed=args.require_signed)
     _print_summary(summary, args.json)
     return code
 
@@ -158,11 +164,20 @@ def _fly(args: argparse.Namespace) -> int:
     from autopilot.sim import ProgressLine, fly, run_folder
 
     mission = load_mission(args.mission)
+    try:
+        key = _signing_key(args)
+    except LinkError as exc:
+        print(f"dualduct: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
     folder = run_folder(mission, args.log)
+    if args.allow_remote:
+        print("dualduct: warning: non-loopback endpoints allowed (--allow-remote); use "
+              "--signing-key on an untrusted network", file=sys.stderr)
     try:
         code, summary = fly(mission, args.connect, folder, _flight_config(args),
                             ProgressLine(not args.json), allow_remote=args.allow_remote,
-                            system_id=args.system_id)
+                            system_id=args.system_id, signing_key=key,
+                            require_signed=args.require_signed)
     except LinkError as exc:
         print(f"dualduct: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
@@ -179,6 +194,12 @@ def _flight_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--log", metavar="DIR", help="run folder (default runs/<mission>-<time>)")
     p.add_argument("--telemetry-timeout", metavar="S", type=float, default=0.3,
                    help="state age that triggers the telemetry-loss failsafe (default 0.3)")
+    p.add_argument("--signing-key", metavar="FILE",
+                   help="MAVLink 2 signing key: 32 raw bytes or a passphrase (SHA-256, as "
+                        "MAVProxy); signs what we send")
+    p.add_argument("--require-signed", action="store_true",
+                   help="with --signing-key: ignore unsigned or badly signed packets (state "
+                        "included)")
     p.add_argument("--json", action="store_true", help="print summary.json instead")
 
 
@@ -188,7 +209,19 @@ def _add_sim(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--realtime", action="store_true", help="wall-clock SITL instead of lockstep")
     p.add_argument("--gcs", metavar="ENDPOINT", action="append", default=[],
                    help="extra GCS stream from the SITL, e.g. udpout:127.0.0.1:14550")
+    from autopilot.proxy import add_fault_arguments
+
+    add_fault_arguments(p, seed_flag="--fault-seed")
     p.set_defaults(func=_sim)
+
+
+def _add_proxy(sub: argparse._SubParsersAction) -> None:
+    from autopilot import proxy
+
+    p = sub.add_parser("proxy", help="UDP fault proxy between two MAVLink peers (loss, "
+                                     "delay, jitter, duplication, reordering, blackouts)")
+    proxy.add_arguments(p)
+    p.set_defaults(func=proxy.run)
 
 
 def _add_fly(sub: argparse._SubParsersAction) -> None:
@@ -265,7 +298,7 @@ def _add_report(sub: argparse._SubParsersAction) -> None:
 
 _COMMANDS: tuple[Callable[[argparse._SubParsersAction], None], ...] = (
     _add_sim, _add_fly, _add_sitl, _add_trim, _add_reproduce, _add_replay,
-    _add_report)
+    _add_report, _add_proxy)
 
 
 def build_parser() -> argparse.ArgumentParser:

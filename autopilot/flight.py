@@ -364,11 +364,11 @@ class Flight:
                             self.link.stats(), time.monotonic() - self._wall0, self._sim_t)
 
     def _on_state(self, state: VehicleState, now: float) -> None:
+        self._sim_t = state.t  # events carry the time of the state that caused them
         if self._failsafe_since is not None:
             self._event("telemetry back: control resumed")
             self._failsafe_since = None
         self._last_state_wall = now
-        self._sim_t = state.t
         self._last_state = state
         self._sequence(state)
         controls = self._control(state)

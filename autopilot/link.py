@@ -5,9 +5,10 @@ MAVLink 2 and the common dialect. It sends and receives through pymavlink only (
 and signing are pymavlink's), records every packet it sends and every valid packet it receives
 in an optional :class:`~autopilot.tlog.TlogWriter`, and counts traffic and bad data.
 
-Endpoints are pymavlink device strings: ``udpin:HOST:PORT`` (listen; replies go to whoever
-sent last), ``udpout:HOST:PORT`` (send to HOST:PORT; replies come back to our ephemeral port),
-``tcp:HOST:PORT``, ``tcpin:HOST:PORT``, or a serial device ``/dev/ttyACM0[,BAUD]``.
+Endpoints are pymavlink device strings: ``udpin:HOST:PORT`` (listen; replies go to every
+address heard from, as pymavlink does, until ``lock_peer`` pins one), ``udpout:HOST:PORT``
+(send to HOST:PORT; replies come back to our ephemeral port), ``tcp:HOST:PORT``,
+``tcpin:HOST:PORT``, or a serial device ``/dev/ttyACM0[,BAUD]``.
 Network endpoints must be loopback unless ``allow_remote`` is set; a udpout socket to
 loopback is bound to 127.0.0.1 so nothing off the host can reach it.
 
@@ -15,8 +16,17 @@ Signing (MAVLink 2, pymavlink ``setup_signing``): a key file holds either exactl
 bytes, or a passphrase that is hashed with SHA-256 as MAVProxy's ``signing setup`` does.
 With a key, outgoing packets are signed and incoming packets that are unsigned (unless
 ``allow_unsigned`` accepts their message id), badly signed or replayed (timestamp not newer
-than the last one of that stream) are dropped by pymavlink and counted in ``rejected_signature``.
-SETUP_SIGNING is never written to a tlog.
+than the last one of that stream) are dropped by pymavlink and counted in ``rejected_signature``,
+split by reason in ``rejected_unsigned``, ``rejected_bad_signature`` and ``rejected_replay``.
+pymavlink stores a signed packet's timestamp before it checks the signature, so one forged
+packet with a far-future timestamp would lock the real sender out; the link undoes that
+update when the signature is wrong. SETUP_SIGNING is never written to a tlog.
+
+Peer lock (``udpin`` only): pymavlink's udpin answers every address it ever heard from, so any
+program that sends one datagram to our port receives our stream from then on (and our commands
+reach it too). With ``lock_peer(msg) -> bool`` the first valid message that passes the test
+(e.g. the flight controller's HEARTBEAT) pins the reply address to its sender; datagrams from
+any other address are then dropped unparsed and counted in ``foreign``.
 """
 
 from __future__ import annotations
@@ -48,6 +58,7 @@ if float(mavlink.WIRE_PROTOCOL_VERSION) != 2.0:  # pragma: no cover - env miscon
 _NETWORK_KINDS = ("udpin", "udpout", "udp", "tcp", "tcpin", "udpbcast")
 _NO_LOG_IDS = frozenset({mavlink.MAVLINK_MSG_ID_SETUP_SIGNING})
 _RECV_BATCH = 64  # datagrams read per recv() call at most
+_NEW_STREAM_SLACK = 6_000_000  # 10 us units: a new signed stream may lag us 1 min (pymavlink)
 
 
 class LinkError(ValueError):
@@ -158,6 +169,9 @@ class MavLink:
         ``allow_unsigned(msg_id) -> bool`` for unsigned packets accepted despite a key.
     name : str, optional
         Label for messages and summaries (default: the endpoint).
+    lock_peer : callable, optional
+        ``lock_peer(msg) -> bool`` on a ``udpin`` endpoint: the sender of the first message
+        passing it becomes the only peer (see the module docstring).
 
     Raises
     ------
@@ -177,6 +191,7 @@ class MavLink:
         signing_key: bytes | None = None,
         allow_unsigned: Callable[[int], bool] | None = None,
         name: str | None = None,
+        lock_peer: Callable[[Any], bool] | None = None,
     ) -> None:
         self.endpoint = endpoint
         self.name = name or endpoint
@@ -188,16 +203,24 @@ class MavLink:
         self.bad_data = 0
         self.unknown = 0
         self.rejected_signature = 0
+        self.rejected_unsigned = 0
+        self.rejected_bad_signature = 0
+        self.rejected_replay = 0
+        self.foreign = 0  # datagrams from other addresses than the locked peer
+        self.peer: tuple[str, int] | None = None  # locked udpin peer address
+        self._lock_peer = lock_peer
         self.last_receive = 0.0  # time.monotonic() of the last valid packet
         self._pending: list[Any] = []  # received but not yet returned (recv_match)
         self._out = bytearray()  # packed packets waiting for flush()
         self._udp = False
+        self._server = False  # udpin: we learn the peer from incoming datagrams
         if is_network(endpoint):
             kind, host, _ = parse_endpoint(endpoint)
             if not allow_remote and not is_loopback(host):
                 raise LinkError(f"{endpoint}: {host} is not a loopback address; "
                                 "pass the remote-binding flag to allow it")
             self._udp = kind.startswith("udp")
+            self._server = kind == "udpin"
         try:
             self.conn = mavutil.mavlink_connection(
                 endpoint, source_system=source_system, source_component=source_component,
@@ -209,6 +232,8 @@ class MavLink:
             self.conn.port.bind(("127.0.0.1", 0))
         self.mav = self.conn.mav
         self.mav.robust_parsing = True
+        self._check_signature = self.mav.check_signature
+        self.mav.check_signature = self._checked_signature
         if signing_key is not None:
             self.setup_signing(signing_key, allow_unsigned)
 
@@ -225,6 +250,29 @@ class MavLink:
                 return bool(allow_unsigned(msg_id))
         self.conn.setup_signing(key, sign_outgoing=True, allow_unsigned_callback=callback,
                                 link_id=link_id)
+
+    def _checked_signature(self, msgbuf: bytearray, src_system: int, src_component: int) -> bool:
+        """pymavlink's signature check, counted by reason, without trusting a forged timestamp."""
+        stamps = self.mav.signing.stream_timestamps
+        stream = (msgbuf[-13], src_system, src_component)
+        before = stamps.get(stream)
+        stamp = int.from_bytes(bytes(msgbuf[-12:-6]), "little")
+        ours = self.mav.signing.timestamp
+        ok = bool(self._check_signature(msgbuf, src_system, src_component))
+        if not ok:
+            if before is None:
+                stamps.pop(stream, None)
+            else:
+                stamps[stream] = before
+            accept = self.mav.signing.allow_unsigned_callback
+            msg_id = msgbuf[7] | msgbuf[8] << 8 | msgbuf[9] << 16
+            if accept is not None and accept(self.mav, msg_id):
+                return ok  # taken as an unsigned packet: not a rejection
+            if stamp <= (before if before is not None else ours - _NEW_STREAM_SLACK):
+                self.rejected_replay += 1  # old timestamp (pymavlink: 1 min for new streams)
+            else:
+                self.rejected_bad_signature += 1
+        return ok
 
     @property
     def signing(self) -> bool:
@@ -313,13 +361,37 @@ class MavLink:
         self._pending = []
         for _ in range(_RECV_BATCH):
             try:
-                data = self.conn.recv() if self._udp else self.conn.recv(4096)
+                if self._server:
+                    data, sender = self.conn.port.recvfrom(65535)
+                else:
+                    data, sender = self.conn.recv() if self._udp else self.conn.recv(4096), None
             except (OSError, ValueError):
                 data = b""
             if not data:
                 break
-            self._parse(data, out)
+            if self._server:
+                if self.peer is not None and sender != self.peer:
+                    self.foreign += 1
+                    continue
+                n = len(out)
+                self._parse(data, out)
+                self._learn_peer(sender, out[n:])
+            else:
+                self._parse(data, out)
         return out
+
+    def _learn_peer(self, sender: tuple[str, int], msgs: list[Any]) -> None:
+        """udpin: remember who we talk to; pin it once ``lock_peer`` accepts a message."""
+        if not msgs:
+            return  # nothing valid came from there: not a peer
+        conn = self.conn
+        if self._lock_peer is not None and any(self._lock_peer(m) for m in msgs):
+            self.peer = sender
+            conn.clients = {sender}
+        else:
+            conn.clients.add(sender)
+        conn.clients_last_alive[sender] = time.time()
+        conn.last_address = sender
 
     def _parse(self, data: bytes, out: list[Any]) -> None:
         try:
@@ -385,11 +457,17 @@ class MavLink:
     # -- bookkeeping -----------------------------------------------------------------------
 
     def stats(self) -> dict[str, int]:
-        """Counters: packets/bytes in and out, bad data, unknown ids, signature rejects."""
+        """Counters: packets/bytes in and out, bad data, unknown ids, signature rejects by
+        reason (unsigned = total - bad signature - replay), foreign datagrams."""
+        self.rejected_unsigned = max(0, self.rejected_signature - self.rejected_bad_signature
+                                     - self.rejected_replay)
         return {"packets_in": self.packets_in, "packets_out": self.packets_out,
                 "bytes_in": self.bytes_in, "bytes_out": self.bytes_out,
                 "bad_data": self.bad_data, "unknown": self.unknown,
-                "rejected_signature": self.rejected_signature}
+                "rejected_signature": self.rejected_signature,
+                "rejected_unsigned": self.rejected_unsigned,
+                "rejected_bad_signature": self.rejected_bad_signature,
+                "rejected_replay": self.rejected_replay, "foreign": self.foreign}
 
     def close(self) -> None:
         """Close the socket (the tlog belongs to the caller)."""

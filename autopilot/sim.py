@@ -5,6 +5,12 @@ block, connects the autopilot to it over UDP on 127.0.0.1 and flies; ``fly`` con
 MAVLink endpoint (a PX4 or ArduPilot flight controller, or a SITL started by hand). The run
 folder (default ``runs/<mission>-<timestamp>/``) holds both processes' ``.tlog`` files and
 ``summary.json`` (metrics, acceptance verdict, versions, seed).
+
+Link faults: with any fault set, ``sim`` puts a ``dualduct proxy`` child process
+(:mod:`autopilot.proxy`) between the SITL and the autopilot and adds its counters to the
+summary (``link_faults``). Signing: one key file signs both sides. On a ``udpin`` endpoint the
+autopilot pins its peer to the first flight-controller HEARTBEAT, so another program that
+sends to its port neither receives its stream nor redirects its commands.
 """
 
 from __future__ import annotations
@@ -32,6 +38,7 @@ from autopilot.flight import (
 )
 from autopilot.link import MavLink, free_udp_port
 from autopilot.mission import Mission
+from autopilot.proxy import LinkFaults, fault_flags
 from autopilot.tlog import TlogWriter
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
@@ -81,11 +88,27 @@ def versions() -> dict[str, str]:
 
 def fly(mission: Mission, endpoint: str, folder: Path, config: FlightConfig,
         progress: ProgressLine, extra: dict[str, Any] | None = None,
-        allow_remote: bool = False, system_id: int = 1) -> tuple[int, dict]:
-    """Fly ``mission`` over ``endpoint``; write ``autopilot.tlog`` and ``summary.json``."""
+        allow_remote: bool = False, system_id: int = 1, signing_key: bytes | None = None,
+        require_signed: bool = False) -> tuple[int, dict]:
+    """Fly ``mission`` over ``endpoint``; write ``autopilot.tlog`` and ``summary.json``.
+
+    Parameters
+    ----------
+    signing_key : bytes, optional
+        32-byte MAVLink 2 key: sign what we send.
+    require_signed : bool
+        With a key, drop every unsigned or badly signed packet (state included); without it
+        unsigned packets are accepted.
+    """
+    def from_fc(msg: Any) -> bool:
+        return (msg.get_type() == "HEARTBEAT" and msg.get_srcSystem() == config.target_system
+                and msg.get_srcComponent() == config.target_component)
+
     with TlogWriter(folder / "autopilot.tlog") as tlog:
         link = MavLink(endpoint, system_id, AUTOPILOT_COMPONENT, tlog=tlog,
-                       allow_remote=allow_remote, name="autopilot")
+                       allow_remote=allow_remote, name="autopilot", signing_key=signing_key,
+                       allow_unsigned=None if require_signed else (lambda _msg_id: True),
+                       lock_peer=from_fc)
         try:
             result = Flight(link, mission, config, progress).run()
             error = None
@@ -98,6 +121,7 @@ def fly(mission: Mission, endpoint: str, folder: Path, config: FlightConfig,
         "mission": mission.name, "mission_file": mission.source, "airframe": mission.airframe.name,
         "law": mission.controller.law, "rate_hz": mission.controller.rate_hz,
         "output": config.output, "endpoint": endpoint, "seed": mission.seed,
+        "signing": signing_key is not None, "require_signed": require_signed,
         "versions": versions(), "run_folder": str(folder), **(extra or {}),
     }
     if result is None:
@@ -136,7 +160,7 @@ def start_sitl(mission: Mission, port: int, folder: Path, lockstep: bool,
 
 
 def stop_sitl(child: subprocess.Popen) -> str:
-    """Stop the child SITL (SIGINT for its summary, then harder) and return its summary line."""
+    """Stop a child (SIGINT for its summary, then harder); the summary is in its .out file."""
     if child.poll() is None:
         child.send_signal(signal.SIGINT)
         try:
@@ -147,16 +171,58 @@ def stop_sitl(child: subprocess.Popen) -> str:
     return ""
 
 
+def start_proxy(listen_port: int, to_port: int, faults: LinkFaults, seed: int,
+                folder: Path) -> subprocess.Popen:
+    """Start ``dualduct proxy`` from 127.0.0.1:listen_port to 127.0.0.1:to_port."""
+    cmd = [sys.executable, "-m", "autopilot", "proxy", "--listen", f"127.0.0.1:{listen_port}",
+           "--to", f"127.0.0.1:{to_port}", *fault_flags(faults, seed),
+           "--stats", str(folder / "proxy.json"), "--exit-with-parent"]
+    out = open(folder / "proxy.out", "w")  # noqa: SIM115 - closed with the child
+    return subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT,
+                            env={**os.environ, "PYTHONUNBUFFERED": "1"})
+
+
 def sim(mission: Mission, folder: Path, lockstep: bool, gcs: list[str], config: FlightConfig,
-        progress: ProgressLine, sitl_args: list[str] | None = None) -> tuple[int, dict]:
-    """SITL child + autopilot in this process; the child never outlives us."""
+        progress: ProgressLine, sitl_args: list[str] | None = None,
+        faults: LinkFaults | None = None, fault_seed: int = 0,
+        signing_key_file: str | None = None, require_signed: bool = False,
+        ) -> tuple[int, dict]:
+    """SITL child (+ fault proxy child) + autopilot in this process; no child outlives us.
+
+    Parameters
+    ----------
+    faults : LinkFaults, optional
+        Link faults between the two sides (a proxy child when any is set).
+    fault_seed : int
+        Seed of the proxy's fault generators.
+    signing_key_file : str, optional
+        Key file for both sides (MAVLink 2 signing).
+    require_signed : bool
+        The autopilot drops unsigned packets.
+    """
+    from autopilot.link import load_signing_key
+
+    key = load_signing_key(signing_key_file) if signing_key_file else None
     port = free_udp_port()
-    child = start_sitl(mission, port, folder, lockstep, gcs, sitl_args or [])
+    sitl_port, proxy = port, None
+    extra: dict[str, Any] = {"clock": "lockstep" if lockstep else "realtime"}
+    if faults is not None and faults.active:
+        sitl_port = free_udp_port()
+        proxy = start_proxy(sitl_port, port, faults, fault_seed, folder)
+        extra["fault_seed"] = fault_seed
+    args = list(sitl_args or [])
+    if signing_key_file:
+        args += ["--signing-key", signing_key_file]
+    child = start_sitl(mission, sitl_port, folder, lockstep, gcs, args)
     try:
         code, summary = fly(mission, f"udpin:127.0.0.1:{port}", folder, config, progress,
-                            {"clock": "lockstep" if lockstep else "realtime"})
+                            extra, signing_key=key, require_signed=require_signed)
     finally:
         stop_sitl(child)
+        if proxy is not None:
+            stop_sitl(proxy)
+    if proxy is not None and (folder / "proxy.json").exists():
+        summary["link_faults"] = json.loads((folder / "proxy.json").read_text())
     sitl_out = (folder / "sitl.out").read_text(errors="replace").strip().splitlines()
     summary["sitl"] = sitl_out[-1] if sitl_out else ""
     summary["sitl_exit_code"] = child.returncode

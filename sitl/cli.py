@@ -45,13 +45,14 @@ def build_parser(parser: argparse.ArgumentParser | None = None) -> argparse.Argu
     parser.add_argument("--seed", metavar="N", type=int,
                         help="random seed (default: the mission's sim.seed, else 0)")
     parser.add_argument("--bind-remote", action="store_true",
-                        help="allow non-loopback addresses in endpoints")
+                        help="allow non-loopback addresses in endpoints (anyone on that "
+                             "network can then command the vehicle unless signing is on)")
     parser.add_argument("--offboard-loss-timeout", metavar="S", type=float,
-                        default=d.offboard_loss_timeout_s,
-                        help=f"offboard-loss failsafe delay, sim time (default "
-                             f"{d.offboard_loss_timeout_s})")
-    parser.add_argument("--failsafe-action", choices=FAILSAFE_ACTIONS, default=d.action,
-                        help=f"offboard-loss action (default {d.action})")
+                        help="offboard-loss failsafe delay, sim time (default: the mission's "
+                             f"sim.failsafe, else {d.offboard_loss_timeout_s})")
+    parser.add_argument("--failsafe-action", choices=FAILSAFE_ACTIONS,
+                        help="offboard-loss action (default: the mission's sim.failsafe, else "
+                             f"{d.action})")
     parser.add_argument("--lockstep-timeout", metavar="S", type=float,
                         default=d.lockstep_timeout_s,
                         help="wall-clock silence before lockstep falls back to real-time pacing "
@@ -80,7 +81,13 @@ def _mission_airframe(path: str) -> str | None:
     return value if isinstance(value, str) else None
 
 
-def _die_with_parent() -> None:
+def _first(*values: Any) -> Any:
+    """The first value that is not None (CLI flag, then mission, then default)."""
+    return next(v for v in values if v is not None)
+
+
+def die_with_parent() -> None:
+    """Linux: get SIGTERM when the parent process dies (child processes of ``dualduct sim``)."""
     try:
         libc = ctypes.CDLL("libc.so.6", use_errno=True)
         libc.prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
@@ -99,14 +106,19 @@ def run(args: argparse.Namespace) -> int:
     from sitl.vehicle import COMPONENT_ID, SYSTEM_ID, FailsafeConfig, FlightController
 
     if args.exit_with_parent:
-        _die_with_parent()
+        die_with_parent()
     try:
         config = SimConfig.from_mission(args.mission) if args.mission else SimConfig()
         airframe_name = args.airframe or (
             _mission_airframe(args.mission) if args.mission else None) or "default"
         airframe = load_airframe(airframe_name)
-        failsafe = FailsafeConfig(offboard_loss_timeout_s=args.offboard_loss_timeout,
-                                  action=args.failsafe_action,
+        d, mission_fs = FailsafeConfig(), config.failsafe
+        failsafe = FailsafeConfig(offboard_loss_timeout_s=_first(
+                                      args.offboard_loss_timeout,
+                                      mission_fs.offboard_loss_timeout_s,
+                                      d.offboard_loss_timeout_s),
+                                  action=_first(args.failsafe_action, mission_fs.action,
+                                                d.action),
                                   max_arm_tilt_deg=args.max_arm_tilt,
                                   lockstep_timeout_s=args.lockstep_timeout)
         if args.duration is not None and not args.duration > 0:

@@ -45,14 +45,20 @@ YAML schema (defaults shown)::
         latency_s: 0.0                     # s, age of every published sample
       ground:
         friction: 0.5                      # Coulomb coefficient, translation and rotation
+      faults:                              # injected by the SITL's flight controller
+        telemetry_freeze:                  # no ATTITUDE/LOCAL_POSITION_NED to the companion
+          - {start_s: 10, duration_s: 1}   # s sim time; physics and the GCS stream go on
+      failsafe:                            # the flight controller's (CLI flags override)
+        offboard_loss_timeout_s: 0.5       # s sim time without a valid command (COM_OF_LOSS_T)
+        action: disarm                     # disarm, hold-trim or land (COM_OBL_RC_ACT)
     initial:
       position_m: [0, 0, 0]                # m, NED; z < 0 starts in the air, 0 on the ground
       velocity_m_s: [0, 0, 0]              # m/s, NED
       attitude_deg: [0, 0, 0]              # deg, roll, pitch, yaw (ZYX)
       rates_deg_s: [0, 0, 0]               # deg/s, body FRD p, q, r
 
-To add a subsection (e.g. the MAVLink side's ``failsafe``), add a frozen dataclass, a field
-on :class:`SimConfig` and one ``_parse_*`` call in :meth:`SimConfig.from_dict`.
+To add a subsection, add a frozen dataclass, a field on :class:`SimConfig` and one
+``_parse_*`` call in :meth:`SimConfig.from_dict`.
 """
 
 from __future__ import annotations
@@ -155,6 +161,37 @@ class GroundConfig:
 
 
 @dataclass(frozen=True)
+class Window:
+    """A time window of simulation time."""
+
+    start_s: float  # s
+    duration_s: float  # s
+
+    def contains(self, t: float) -> bool:
+        """True when ``start_s <= t < start_s + duration_s``."""
+        return self.start_s <= t < self.start_s + self.duration_s
+
+
+@dataclass(frozen=True)
+class FaultsConfig:
+    """Faults the SITL's flight controller injects (the plant is unaffected)."""
+
+    telemetry_freeze: tuple[Window, ...] = ()  # no state messages to the companion
+
+    def telemetry_frozen(self, t: float) -> bool:
+        """True when the companion's state stream is frozen at sim time ``t`` [s]."""
+        return any(w.contains(t) for w in self.telemetry_freeze)
+
+
+@dataclass(frozen=True)
+class FailsafeSettings:
+    """The mission's offboard-loss failsafe settings; None keeps the SITL default."""
+
+    offboard_loss_timeout_s: float | None = None  # s sim time
+    action: str | None = None  # disarm, hold-trim or land
+
+
+@dataclass(frozen=True)
 class InitialState:
     """Initial truth state; on the ground at the origin by default."""
 
@@ -176,6 +213,8 @@ class SimConfig:
     disturbance: DisturbanceConfig = field(default_factory=DisturbanceConfig)
     sensors: SensorConfig = field(default_factory=SensorConfig)
     ground: GroundConfig = field(default_factory=GroundConfig)
+    faults: FaultsConfig = field(default_factory=FaultsConfig)
+    failsafe: FailsafeSettings = field(default_factory=FailsafeSettings)
     initial: InitialState = field(default_factory=InitialState)
     source: str = "(defaults)"  # file the settings came from
 
@@ -248,6 +287,8 @@ class SimConfig:
             disturbance=_parse_disturbance(top.section("disturbance", None)),
             sensors=_parse_sensors(top.section("sensors", None)),
             ground=_parse_ground(top.section("ground", None)),
+            faults=_parse_faults(top.section("faults", None)),
+            failsafe=_parse_failsafe(top.section("failsafe", None)),
             initial=_parse_initial(Section(initial, source, "initial")),
             source=source,
         )
@@ -331,6 +372,30 @@ def _parse_ground(s: Section) -> GroundConfig:
                                          maximum=10.0))
     s.done()
     return out
+
+
+def _parse_faults(s: Section) -> FaultsConfig:
+    windows = []
+    for i, item in enumerate(s.sequence("telemetry_freeze", [])):
+        w = Section(item, s.source, s.field(f"telemetry_freeze[{i}]"))
+        windows.append(Window(start_s=w.number("start_s", minimum=0.0),
+                              duration_s=w.number("duration_s", positive=True)))
+        w.done()
+    s.done()
+    return FaultsConfig(telemetry_freeze=tuple(windows))
+
+
+def _parse_failsafe(s: Section) -> FailsafeSettings:
+    from sitl.vehicle import FAILSAFE_ACTIONS
+
+    timeout = None
+    if s.raw("offboard_loss_timeout_s", None) is not None:
+        timeout = s.number("offboard_loss_timeout_s", positive=True, maximum=3600.0)
+    action = None
+    if s.raw("action", None) is not None:
+        action = s.string("action", choices=FAILSAFE_ACTIONS)
+    s.done()
+    return FailsafeSettings(offboard_loss_timeout_s=timeout, action=action)
 
 
 def _parse_initial(s: Section) -> InitialState:

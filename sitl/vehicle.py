@@ -33,7 +33,18 @@ index 0; NaN is rejected, not "leave unchanged" as on PX4) and RC_CHANNELS_OVERR
 airframe's output mapping). They are obeyed only when armed and in OFFBOARD; non-finite, out-
 of-range, wrong-target, wrong group/index and incomplete RC commands are rejected and counted
 by reason (NAMED_VALUE_INT ``rej_<reason>`` and a STATUSTEXT at most once a second when counts
-change; exit summary).
+change; exit summary). Only the companion link's actuator commands tick the lockstep clock; a
+GCS link's are obeyed or rejected the same way but never advance time.
+
+Signing: with a key on the links, unsigned, badly signed and replayed (old-timestamp) packets
+are dropped by the link and reported like rejected commands: NAMED_VALUE_INT ``rej_unsign``,
+``rej_badsig``, ``rej_replay`` and a STATUSTEXT at most once a second when they change.
+
+Faults (``sim.faults`` of the scenario): during a ``telemetry_freeze`` window (simulation time)
+no ATTITUDE, ATTITUDE_QUATERNION or LOCAL_POSITION_NED goes to the companion, while physics,
+the other streams and the GCS links go on. In lockstep the companion then stops answering and
+the real-time fallback (step 5 below) paces physics until its commands (e.g. its own
+telemetry-loss failsafe) tick the clock again.
 
 Offboard-loss failsafe (PX4 COM_OF_LOSS_T): armed in OFFBOARD with no valid command for
 ``offboard_loss_timeout_s`` of simulation time -> ``disarm`` (cut thrust and disarm, default),
@@ -125,6 +136,8 @@ ONE_SHOT_IDS = frozenset({AUTOPILOT_VERSION})
 REJECT_REASONS = ("non_finite", "range", "target", "group", "index", "rc_missing")
 _NAMED = {"non_finite": "rej_nan", "range": "rej_range", "target": "rej_target",
           "group": "rej_group", "index": "rej_index", "rc_missing": "rej_rc"}
+_SIGNING_NAMES = {"unsigned": "rej_unsign", "bad_signature": "rej_badsig",
+                  "replay": "rej_replay"}
 FAILSAFE_ACTIONS = ("disarm", "hold-trim", "land")
 _ACTUATOR_TYPES = frozenset({"SET_ACTUATOR_CONTROL_TARGET", "HIL_ACTUATOR_CONTROLS",
                              "RC_CHANNELS_OVERRIDE"})
@@ -251,6 +264,8 @@ class FlightController:
         self._rt_base = (time.monotonic(), 0)
         self._next_pub = 0
         self._started_wall = time.monotonic()
+        self._faults = plant.config.faults
+        self._reported_signing = 0
 
     # -- setup ---------------------------------------------------------------------------
 
@@ -395,18 +410,26 @@ class FlightController:
                     nxt = s.next_step
         self._next_pub = nxt if nxt is not None else self.clock.step + self._house_steps
 
+    def _frozen(self, peer: Peer) -> bool:
+        """True while a telemetry-freeze fault withholds state from this peer."""
+        return peer.companion and self._faults.telemetry_frozen(self.clock.seconds)
+
     def _publish(self, step: int, force: bool = False) -> None:
         for peer in self.peers:
             sent = False
+            frozen = self._frozen(peer)
             for s in peer.streams.values():
                 if s.steps is None or (s.next_step > step and not force):
                     continue
+                s.next_step = (step // s.steps + 1) * s.steps
+                if frozen and s.msg_id in STATE_IDS:
+                    continue
                 peer.link.queue(self._message(s.msg_id))
                 sent = True
-                s.next_step = (step // s.steps + 1) * s.steps
             if peer.one_shot:
                 for mid in peer.one_shot:
-                    peer.link.queue(self._message(mid))
+                    if not (frozen and mid in STATE_IDS):
+                        peer.link.queue(self._message(mid))
                 peer.one_shot.clear()
                 sent = True
             if sent:
@@ -417,7 +440,7 @@ class FlightController:
         for peer in self.peers:
             peer.link.queue(self._message(HEARTBEAT))
             for mid in (ATTITUDE, LOCAL_POSITION_NED):
-                if peer.streams[mid].steps is not None:
+                if peer.streams[mid].steps is not None and not self._frozen(peer):
                     peer.link.queue(self._message(mid))
             peer.link.flush()
 
@@ -495,8 +518,18 @@ class FlightController:
     def _statustext(self, severity: int, text: str) -> None:
         self._send_all(M.MAVLink_statustext_message(severity, text.encode()[:50], 0, 0))
 
+    def signing_rejects(self) -> dict[str, int]:
+        """Packets the links dropped for their signature, by reason, over every link."""
+        out = dict.fromkeys(_SIGNING_NAMES, 0)
+        for peer in self.peers:
+            stats = peer.link.stats()
+            for reason in out:
+                out[reason] += stats[f"rejected_{reason}"]
+        return out
+
     def _housekeeping(self) -> None:
         """Once a second of sim time: rejection counters when they changed."""
+        self._report_signing()
         total = self.counters.rejected_total
         if total == self._reported_rejects:
             return
@@ -509,12 +542,25 @@ class FlightController:
                 self._send_all(M.MAVLink_named_value_int_message(ms, _NAMED[reason].encode(),
                                                                  count))
 
+    def _report_signing(self) -> None:
+        rejects = self.signing_rejects()
+        total = sum(rejects.values())
+        if total == self._reported_signing:
+            return
+        self._reported_signing = total
+        parts = [f"{k} {v}" for k, v in rejects.items() if v]
+        self._statustext(M.MAV_SEVERITY_WARNING, f"Signing: dropped {total}: " + ", ".join(parts))
+        ms = self.clock.time_boot_ms
+        for reason, count in rejects.items():
+            self._send_all(M.MAVLink_named_value_int_message(ms, _SIGNING_NAMES[reason].encode(),
+                                                             count))
+
     # -- incoming ------------------------------------------------------------------------
 
     def _handle(self, msg: Any, peer: Peer) -> None:
         mtype = msg.get_type()
         if mtype in _ACTUATOR_TYPES:
-            self._actuator_message(mtype, msg)
+            self._actuator_message(mtype, msg, peer)
         elif mtype == "COMMAND_LONG":
             self._command(msg, peer, [msg.param1, msg.param2, msg.param3, msg.param4,
                                       msg.param5, msg.param6, msg.param7])
@@ -549,7 +595,7 @@ class FlightController:
             peer.link.send(M.MAVLink_param_value_message(
                 name.encode(), value, M.MAV_PARAM_TYPE_REAL32, len(params), i))
 
-    def _actuator_message(self, mtype: str, msg: Any) -> None:
+    def _actuator_message(self, mtype: str, msg: Any, peer: Peer) -> None:
         if mtype == "SET_ACTUATOR_CONTROL_TARGET":
             if not self._for_us(msg):
                 self._reject("target")
@@ -564,7 +610,7 @@ class FlightController:
                 self._reject("target")
                 return
             controls, reason = self._rc_controls(msg)
-        self._actuator_command(controls, reason)
+        self._actuator_command(controls, reason, peer)
 
     def _rc_controls(self, msg: Any) -> tuple[tuple[float, ...], str | None]:
         pwm: dict[int, float] = {}
@@ -578,8 +624,10 @@ class FlightController:
             return _CUT, "rc_missing"
         return controls, None
 
-    def _actuator_command(self, controls: tuple[float, ...], reason: str | None) -> None:
-        """A command addressed to us: validate, maybe obey, and tick the lockstep clock."""
+    def _actuator_command(self, controls: tuple[float, ...], reason: str | None,
+                          peer: Peer) -> None:
+        """A command addressed to us: validate, maybe obey, and (from the companion) tick the
+        lockstep clock."""
         if reason is None:
             if not all(math.isfinite(c) for c in controls):
                 reason = "non_finite"
@@ -598,7 +646,7 @@ class FlightController:
                 self.counters.obeyed += 1
             else:
                 self.counters.ignored += 1
-        if self.lockstep:
+        if self.lockstep and peer.companion:
             self._tick()
 
     def _reject(self, reason: str) -> None:
@@ -622,7 +670,7 @@ class FlightController:
                 self._reject("target")
                 return
             reason = None if p[6] == 0 else "index"
-            self._actuator_command(from_actuator_set(p[:N_CONTROLS]), reason)
+            self._actuator_command(from_actuator_set(p[:N_CONTROLS]), reason, peer)
             return  # streamed at the control rate: no COMMAND_ACK, like a setpoint
         if not self._for_us(msg):
             return  # not ours: no ACK (another component may answer)
@@ -646,8 +694,10 @@ class FlightController:
             self._publish_one_shots(peer)
 
     def _publish_one_shots(self, peer: Peer) -> None:
+        frozen = self._frozen(peer)
         for mid in peer.one_shot:
-            peer.link.queue(self._message(mid))
+            if not (frozen and mid in STATE_IDS):
+                peer.link.queue(self._message(mid))
         peer.one_shot.clear()
         peer.link.flush()
 
@@ -811,10 +861,14 @@ class FlightController:
         p_in = sum(p.link.packets_in for p in self.peers)
         p_out = sum(p.link.packets_out for p in self.peers)
         bad = sum(p.link.bad_data for p in self.peers)
+        unknown = sum(p.link.unknown for p in self.peers)
+        signing = self.signing_rejects()
         c = self.counters
         parts = ", ".join(f"{k} {v}" for k, v in c.rejected.items() if v) or "none"
         wall = time.monotonic() - self._started_wall
         return (f"sitl: sim {self.clock.seconds:.3f} s in {wall:.1f} s wall, packets in "
-                f"{p_in} out {p_out}, bad data {bad}, rejected {c.rejected_total} ({parts}), "
+                f"{p_in} out {p_out}, bad data {bad}, unknown ids {unknown}, rejected "
+                f"{c.rejected_total} ({parts}), signing rejected {sum(signing.values())} ("
+                + ", ".join(f"{k} {v}" for k, v in signing.items()) + f"), "
                 f"ticks {c.ticks}, failsafes {c.failsafes}"
                 + (f", handler errors {c.handler_errors}" if c.handler_errors else ""))
