@@ -136,6 +136,9 @@ class Flight:
         self._wall0 = time.monotonic()
         self._sim_t = 0.0
         self._interval_us = int(round(1e6 / mission.controller.rate_hz))
+        self._last_answer: Any = None  # the actuator message answering the last state
+        self._last_resend = 0.0
+        self.resends = 0
 
     # -- messages ------------------------------------------------------------------------
 
@@ -164,7 +167,11 @@ class Flight:
     def _handle(self, msg: Any) -> VehicleState | None:
         mtype = msg.get_type()
         if mtype in ("ATTITUDE", "LOCAL_POSITION_NED"):
-            return self.assembler.add(msg)
+            repeats = self.assembler.repeats
+            state = self.assembler.add(msg)
+            if self.assembler.repeats != repeats:
+                self._resend_answer()
+            return state
         if msg.get_srcSystem() != self.config.target_system or \
                 msg.get_srcComponent() != self.config.target_component:
             return None
@@ -311,7 +318,17 @@ class Flight:
         log.step_time_us.append(dt_us)
 
     def _send_controls(self, controls: tuple[float, ...], t: float) -> None:
-        self.link.queue(self.profile.encode(self.link.mav, controls, int(round(t * 1e6))))
+        msg = self.profile.encode(self.link.mav, controls, int(round(t * 1e6)))
+        self._last_answer = msg
+        self.link.queue(msg)
+
+    def _resend_answer(self) -> None:
+        """The flight controller re-sent the state we answered: the answer was lost."""
+        now = time.monotonic()
+        if self._last_answer is not None and now - self._last_resend > 0.005:
+            self._last_resend = now  # ATTITUDE and LOCAL_POSITION_NED both repeat: once
+            self.resends += 1
+            self.link.queue(self._last_answer)
 
     def _failsafe(self) -> None:
         """Telemetry lost: open-loop level trim with a slow thrust ramp-down."""

@@ -30,6 +30,7 @@ class StateAssembler:
         self._attitude: Any = None
         self._position: Any = None
         self.last_time_ms: int = -1  # time_boot_ms of the last state handed out
+        self.repeats = 0  # complete pairs that repeated the last state
 
     def _valid(self, msg: Any, fields: tuple[str, ...]) -> bool:
         if msg.get_srcSystem() != self.system or msg.get_srcComponent() != self.component:
@@ -60,6 +61,8 @@ class StateAssembler:
         if a.time_boot_ms <= self.last_time_ms:
             if a.time_boot_ms < self.last_time_ms:
                 self.rejected["old"] += 1
+            else:
+                self.repeats += 1  # lockstep re-sent the state: our answer was lost
             return None
         self.last_time_ms = a.time_boot_ms
         return VehicleState(a.time_boot_ms / 1000.0, (p.x, p.y, p.z), (p.vx, p.vy, p.vz),

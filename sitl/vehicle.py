@@ -62,17 +62,24 @@ Lockstep handshake (``lockstep=True``), what the companion must do:
    on the companion link (request e.g. 4000 us for 250 Hz with SET_MESSAGE_INTERVAL; default
    20 ms). It is rounded to whole physics steps.
 2. After publishing the state of simulation time t, the SITL processes what arrives in
-   order. Each actuator command message (any of the four kinds, addressed to us, valid or
-   not, armed or not) is one clock tick: the command is applied (when obeyed) and the plant
-   advances exactly P; then the state of t + P is published. Other messages (arm, mode,
+   order. The first actuator command from the companion that answers this state (any of the
+   four kinds, addressed to us, valid or not, armed or not) is the clock tick: the command is
+   applied (when obeyed) and the plant advances exactly P; then the state of t + P is
+   published. A command answers the state when its ``time_usec`` is the state's time
+   (SET_ACTUATOR_CONTROL_TARGET, HIL_ACTUATOR_CONTROLS; 0 means unstamped) or, unstamped
+   (RC_CHANNELS_OVERRIDE, DO_SET_ACTUATOR), when it is the first since the publication.
+   Duplicates and answers to older states are counted as ``stale`` and ignored, so a
+   duplicated or reordered datagram cannot shift the clock. Other messages (arm, mode,
    interval requests, the companion's own telemetry) are handled where they fall between
    ticks.
 3. The companion answers each new state (a ``time_boot_ms`` it has not answered) with
-   exactly one actuator command; it must not answer a repeated state.
-4. Until the first tick, simulation time stands still: the state of t = 0 and a HEARTBEAT are
-   re-sent every 0.1 s wall time so a GCS sees a live vehicle.
+   exactly one actuator command, and answers a repeated state by re-sending that command.
+4. Lost packets: with no tick for ``lockstep_resend_s`` of wall time the state is published
+   again (same stamp), so a lost state or a lost answer costs one re-send, not a stall.
+   Before the first tick the state of t = 0 and a HEARTBEAT are re-sent every 0.1 s.
 5. When no tick arrives for ``lockstep_timeout_s`` of wall time after the first one, the
-   SITL paces physics in real time (so the offboard-loss failsafe fires) until ticks return.
+   SITL paces physics in real time (so the offboard-loss failsafe fires) and obeys commands
+   as they arrive, until an answer to a published state ticks the clock again.
 
 Given the same seed, airframe, scenario and the same companion messages, the log from the
 first tick on is identical between runs (tlog timestamps aside).
@@ -156,7 +163,8 @@ class FailsafeConfig:
     action: str = "disarm"  # one of FAILSAFE_ACTIONS (COM_OBL_RC_ACT)
     max_arm_tilt_deg: float = 20.0  # deg, pre-arm level check
     land_descent_m_s: float = 0.7  # m/s, descent rate of the ``land`` action
-    lockstep_timeout_s: float = 0.25  # s wall, silence before real-time pacing
+    lockstep_timeout_s: float = 1.0  # s wall, silence before real-time pacing
+    lockstep_resend_s: float = 0.05  # s wall without a tick before the state is re-sent
 
     def __post_init__(self) -> None:
         if self.action not in FAILSAFE_ACTIONS:
@@ -198,6 +206,8 @@ class Counters:
     """What the exit summary reports."""
 
     ticks: int = 0
+    stale: int = 0  # lockstep: duplicate answers and answers to older states, ignored
+    resends: int = 0  # lockstep: states re-sent because no answer came
     obeyed: int = 0
     ignored: int = 0  # valid but not armed/offboard
     rejected: dict[str, int] = field(default_factory=lambda: dict.fromkeys(REJECT_REASONS, 0))
@@ -259,6 +269,8 @@ class FlightController:
         self._stop = False
         self._error_kinds: set[tuple[str, str]] = set()
         self._started = False  # lockstep: first tick seen
+        self._answered = True  # lockstep: the last published state has had its tick
+        self._state_usec = 0  # time of the last published companion state [us]
         self._fallback = False  # lockstep: pacing in real time while the companion is silent
         self._last_tick_wall = 0.0
         self._rt_base = (time.monotonic(), 0)
@@ -310,7 +322,8 @@ class FlightController:
                 if not self._started:
                     timeout = max(0.0, 0.1 - (now - last_repub))
                 else:
-                    timeout = max(0.0, self.fs.lockstep_timeout_s - (now - self._last_tick_wall))
+                    since = now - max(self._last_tick_wall, last_repub)
+                    timeout = max(0.0, self.fs.lockstep_resend_s - since)
             else:
                 due = self._rt_base[0] + (self._next_event() - self._rt_base[1]) * self.clock.dt
                 timeout = min(0.05, max(0.0, due - now))
@@ -332,9 +345,15 @@ class FlightController:
                         last_repub = now
                 elif now - self._last_tick_wall > self.fs.lockstep_timeout_s:
                     self._fallback = True
+                    self._answered = True
                     self._rt_base = (now, self.clock.step)
                     self._statustext(M.MAV_SEVERITY_WARNING,
                                      "Lockstep: companion silent, real-time pacing")
+                elif not self._answered and now - max(self._last_tick_wall, last_repub) >= \
+                        self.fs.lockstep_resend_s:
+                    self.counters.resends += 1  # the state or its answer was lost
+                    self._republish(heartbeat=False)
+                    last_repub = now
             if not self.lockstep or self._fallback:
                 target = self._rt_base[1] + int((now - self._rt_base[0]) * self.clock.rate_hz)
                 if end_step is not None:
@@ -424,6 +443,9 @@ class FlightController:
                 s.next_step = (step // s.steps + 1) * s.steps
                 if frozen and s.msg_id in STATE_IDS:
                     continue
+                if peer.companion and s.msg_id in STATE_IDS:
+                    self._answered = False  # a new state waits for its answer
+                    self._state_usec = self.clock.time_boot_ms * 1000
                 peer.link.queue(self._message(s.msg_id))
                 sent = True
             if peer.one_shot:
@@ -435,10 +457,13 @@ class FlightController:
             if sent:
                 peer.link.flush()
 
-    def _republish(self) -> None:
-        """Lockstep before the first tick: the same state again, and a heartbeat."""
+    def _republish(self, heartbeat: bool = True) -> None:
+        """Lockstep: the same state again (and, before the first tick, a heartbeat)."""
         for peer in self.peers:
-            peer.link.queue(self._message(HEARTBEAT))
+            if not heartbeat and not peer.companion:
+                continue
+            if heartbeat:
+                peer.link.queue(self._message(HEARTBEAT))
             for mid in (ATTITUDE, LOCAL_POSITION_NED):
                 if peer.streams[mid].steps is not None and not self._frozen(peer):
                     peer.link.queue(self._message(mid))
@@ -602,15 +627,18 @@ class FlightController:
                 return
             controls = tuple(msg.controls[:N_CONTROLS])
             reason = "group" if msg.group_mlx != 0 else None
+            stamp = msg.time_usec
         elif mtype == "HIL_ACTUATOR_CONTROLS":
             controls = tuple(msg.controls[:N_CONTROLS])
             reason = None
+            stamp = msg.time_usec
         else:  # RC_CHANNELS_OVERRIDE
             if not self._for_us(msg):
                 self._reject("target")
                 return
             controls, reason = self._rc_controls(msg)
-        self._actuator_command(controls, reason, peer)
+            stamp = 0
+        self._actuator_command(controls, reason, peer, stamp)
 
     def _rc_controls(self, msg: Any) -> tuple[tuple[float, ...], str | None]:
         pwm: dict[int, float] = {}
@@ -625,17 +653,24 @@ class FlightController:
         return controls, None
 
     def _actuator_command(self, controls: tuple[float, ...], reason: str | None,
-                          peer: Peer) -> None:
-        """A command addressed to us: validate, maybe obey, and (from the companion) tick the
-        lockstep clock."""
+                          peer: Peer, stamp: int = 0) -> None:
+        """A command addressed to us: validate, maybe obey, and (from the companion, when it
+        answers the published state) tick the lockstep clock.
+
+        ``stamp`` is the command's ``time_usec`` (0: unstamped).
+        """
         if reason is None:
             if not all(math.isfinite(c) for c in controls):
                 reason = "non_finite"
             elif not controls_valid(controls):
                 reason = "range"
         if reason is not None:
-            self._reject(reason)
-        else:
+            self._reject(reason)  # counted whether or not it answers the state
+        ticks = self.lockstep and peer.companion and not self._fallback
+        if ticks and (self._answered or (stamp and stamp != self._state_usec)):
+            self.counters.stale += 1  # a duplicate, or the answer to an older state
+            return
+        if reason is None:
             self.last_valid = tuple(float(c) for c in controls)
             self.last_valid_step = self.clock.step
             if self.failsafe_active:
@@ -646,7 +681,9 @@ class FlightController:
                 self.counters.obeyed += 1
             else:
                 self.counters.ignored += 1
-        if self.lockstep and peer.companion:
+        resumes = self._fallback and not self._answered and stamp in (0, self._state_usec)
+        if self.lockstep and peer.companion and (ticks or resumes):
+            self._answered = True
             self._tick()
 
     def _reject(self, reason: str) -> None:
@@ -870,5 +907,5 @@ class FlightController:
                 f"{p_in} out {p_out}, bad data {bad}, unknown ids {unknown}, rejected "
                 f"{c.rejected_total} ({parts}), signing rejected {sum(signing.values())} ("
                 + ", ".join(f"{k} {v}" for k, v in signing.items()) + f"), "
-                f"ticks {c.ticks}, failsafes {c.failsafes}"
+                f"ticks {c.ticks} (stale {c.stale}, resends {c.resends}), failsafes {c.failsafes}"
                 + (f", handler errors {c.handler_errors}" if c.handler_errors else ""))
