@@ -38,6 +38,8 @@ AUTOPILOT_COMPONENT = 191  # MAV_COMP_ID_ONBOARD_COMPUTER
 PX4_OFFBOARD = 6  # PX4 main mode, HEARTBEAT.custom_mode bits 16-23
 _CUT_CONTROLS = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 _SETPOINTS_BEFORE_OFFBOARD = 10  # states answered before asking for offboard (PX4 wants a stream)
+_FORCE_DISARM = 21196  # COMPONENT_ARM_DISARM param2: disarm even in the air (PX4, ArduPilot)
+_PHASE_TIMEOUT_S = 15.0  # s wall for setup, mode and arming to make progress
 
 
 class FlightError(RuntimeError):
@@ -58,6 +60,7 @@ class FlightConfig:
     landed_height_m: float = 0.08  # ... within this of the start height ...
     landed_hold_s: float = 0.5  # ... for this long
     land_timeout_s: float = 15.0  # s after the last segment before a forced disarm
+    link_lost_s: float = 5.0  # s wall with nothing from the FC in flight: abort (FC dead)
     failsafe: FailsafeConfig = field(default_factory=FailsafeConfig)
 
 
@@ -127,11 +130,14 @@ class Flight:
         self._answered = 0
         self._t_start: float | None = None  # sim time of mission t = 0
         self._landed_since: float | None = None
+        self._forced_disarm = False
         self._last_state_wall = 0.0
         self._last_state: VehicleState | None = None
         self._failsafe_since: float | None = None
         self._failsafe_entries = 0
-        self._next_heartbeat = 0.0
+        self._next_heartbeat = 0.0  # s, simulation time
+        self._next_hb_wall = 0.0  # s, time.monotonic()
+        self._phase_since = time.monotonic()
         self._next_progress = 0.0
         self._wall0 = time.monotonic()
         self._sim_t = 0.0
@@ -146,22 +152,44 @@ class Flight:
         self.events.append(f"t={self._sim_t:7.3f} {text}")
 
     def _command(self, command: int, *params: float) -> None:
+        """Send a COMMAND_LONG; its ACK is awaited (and the command retried) by (id, param1)."""
         p = list(params) + [0.0] * (7 - len(params))
         msg = self.link.mav.command_long_encode(self.config.target_system,
                                                 self.config.target_component, command, 0, *p)
-        self._pending[command] = (msg, time.monotonic(), 1)
-        self._acked.pop(command, None)
+        key = (command, p[0])
+        self._pending[key] = (msg, time.monotonic(), 1)
+        self._acked.pop(key, None)
         self.link.queue(msg)
+
+    def _result(self, command: int, param1: float) -> int | None:
+        """COMMAND_ACK result of the last such command, None while unanswered."""
+        return self._acked.get((command, param1))
+
+    def _waiting(self, command: int) -> bool:
+        return any(k[0] == command for k in self._pending)
+
+    def _on_ack(self, msg: Any) -> None:
+        if msg.result == M.MAV_RESULT_IN_PROGRESS:
+            return
+        ours = (msg.target_system in (0, self.link.mav.srcSystem)
+                and msg.target_component in (0, AUTOPILOT_COMPONENT))
+        if not ours:
+            return  # another component's command (a GCS through a router)
+        for key in self._pending:  # ACKs come in order: the oldest such command
+            if key[0] == msg.command:
+                del self._pending[key]
+                self._acked[key] = msg.result
+                return
 
     def _retry_commands(self) -> None:
         now = time.monotonic()
-        for command, (msg, sent, tries) in list(self._pending.items()):
+        for key, (msg, sent, tries) in list(self._pending.items()):
             if now - sent < self.config.command_retry_s:
                 continue
             if tries >= self.config.command_retries:
-                raise FlightError(f"no COMMAND_ACK for command {command} after {tries} tries")
+                raise FlightError(f"no COMMAND_ACK for command {key[0]} after {tries} tries")
             msg.confirmation = tries  # MAVLink: confirmation counts the retransmissions
-            self._pending[command] = (msg, now, tries + 1)
+            self._pending[key] = (msg, now, tries + 1)
             self.link.queue(msg)
 
     def _handle(self, msg: Any) -> VehicleState | None:
@@ -180,70 +208,80 @@ class Flight:
             self.offboard = bool(msg.base_mode & M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED) and \
                 ((msg.custom_mode >> 16) & 0xFF) == PX4_OFFBOARD
             if self.phase == "connect":
-                self.phase = "setup"
-                self._event("flight controller found")
+                self._enter("setup", "flight controller found")
         elif mtype == "COMMAND_ACK":
-            if msg.command in self._pending and msg.result != M.MAV_RESULT_IN_PROGRESS:
-                self._pending.pop(msg.command)
-                self._acked[msg.command] = msg.result
+            self._on_ack(msg)
         elif mtype == "STATUSTEXT":
             self._event(f"FC: {msg.text}")
         return None
 
     def _heartbeat(self) -> None:
-        """1 Hz HEARTBEAT: by simulation time once state flows (repeatable lockstep logs),
-        by the wall clock before."""
-        now = self._sim_t if self._last_state is not None else time.monotonic()
-        if self._last_state is not None and self._next_heartbeat > now + 1.0:
-            self._next_heartbeat = now  # switched from wall to simulation time
-        if now >= self._next_heartbeat:
-            self._next_heartbeat = now + 1.0
+        """1 Hz HEARTBEAT: by simulation time while state flows (repeatable lockstep logs),
+        by the wall clock before it does and while it is lost (the FC must see us alive)."""
+        wall = time.monotonic()
+        by_sim = self._last_state is not None and self._failsafe_since is None
+        due = self._sim_t >= self._next_heartbeat if by_sim else wall >= self._next_hb_wall
+        if due:
+            self._next_heartbeat = self._sim_t + 1.0
+            self._next_hb_wall = wall + 1.0
             self.link.queue(self.link.mav.heartbeat_encode(
                 M.MAV_TYPE_ONBOARD_CONTROLLER, M.MAV_AUTOPILOT_INVALID, 0, 0,
                 M.MAV_STATE_ACTIVE))
 
     # -- phases ----------------------------------------------------------------------------
 
+    def _enter(self, phase: str, event: str | None = None) -> None:
+        self.phase = phase
+        self._phase_since = time.monotonic()
+        if event:
+            self._event(event)
+
     def _sequence(self, state: VehicleState) -> None:
-        """Advance setup, arming and landing by what the flight controller acknowledged."""
+        """Advance setup, mode, arming and landing by what the flight controller confirmed."""
+        interval = M.MAV_CMD_SET_MESSAGE_INTERVAL
+        mode, arm = M.MAV_CMD_DO_SET_MODE, M.MAV_CMD_COMPONENT_ARM_DISARM
         if self.phase == "setup":
-            if not self._pending and 511 not in self._acked:
-                self._command(M.MAV_CMD_SET_MESSAGE_INTERVAL, 30, self._interval_us)
-                self._command(M.MAV_CMD_SET_MESSAGE_INTERVAL, 32, self._interval_us)
-            elif 511 in self._acked and not self._pending:
-                if self._acked[511] != M.MAV_RESULT_ACCEPTED:
+            results = [self._result(interval, mid) for mid in (30.0, 32.0)]
+            if not self._waiting(interval) and None in results:
+                self._command(interval, 30, self._interval_us)
+                self._command(interval, 32, self._interval_us)
+            elif None not in results:
+                if any(r != M.MAV_RESULT_ACCEPTED for r in results):
                     raise FlightError("flight controller refused the stream rate request")
-                self.phase = "offboard"
-                self._event(f"streams at {self.mission.controller.rate_hz:g} Hz")
+                self._enter("offboard", f"streams at {self.mission.controller.rate_hz:g} Hz")
         elif self.phase == "offboard" and self._answered >= _SETPOINTS_BEFORE_OFFBOARD:
-            if M.MAV_CMD_DO_SET_MODE not in self._pending and not self.offboard:
-                result = self._acked.get(M.MAV_CMD_DO_SET_MODE)
-                if result is not None and result != M.MAV_RESULT_ACCEPTED:
-                    raise FlightError(f"offboard mode refused (result {result})")
-                self._command(M.MAV_CMD_DO_SET_MODE, M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED,
-                              PX4_OFFBOARD)
-            if self._acked.get(M.MAV_CMD_DO_SET_MODE) == M.MAV_RESULT_ACCEPTED:
-                self.offboard = True
-                self.phase = "arming"
-                self._event("offboard")
-                self._command(M.MAV_CMD_COMPONENT_ARM_DISARM, 1)
+            result = self._result(mode, float(M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED))
+            if not self.profile.uses_offboard_mode or self.offboard or \
+                    result == M.MAV_RESULT_ACCEPTED:
+                self._enter("arming", "offboard" if self.profile.uses_offboard_mode else
+                            "RC passthrough: no mode change")
+                self._command(arm, 1)
+            elif result is not None:
+                raise FlightError(f"offboard mode refused (result {result})")
+            elif not self._waiting(mode):
+                self._command(mode, M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, PX4_OFFBOARD)
         elif self.phase == "arming":
-            result = self._acked.get(M.MAV_CMD_COMPONENT_ARM_DISARM)
+            result = self._result(arm, 1.0)
             if result == M.MAV_RESULT_ACCEPTED:
                 self.armed = True
-                self.phase = "flying"
                 self._t_start = state.t
-                self._event("armed: mission starts")
+                self._enter("flying", "armed: mission starts")
             elif result is not None:
                 raise FlightError(f"arming refused (result {result}); see the FC's STATUSTEXT")
         elif self.phase == "flying" and self.mission_time(state) > self.mission.duration:
-            self.phase = "landing"
+            self._enter("landing")
         elif self.phase == "landing":
             self._check_landed(state)
         elif self.phase == "disarming":
-            if self._acked.get(M.MAV_CMD_COMPONENT_ARM_DISARM) is not None or not self.armed:
-                self.phase = "done"
-                self._event("disarmed")
+            result = self._result(arm, 0.0)
+            if result == M.MAV_RESULT_ACCEPTED:
+                self._enter("done", "disarmed")
+            elif result is not None and not self._waiting(arm):
+                if self._forced_disarm:
+                    raise FlightError(f"disarm refused even when forced (result {result})")
+                self._forced_disarm = True
+                self._event(f"disarm refused (result {result}): forcing")
+                self._command(arm, 0, _FORCE_DISARM)
 
     def _check_landed(self, state: VehicleState) -> None:
         start_z = self.mission.initial.position[2]
@@ -257,10 +295,10 @@ class Flight:
         timed_out = self.mission_time(state) > self.mission.duration + self.config.land_timeout_s
         if (self._landed_since is not None and
                 state.t - self._landed_since >= self.config.landed_hold_s) or timed_out:
-            self._event("touchdown: disarming" if not timed_out else
+            self._forced_disarm = timed_out
+            self._enter("disarming", "touchdown: disarming" if not timed_out else
                         "no touchdown detected: forced disarm")
-            self.phase = "disarming"
-            self._command(M.MAV_CMD_COMPONENT_ARM_DISARM, 0)
+            self._command(M.MAV_CMD_COMPONENT_ARM_DISARM, 0, _FORCE_DISARM if timed_out else 0)
 
     def mission_time(self, state: VehicleState) -> float:
         """Mission time [s] of a state (0 at the first armed state)."""
@@ -362,13 +400,21 @@ class Flight:
                     if state is not None:
                         self._on_state(state, now)
                 flying = self.phase in ("flying", "landing")
-                if self.phase in ("connect", "setup") and now > deadline:
+                if self.phase == "connect" and now > deadline:
                     raise FlightError(f"no flight controller on {self.link.endpoint} within "
                                       f"{self.config.connect_timeout_s:g} s")
+                if self.phase in ("setup", "offboard", "arming", "disarming") and \
+                        now - self._phase_since > _PHASE_TIMEOUT_S:
+                    raise FlightError(f"no progress in phase {self.phase!r} for "
+                                      f"{_PHASE_TIMEOUT_S:g} s (is the state streaming?)")
                 if flying and now - self._last_state_wall > timeout:
                     if now >= next_failsafe_send:
                         next_failsafe_send = now + period
                         self._failsafe()
+                if flying and now - self.link.last_receive > self.config.link_lost_s:
+                    reason = f"link lost: nothing from the FC for {self.config.link_lost_s:g} s"
+                    self._event(reason + ", flight aborted")
+                    break
                 self._retry_commands()
                 self.link.flush()
         except KeyboardInterrupt:

@@ -45,6 +45,12 @@ class OutputProfile:
         self.target_system = target_system
         self.target_component = target_component
 
+    @property
+    def uses_offboard_mode(self) -> bool:
+        """PX4 profiles need OFFBOARD; ArduPilot RC passthrough works in any mode (and PX4's
+        custom mode 6 would be RTL on ArduCopter)."""
+        return self.name != "ardupilot-rc-override"
+
     def encode(self, mav: Any, controls: tuple[float, ...], time_usec: int) -> Any:
         """The message carrying ``controls`` (validated finite by the caller)."""
         if self.name == "actuator-target":

@@ -251,6 +251,7 @@ class FlightController:
         self.main_mode = MAIN_AUTO
         self.sub_mode = SUB_LOITER
         self.failsafe_active = False
+        self.rc_override = False  # RC overrides drive the outputs (passthrough, any mode)
         self.counters = Counters()
         self.applied: tuple[float, ...] = _CUT  # normalised command the plant tracks
         self.last_valid: tuple[float, ...] = _CUT
@@ -638,7 +639,8 @@ class FlightController:
                 return
             controls, reason = self._rc_controls(msg)
             stamp = 0
-        self._actuator_command(controls, reason, peer, stamp)
+        self._actuator_command(controls, reason, peer, stamp,
+                               passthrough=mtype == "RC_CHANNELS_OVERRIDE")
 
     def _rc_controls(self, msg: Any) -> tuple[tuple[float, ...], str | None]:
         pwm: dict[int, float] = {}
@@ -653,11 +655,13 @@ class FlightController:
         return controls, None
 
     def _actuator_command(self, controls: tuple[float, ...], reason: str | None,
-                          peer: Peer, stamp: int = 0) -> None:
+                          peer: Peer, stamp: int = 0, passthrough: bool = False) -> None:
         """A command addressed to us: validate, maybe obey, and (from the companion, when it
         answers the published state) tick the lockstep clock.
 
-        ``stamp`` is the command's ``time_usec`` (0: unstamped).
+        ``stamp`` is the command's ``time_usec`` (0: unstamped). ``passthrough``: an RC override,
+        which drives RCIN-passthrough outputs in any mode once armed, as on ArduPilot; the other
+        profiles need OFFBOARD, as on PX4.
         """
         if reason is None:
             if not all(math.isfinite(c) for c in controls):
@@ -676,7 +680,9 @@ class FlightController:
             if self.failsafe_active:
                 self.failsafe_active = False
                 self._statustext(M.MAV_SEVERITY_INFO, "Offboard control regained")
-            if self.armed and self.main_mode == MAIN_OFFBOARD:
+            if passthrough:
+                self.rc_override = True
+            if self.armed and (self.main_mode == MAIN_OFFBOARD or passthrough):
                 self._apply(self.last_valid)
                 self.counters.obeyed += 1
             else:
@@ -805,6 +811,7 @@ class FlightController:
 
     def _disarm(self, text: str, severity: int = M.MAV_SEVERITY_INFO) -> None:
         self.armed = False
+        self.rc_override = False
         self._apply(_CUT)
         self._statustext(severity, text)
 
@@ -847,7 +854,9 @@ class FlightController:
     # -- failsafe and the SITL's own hold/land loop --------------------------------------
 
     def _failsafe_deadline(self) -> int | None:
-        if not (self.armed and self.main_mode == MAIN_OFFBOARD) or self.failsafe_active:
+        """Offboard loss (PX4 COM_OF_LOSS_T) or RC override timeout (ArduPilot)."""
+        driven = self.main_mode == MAIN_OFFBOARD or self.rc_override
+        if not (self.armed and driven) or self.failsafe_active:
             return None
         last = self.last_valid_step if self.last_valid_step is not None else 0
         return last + self._timeout_steps
@@ -867,12 +876,14 @@ class FlightController:
         self._send_heartbeat_now()
 
     def _own_control_active(self) -> bool:
-        """The SITL itself drives the outputs: failsafe hold/land, or armed outside OFFBOARD."""
+        """The SITL itself drives the outputs: failsafe hold/land, or armed outside OFFBOARD
+        without RC overrides."""
         if not self.armed:
             return False
         if self.failsafe_active:
             return self.fs.action != "disarm"
-        return self.main_mode != MAIN_OFFBOARD and not self.plant.on_ground
+        return self.main_mode != MAIN_OFFBOARD and not self.rc_override and \
+            not self.plant.on_ground
 
     def _own_control(self) -> None:
         """Open-loop level hover trim, or a descent-rate loop that lands and disarms."""
