@@ -23,7 +23,8 @@ from typing import Any
 import numpy as np
 
 from autopilot.actuators import controls_valid, normalize
-from autopilot.control import make_controller
+from autopilot.airframe import Airframe
+from autopilot.control import Controller, make_controller
 from autopilot.failsafe import FailsafeConfig, telemetry_loss_command
 from autopilot.frames import euler_rates_to_body_rates, euler_to_quaternion
 from autopilot.link import MavLink, mavlink
@@ -78,6 +79,44 @@ class FlightLog:
     saturated: list[bool] = field(default_factory=list)
     rho_hat: list[float] = field(default_factory=list)  # max over channels
     step_time_us: list[float] = field(default_factory=list)  # controller wall time
+
+
+    def record(self, tm: float, state: VehicleState, ref: Reference, out: ControlOutput,
+               controls: tuple[float, ...], dt_us: float) -> None:
+        """Append one control step."""
+        self.t.append(tm)
+        self.position.append(state.position)
+        self.attitude.append(state.attitude)
+        self.ref_position.append(ref.position)
+        self.ref_attitude.append(ref.attitude)
+        self.error.append(out.error)
+        self.controls.append(controls)
+        self.saturated.append(out.saturated)
+        self.rho_hat.append(max(out.rho_hat) if out.rho_hat else 0.0)
+        self.step_time_us.append(dt_us)
+
+
+def control_step(controller: Controller, airframe: Airframe, tm: float, state: VehicleState,
+                 ref: Reference, log: FlightLog | None = None,
+                 ) -> tuple[tuple[float, ...], ControlOutput, bool]:
+    """One mission control step, as flown and as replayed: the normalised controls to send.
+
+    Never NaN: an invalid controller output becomes the level-hover trim (``valid`` False).
+
+    Returns
+    -------
+    controls, output, valid
+    """
+    w0 = time.perf_counter()
+    out = controller.update(tm, state, ref)
+    dt_us = (time.perf_counter() - w0) * 1e6
+    controls = normalize(out.command, airframe)
+    valid = controls_valid(controls)
+    if not valid:
+        controls = normalize(telemetry_loss_command(airframe, 0.0, FailsafeConfig()), airframe)
+    if log is not None:
+        log.record(tm, state, ref, out, controls, dt_us)
+    return controls, out, valid
 
 
 @dataclass
@@ -312,17 +351,11 @@ class Flight:
             return _CUT_CONTROLS
         tm = self.mission_time(state)
         ref = self.mission.trajectory.update(tm)
-        w0 = time.perf_counter()
-        out = self.controller.update(tm, state, ref)
-        dt_us = (time.perf_counter() - w0) * 1e6
-        controls = normalize(out.command, self.mission.airframe)
-        if not controls_valid(controls):  # never command NaN: hold the level trim instead
+        controls, out, valid = control_step(self.controller, self.mission.airframe, tm, state,
+                                            ref, self.log)
+        if not valid:
             self._event("controller produced an invalid command: level trim sent")
-            controls = normalize(telemetry_loss_command(self.mission.airframe, 0.0,
-                                                        self.config.failsafe),
-                                 self.mission.airframe)
         self._publish_reference(state, ref, out)
-        self._record(tm, state, ref, out, controls, dt_us)
         return controls
 
     def _publish_reference(self, state: VehicleState, ref: Reference, out: ControlOutput) -> None:
@@ -340,20 +373,6 @@ class Flight:
         rho = max(out.rho_hat) if out.rho_hat else 0.0
         self.link.queue(mav.named_value_float_encode(ms, b"rho_hat", rho))
         self.link.queue(mav.named_value_float_encode(ms, b"q_norm", out.q_norm))
-
-    def _record(self, tm: float, state: VehicleState, ref: Reference, out: ControlOutput,
-                controls: tuple[float, ...], dt_us: float) -> None:
-        log = self.log
-        log.t.append(tm)
-        log.position.append(state.position)
-        log.attitude.append(state.attitude)
-        log.ref_position.append(ref.position)
-        log.ref_attitude.append(ref.attitude)
-        log.error.append(out.error)
-        log.controls.append(controls)
-        log.saturated.append(out.saturated)
-        log.rho_hat.append(max(out.rho_hat) if out.rho_hat else 0.0)
-        log.step_time_us.append(dt_us)
 
     def _send_controls(self, controls: tuple[float, ...], t: float) -> None:
         msg = self.profile.encode(self.link.mav, controls, int(round(t * 1e6)))

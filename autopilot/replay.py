@@ -32,15 +32,12 @@ import numpy as np
 from autopilot.actuators import (
     N_CONTROLS,
     controls_to_pwm,
-    controls_valid,
-    normalize,
     to_actuator_set,
 )
 from autopilot.airframe import Airframe, load_airframe
 from autopilot.config import ConfigError
 from autopilot.control import ControllerConfig, make_controller
-from autopilot.failsafe import FailsafeConfig, telemetry_loss_command
-from autopilot.flight import FlightLog, tracking_metrics
+from autopilot.flight import FlightLog, control_step, tracking_metrics
 from autopilot.logs import FlightData, LogError, read_log, read_packets
 from autopilot.mission import Acceptance, Mission, load_mission
 from autopilot.model import ControlModel
@@ -185,7 +182,6 @@ def shadow(log: str | Path | FlightData, mission: str | Path | Mission | None = 
     refs = _log_reference(data, index) if reference == "log" else None
     airframe = flown.airframe
     controller = make_controller(flown.controller, ControlModel(airframe))
-    trim = normalize(telemetry_loss_command(airframe, 0.0, FailsafeConfig()), airframe)
     out_log = FlightLog()
     q_norm = np.empty(len(index))
     states = data.states
@@ -194,22 +190,7 @@ def shadow(log: str | Path | FlightData, mission: str | Path | Mission | None = 
         state = states.state(int(i))
         tm = state.t - t0
         ref = refs[n] if refs is not None else flown.trajectory.update(tm)
-        w0 = time.perf_counter()
-        out = controller.update(tm, state, ref)
-        dt_us = (time.perf_counter() - w0) * 1e6
-        controls = normalize(out.command, airframe)
-        if not controls_valid(controls):  # as in flight: never NaN, the level trim instead
-            controls = trim
-        out_log.t.append(tm)
-        out_log.position.append(state.position)
-        out_log.attitude.append(state.attitude)
-        out_log.ref_position.append(ref.position)
-        out_log.ref_attitude.append(ref.attitude)
-        out_log.error.append(out.error)
-        out_log.controls.append(controls)
-        out_log.saturated.append(out.saturated)
-        out_log.rho_hat.append(max(out.rho_hat) if out.rho_hat else 0.0)
-        out_log.step_time_us.append(dt_us)
+        _, out, _ = control_step(controller, airframe, tm, state, ref, out_log)
         q_norm[n] = out.q_norm
     wall = time.perf_counter() - w_start
     return ShadowRun(data, flown, reference, notes, index, t0, out_log, q_norm, wall)
