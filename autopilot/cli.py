@@ -117,6 +117,14 @@ def _print_summary(summary: dict, as_json: bool) -> None:
     if "realtime_factor" in summary:
         print(f"  sim time {summary['sim_time_s']:.1f} s in {summary['wall_time_s']:.1f} s "
               f"({summary['realtime_factor']:.1f}x real time)")
+    rep = summary.get("report")
+    if rep and "error" not in rep:
+        shadow = rep.get("shadow", {})
+        print(f"  report: report.json and {len(rep['plots'])} plots; shadow replay of "
+              f"{shadow.get('compared', 0)} commands, max difference "
+              f"{shadow.get('max_abs_diff_wire', float('nan')):.3g}")
+    elif rep:
+        print(f"  report: not written ({rep['error']})")
     print(f"  run folder: {summary['run_folder']}")
 
 
@@ -153,7 +161,8 @@ def _sim(args: argparse.Namespace) -> int:
     folder = run_folder(mission, args.log)
     code, summary = sim(mission, folder, not args.realtime, args.gcs, _flight_config(args),
                         ProgressLine(not args.json), faults=faults, fault_seed=args.fault_seed,
-                        signing_key_file=args.signing_key, require_signed=args.require_signed)
+                        signing_key_file=args.signing_key, require_signed=args.require_signed,
+                        report=not args.no_report)
     _print_summary(summary, args.json)
     return code
 
@@ -177,7 +186,7 @@ def _fly(args: argparse.Namespace) -> int:
         code, summary = fly(mission, args.connect, folder, _flight_config(args),
                             ProgressLine(not args.json), allow_remote=args.allow_remote,
                             system_id=args.system_id, signing_key=key,
-                            require_signed=args.require_signed)
+                            require_signed=args.require_signed, report=not args.no_report)
     except LinkError as exc:
         print(f"dualduct: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
@@ -201,6 +210,8 @@ def _flight_arguments(p: argparse.ArgumentParser) -> None:
                    help="with --signing-key: ignore unsigned or badly signed packets (state "
                         "included)")
     p.add_argument("--json", action="store_true", help="print summary.json instead")
+    p.add_argument("--no-report", action="store_true",
+                   help="skip report.json and the plots (they take a few seconds)")
 
 
 def _add_sim(sub: argparse._SubParsersAction) -> None:

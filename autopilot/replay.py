@@ -79,8 +79,11 @@ def find_mission(log_path: Path) -> tuple[Path | None, str]:
     try:
         summary = json.loads(summary_path.read_text())
         name = summary.get("mission_file") or ""
+        copy = summary.get("mission_copy") or ""
     except (OSError, ValueError, AttributeError):
         return None, f"{summary_path}: unreadable, mission not known"
+    if copy and (log_path.parent / copy).is_file():
+        return log_path.parent / copy, ""  # the copy taken when it flew
     if not name:
         return None, f"{summary_path}: names no mission file"
     p = Path(name)

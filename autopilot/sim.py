@@ -18,6 +18,7 @@ from __future__ import annotations
 import json
 import os
 import platform
+import shutil
 import signal
 import subprocess
 import sys
@@ -89,8 +90,9 @@ def versions() -> dict[str, str]:
 def fly(mission: Mission, endpoint: str, folder: Path, config: FlightConfig,
         progress: ProgressLine, extra: dict[str, Any] | None = None,
         allow_remote: bool = False, system_id: int = 1, signing_key: bytes | None = None,
-        require_signed: bool = False) -> tuple[int, dict]:
-    """Fly ``mission`` over ``endpoint``; write ``autopilot.tlog`` and ``summary.json``.
+        require_signed: bool = False, report: bool = True) -> tuple[int, dict]:
+    """Fly ``mission`` over ``endpoint``; write ``autopilot.tlog``, ``summary.json``, a copy
+    of the mission (so a shadow replay uses exactly what was flown) and the report.
 
     Parameters
     ----------
@@ -99,7 +101,12 @@ def fly(mission: Mission, endpoint: str, folder: Path, config: FlightConfig,
     require_signed : bool
         With a key, drop every unsigned or badly signed packet (state included); without it
         unsigned packets are accepted.
+    report : bool
+        Write ``report.json`` and the plots into the run folder after the flight.
     """
+    copy = folder / f"mission{Path(mission.source).suffix}"
+    if Path(mission.source).resolve() != copy.resolve():
+        shutil.copyfile(mission.source, copy)
     def from_fc(msg: Any) -> bool:
         return (msg.get_type() == "HEARTBEAT" and msg.get_srcSystem() == config.target_system
                 and msg.get_srcComponent() == config.target_component)
@@ -114,6 +121,9 @@ def fly(mission: Mission, endpoint: str, folder: Path, config: FlightConfig,
             error = None
         except FlightError as exc:
             result, error = None, str(exc)
+            if require_signed and link.rejected_signature:
+                error += (f"; dropped {link.rejected_signature} unsigned or badly signed "
+                          "packets (--require-signed: does the FC sign with this key?)")
         finally:
             progress.close()
             link.close()
@@ -121,6 +131,7 @@ def fly(mission: Mission, endpoint: str, folder: Path, config: FlightConfig,
         "mission": mission.name, "mission_file": mission.source, "airframe": mission.airframe.name,
         "law": mission.controller.law, "rate_hz": mission.controller.rate_hz,
         "output": config.output, "endpoint": endpoint, "seed": mission.seed,
+        "mission_copy": copy.name,
         "signing": signing_key is not None, "require_signed": require_signed,
         "versions": versions(), "run_folder": str(folder), **(extra or {}),
     }
@@ -143,7 +154,24 @@ def fly(mission: Mission, endpoint: str, folder: Path, config: FlightConfig,
             realtime_factor=result.sim_time_s / result.wall_time_s if result.wall_time_s else 0)
         code = EXIT_OK if passed else EXIT_FAILED
     (folder / "summary.json").write_text(json.dumps(summary, indent=2, default=str) + "\n")
+    if report and result is not None:
+        summary["report"] = run_report(folder, mission)
+        (folder / "summary.json").write_text(json.dumps(summary, indent=2, default=str) + "\n")
     return code, summary
+
+
+def run_report(folder: Path, mission: Mission) -> dict[str, Any]:
+    """``report.json`` and plots of the run's autopilot log, into the run folder."""
+    from autopilot.logs import LogError
+    from autopilot.report import write_report
+
+    try:
+        r = write_report(folder / "autopilot.tlog", folder, mission)
+    except LogError as exc:
+        return {"error": str(exc)}
+    return {"file": "report.json", "plots": sorted(p.name for p in folder.glob("*.png")),
+            "shadow": {k: r["shadow"][k] for k in ("compared", "max_abs_diff_wire", "match")
+                       if k in r.get("shadow", {})}}
 
 
 def start_sitl(mission: Mission, port: int, folder: Path, lockstep: bool,
@@ -186,7 +214,7 @@ def sim(mission: Mission, folder: Path, lockstep: bool, gcs: list[str], config: 
         progress: ProgressLine, sitl_args: list[str] | None = None,
         faults: LinkFaults | None = None, fault_seed: int = 0,
         signing_key_file: str | None = None, require_signed: bool = False,
-        ) -> tuple[int, dict]:
+        report: bool = True) -> tuple[int, dict]:
     """SITL child (+ fault proxy child) + autopilot in this process; no child outlives us.
 
     Parameters
@@ -216,7 +244,8 @@ def sim(mission: Mission, folder: Path, lockstep: bool, gcs: list[str], config: 
     child = start_sitl(mission, sitl_port, folder, lockstep, gcs, args)
     try:
         code, summary = fly(mission, f"udpin:127.0.0.1:{port}", folder, config, progress,
-                            extra, signing_key=key, require_signed=require_signed)
+                            extra, signing_key=key, require_signed=require_signed,
+                            report=False)
     finally:
         stop_sitl(child)
         if proxy is not None:
@@ -226,5 +255,7 @@ def sim(mission: Mission, folder: Path, lockstep: bool, gcs: list[str], config: 
     sitl_out = (folder / "sitl.out").read_text(errors="replace").strip().splitlines()
     summary["sitl"] = sitl_out[-1] if sitl_out else ""
     summary["sitl_exit_code"] = child.returncode
+    if report and summary.get("metrics"):
+        summary["report"] = run_report(folder, mission)
     (folder / "summary.json").write_text(json.dumps(summary, indent=2, default=str) + "\n")
     return code, summary

@@ -35,7 +35,7 @@ def dualduct(*args: str, timeout: float = 300.0) -> subprocess.CompletedProcess:
 
 @pytest.mark.parametrize("mission", MISSIONS, ids=[p.stem for p in MISSIONS])
 def test_every_mission_flies_to_its_acceptance(mission, tmp_path):
-    r = dualduct("sim", str(mission), "--log", str(tmp_path), "--json")
+    r = dualduct("sim", str(mission), "--log", str(tmp_path), "--json", "--no-report")
     summary = json.loads(r.stdout)
     assert r.returncode == 0, (summary.get("failures"), summary.get("events"))
     assert summary["passed"] and summary["completed"]
@@ -55,6 +55,12 @@ def test_each_output_profile_flies_the_30_degree_hover(profile, tmp_path):
     summary = json.loads(r.stdout)
     assert r.returncode == 0, summary.get("failures")
     assert summary["output"] == profile and summary["passed"]
+    # the run folder has the report, its plots and the mission as flown; the report's shadow
+    # replay of this very log reproduces every command sent in this profile
+    report = summary["report"]
+    assert report["shadow"]["match"] and report["shadow"]["compared"] > 10000
+    assert len(report["plots"]) >= 8 and (tmp_path / "report.json").exists()
+    assert (tmp_path / "mission.yaml").read_text() == mission.read_text()
     # the SITL obeyed this profile's messages: its summary line counts no rejects
     assert "rejected 0" in summary["sitl"]
 
