@@ -41,6 +41,7 @@ from autopilot.link import MavLink, free_udp_port
 from autopilot.mission import Mission
 from autopilot.proxy import LinkFaults, fault_flags
 from autopilot.tlog import TlogWriter
+from sitl.cli import PARENT_PID_ENV
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
 
@@ -182,13 +183,18 @@ def start_sitl(mission: Mission, port: int, folder: Path, lockstep: bool,
            "--lockstep" if lockstep else "--realtime", "--exit-with-parent", *extra_args]
     for endpoint in gcs:
         cmd += ["--gcs", endpoint]
-    out = open(folder / "sitl.out", "w")  # noqa: SIM115 - closed with the child
-    return subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT,
-                            start_new_session=False, env={**os.environ, "PYTHONUNBUFFERED": "1"})
+    return spawn(cmd, folder / "sitl.out")
 
 
-def stop_sitl(child: subprocess.Popen) -> str:
-    """Stop a child (SIGINT for its summary, then harder); the summary is in its .out file."""
+def spawn(cmd: list[str], out: Path) -> subprocess.Popen:
+    """A child process writing to ``out``; it learns our pid to die with us (--exit-with-parent)."""
+    env = {**os.environ, "PYTHONUNBUFFERED": "1", PARENT_PID_ENV: str(os.getpid())}
+    with open(out, "w") as f:  # the child has its own copy of the descriptor
+        return subprocess.Popen(cmd, stdout=f, stderr=subprocess.STDOUT, env=env)
+
+
+def stop_child(child: subprocess.Popen) -> None:
+    """Stop a child: SIGINT (it writes its summary to its .out file), then harder."""
     if child.poll() is None:
         child.send_signal(signal.SIGINT)
         try:
@@ -196,7 +202,6 @@ def stop_sitl(child: subprocess.Popen) -> str:
         except subprocess.TimeoutExpired:
             child.kill()
             child.wait()
-    return ""
 
 
 def start_proxy(listen_port: int, to_port: int, faults: LinkFaults, seed: int,
@@ -205,9 +210,7 @@ def start_proxy(listen_port: int, to_port: int, faults: LinkFaults, seed: int,
     cmd = [sys.executable, "-m", "autopilot", "proxy", "--listen", f"127.0.0.1:{listen_port}",
            "--to", f"127.0.0.1:{to_port}", *fault_flags(faults, seed),
            "--stats", str(folder / "proxy.json"), "--exit-with-parent"]
-    out = open(folder / "proxy.out", "w")  # noqa: SIM115 - closed with the child
-    return subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT,
-                            env={**os.environ, "PYTHONUNBUFFERED": "1"})
+    return spawn(cmd, folder / "proxy.out")
 
 
 def sim(mission: Mission, folder: Path, lockstep: bool, gcs: list[str], config: FlightConfig,
@@ -247,9 +250,9 @@ def sim(mission: Mission, folder: Path, lockstep: bool, gcs: list[str], config: 
                             extra, signing_key=key, require_signed=require_signed,
                             report=False)
     finally:
-        stop_sitl(child)
+        stop_child(child)
         if proxy is not None:
-            stop_sitl(proxy)
+            stop_child(proxy)
     if proxy is not None and (folder / "proxy.json").exists():
         summary["link_faults"] = json.loads((folder / "proxy.json").read_text())
     sitl_out = (folder / "sitl.out").read_text(errors="replace").strip().splitlines()

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import ctypes
+import os
 import signal
 import sys
 from pathlib import Path
@@ -86,13 +87,22 @@ def _first(*values: Any) -> Any:
     return next(v for v in values if v is not None)
 
 
+PARENT_PID_ENV = "DUALDUCT_PARENT_PID"  # set by the parent that spawned us (autopilot.sim)
+
+
 def die_with_parent() -> None:
-    """Linux: get SIGTERM when the parent process dies (child processes of ``dualduct sim``)."""
+    """Linux: get SIGTERM when the parent process dies (child processes of ``dualduct sim``).
+
+    The parent may already have died while we were starting (before prctl): then exit now.
+    """
     try:
         libc = ctypes.CDLL("libc.so.6", use_errno=True)
         libc.prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
     except (OSError, AttributeError):
         pass
+    expected = os.environ.get(PARENT_PID_ENV)
+    if expected and expected.isdigit() and os.getppid() != int(expected):
+        sys.exit("parent process gone before start-up finished")
 
 
 def run(args: argparse.Namespace) -> int:
