@@ -460,13 +460,16 @@ def _scripted_flight(sitl: Callable[..., Sitl], mission: str, log_dir: Path,
     return log_dir / "sitl.tlog"
 
 
-def _decoded(path: Path) -> list[tuple[str, dict[str, Any]]]:
+def _decoded(path: Path, whole: bool = False) -> list[tuple[str, dict[str, Any]]]:
+    """Messages of a tlog; from the first actuator command on unless ``whole``."""
     from pymavlink import mavutil
     conn = mavutil.mavlink_connection(str(path))
     out = []
     while (m := conn.recv_msg()) is not None:
         out.append((m.get_type(), m.to_dict()))
     conn.close()
+    if whole:
+        return out
     start = next(i for i, (t, _) in enumerate(out) if t == "SET_ACTUATOR_CONTROL_TARGET")
     return out[start:]
 
@@ -486,9 +489,9 @@ def test_two_lockstep_runs_with_the_same_seed_give_identical_logs(
 def test_tlog_readable_by_mavutil_and_mavlogdump(sitl: Callable[..., Sitl],
                                                   tmp_path: Path) -> None:
     path = _scripted_flight(sitl, _mission(tmp_path, "n.yaml", NOISY), tmp_path / "log", "1")
-    types = {t for t, _ in _decoded(path)}
+    types = {t for t, _ in _decoded(path, whole=True)}
     assert {"ATTITUDE", "LOCAL_POSITION_NED", "SET_ACTUATOR_CONTROL_TARGET", "HEARTBEAT",
-            "SERVO_OUTPUT_RAW", "COMMAND_ACK"} <= types | {"COMMAND_ACK"}
+            "SERVO_OUTPUT_RAW", "COMMAND_ACK", "COMMAND_LONG"} <= types
     script = shutil.which("mavlogdump.py")
     cmd = [script] if script else [sys.executable, "-m", "pymavlink.tools.mavlogdump"]
     res = subprocess.run(cmd + ["--types", "ATTITUDE,SET_ACTUATOR_CONTROL_TARGET", str(path)],
