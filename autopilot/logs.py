@@ -186,6 +186,19 @@ def _rows(values: list, width: int = 3) -> np.ndarray:
 
 # -- format detection --------------------------------------------------------------------------
 
+def log_format(path: str | Path) -> tuple[Path, str]:
+    """The path and its log format (from its first bytes); LogError when unreadable or empty."""
+    path = Path(path)
+    try:
+        with open(path, "rb") as f:
+            head = f.read(16)
+    except OSError as exc:
+        raise LogError(f"{path}: cannot read log ({exc.strerror})") from None
+    if not head:
+        raise LogError(f"{path}: empty file")
+    return path, detect_format(path, head)
+
+
 def detect_format(path: Path, head: bytes) -> str:
     """``tlog``, ``dataflash`` or ``ulog`` from the first bytes (the suffix only breaks ties)."""
     if head.startswith(b"ULog\x01\x12\x35"):
@@ -223,15 +236,7 @@ def read_log(path: str | Path, airframe: Airframe | None = None) -> FlightData:
     LogError
         Unreadable, unknown format, or lacking attitude, position or enough states.
     """
-    path = Path(path)
-    try:
-        with open(path, "rb") as f:
-            head = f.read(16)
-    except OSError as exc:
-        raise LogError(f"{path}: cannot read log ({exc.strerror})") from None
-    if not head:
-        raise LogError(f"{path}: empty file")
-    kind = detect_format(path, head)
+    path, kind = log_format(path)
     with _gc_paused():
         if kind == "tlog":
             data = _read_tlog(path, airframe)
@@ -384,15 +389,7 @@ def read_packets(path: str | Path) -> tuple[list[tuple[int, bytes]], Damage]:
     LogError
         Not a tlog, or no readable record.
     """
-    path = Path(path)
-    try:
-        with open(path, "rb") as f:
-            head = f.read(16)
-    except OSError as exc:
-        raise LogError(f"{path}: cannot read log ({exc.strerror})") from None
-    if not head:
-        raise LogError(f"{path}: empty file")
-    kind = detect_format(path, head)
+    path, kind = log_format(path)
     if kind != "tlog":
         raise LogError(f"{path}: re-publishing needs MAVLink packets; a {kind} log holds none "
                        "(use a .tlog)")
