@@ -574,8 +574,8 @@ class FlightController:
         if total == self._reported_signing:
             return
         self._reported_signing = total
-        parts = [f"{k} {v}" for k, v in rejects.items() if v]
-        self._statustext(M.MAV_SEVERITY_WARNING, f"Signing: dropped {total}: " + ", ".join(parts))
+        parts = [f"{_SIGNING_NAMES[k][4:]} {v}" for k, v in rejects.items()]  # fits 50 chars
+        self._statustext(M.MAV_SEVERITY_WARNING, "Signing: dropped " + " ".join(parts))
         ms = self.clock.time_boot_ms
         for reason, count in rejects.items():
             self._send_all(M.MAVLink_named_value_int_message(ms, _SIGNING_NAMES[reason].encode(),
