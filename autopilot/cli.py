@@ -147,11 +147,12 @@ def _sim(args: argparse.Namespace) -> int:
     from autopilot.link import LinkError
     from autopilot.mission import load_mission
     from autopilot.proxy import faults_from_args
-    from autopilot.sim import ProgressLine, run_folder, sim
+    from autopilot.sim import ProgressLine, has_scenario, run_folder, sim
     from sitl.scenario import SimConfig
 
     mission = load_mission(args.mission)
-    SimConfig.from_mission(args.mission)  # the SITL's part of the file, checked before start
+    if has_scenario(mission):
+        SimConfig.from_mission(args.mission)  # the SITL's part of the file, checked first
     try:
         faults = faults_from_args(args)
         _signing_key(args)

@@ -175,10 +175,18 @@ def run_report(folder: Path, mission: Mission) -> dict[str, Any]:
                        if k in r.get("shadow", {})}}
 
 
+def has_scenario(mission: Mission) -> bool:
+    """True for YAML missions (``sim:`` and ``initial:`` blocks); False for imported plans."""
+    return Path(mission.source).suffix in (".yaml", ".yml")
+
+
 def start_sitl(mission: Mission, port: int, folder: Path, lockstep: bool,
                gcs: list[str], extra_args: list[str]) -> subprocess.Popen:
     """Start ``python -m sitl`` for the mission, streaming to 127.0.0.1:port."""
-    cmd = [sys.executable, "-m", "sitl", "--mission", mission.source,
+    # a YAML mission carries the SITL's scenario; imported waypoint files only the airframe
+    scenario = (["--mission", mission.source] if has_scenario(mission) else
+                ["--airframe", mission.airframe.source, "--seed", str(mission.seed)])
+    cmd = [sys.executable, "-m", "sitl", *scenario,
            "--companion", f"udpout:127.0.0.1:{port}", "--log", str(folder),
            "--lockstep" if lockstep else "--realtime", "--exit-with-parent", *extra_args]
     for endpoint in gcs:

@@ -49,11 +49,12 @@ def test_unsupported_and_broken_files_name_the_problem(tmp_path):
         load_mission(tmp_path / "x.plan")
 
 
-def test_imported_plan_flies_in_sitl(tmp_path):
+@pytest.mark.parametrize("name", ["square.plan", "triangle.waypoints"])
+def test_imported_plan_flies_in_sitl(tmp_path, name):
     r = subprocess.run([sys.executable, "-m", "autopilot", "sim",
-                        str(ROOT / "mission_files" / "square.plan"), "--log", str(tmp_path),
-                        "--json"], capture_output=True, text=True, timeout=300, cwd=ROOT,
-                       env=dict(os.environ, PYTHONPATH=str(ROOT)))
+                        str(ROOT / "mission_files" / name), "--log", str(tmp_path),
+                        "--json", "--no-report"], capture_output=True, text=True, timeout=300,
+                       cwd=ROOT, env=dict(os.environ, PYTHONPATH=str(ROOT)))
     summary = json.loads(r.stdout)
     assert r.returncode == 0, summary.get("failures")
     assert summary["completed"] and summary["metrics"]["max_position_m"] < 0.3
