@@ -122,6 +122,7 @@ def test_killing_the_autopilot_triggers_the_sitl_failsafe(tmp_path):
     try:
         _wait_for(gcs, lambda m: m.get_type() == "LOCAL_POSITION_NED" and m.z < -1.5,
                   "the vehicle airborne")
+        killed_at = time.time()
         pilot.send_signal(signal.SIGKILL)
         pilot.wait(timeout=10)
         killed_ms = _wait_for(gcs, lambda m: m.get_type() == "ATTITUDE", "state").time_boot_ms
@@ -133,12 +134,14 @@ def test_killing_the_autopilot_triggers_the_sitl_failsafe(tmp_path):
         assert disarmed.system_status in (M.MAV_STATE_CRITICAL, M.MAV_STATE_STANDBY)
         after = _wait_for(gcs, lambda m: m.get_type() == "ATTITUDE", "state").time_boot_ms
         assert after > killed_ms  # the SITL kept running on its own clock
-        # the killed autopilot's log is readable up to the kill
+        # the killed autopilot's log is readable up to at most 0.5 s before the kill
         from pymavlink import mavutil
         log = mavutil.mavlink_connection(str(tmp_path / "run" / "autopilot.tlog"))
-        n = 0
-        while log.recv_match(type="SET_ACTUATOR_CONTROL_TARGET") is not None:
-            n += 1
+        n, last = 0, 0.0
+        while (m := log.recv_match()) is not None:
+            n += m.get_type() == "SET_ACTUATOR_CONTROL_TARGET"
+            last = m._timestamp
+        assert killed_at - last <= 0.5
         assert n > 100
     finally:
         for p in (pilot, sitl):
