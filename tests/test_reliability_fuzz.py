@@ -197,9 +197,11 @@ def test_fuzzing_both_receivers_while_a_mission_flies(tmp_path):
     link, rejected = summary["link"], summary["rejected_state"]
     assert rejected.get("non_finite", 0) == sent[("pilot", "non_finite")] + sent[("pilot", "mav1")]
     assert rejected.get("source", 0) == sent[("pilot", "source")]
-    # unknown ids have no CRC extra to check, so garbage can also decode as one
+    # every garbage datagram is bad data or, since unknown ids have no CRC extra to check, an
+    # unknown message: the two counters together account for garbage plus unknown ids
     assert link["unknown"] >= sent[("pilot", "unknown_id")]
-    assert link["bad_data"] >= sum(sent[("pilot", k)] for k in GARBAGE)
+    assert link["bad_data"] + link["unknown"] >= sum(
+        sent[("pilot", k)] for k in (*GARBAGE, "unknown_id"))
     assert link["foreign"] == sent[("pilot", "foreign")]
     with_reply = b""
     try:
@@ -217,9 +219,10 @@ def test_fuzzing_both_receivers_while_a_mission_flies(tmp_path):
                                                                                     "mav1")]
     assert int(counts.get("range", 0)) == sent[("sitl", "range")]
     assert int(counts.get("target", 0)) == sent[("sitl", "target")]
-    assert int(line.split("unknown ids ")[1].split(",")[0]) >= sent[("sitl", "unknown_id")]
+    unknown = int(line.split("unknown ids ")[1].split(",")[0])
+    assert unknown >= sent[("sitl", "unknown_id")]
     bad = int(line.split("bad data ")[1].split(",")[0])
-    assert bad >= sum(sent[("sitl", k)] for k in GARBAGE)
+    assert bad + unknown >= sum(sent[("sitl", k)] for k in (*GARBAGE, "unknown_id"))
     assert acks == sent[("sitl", "flood")]
     # no NaN reached an actuator: every applied output and every command sent is finite
     log = mavutil.mavlink_connection(str(tmp_path / "sitl" / "sitl.tlog"))
