@@ -69,9 +69,10 @@ Lockstep handshake (``lockstep=True``), what the companion must do:
    (SET_ACTUATOR_CONTROL_TARGET, HIL_ACTUATOR_CONTROLS; 0 means unstamped) or, unstamped
    (RC_CHANNELS_OVERRIDE, DO_SET_ACTUATOR), when it is the first since the publication.
    Duplicates and answers to older states are counted as ``stale`` and ignored, so a
-   duplicated or reordered datagram cannot shift the clock. Other messages (arm, mode,
-   interval requests, the companion's own telemetry) are handled where they fall between
-   ticks.
+   duplicated or reordered datagram cannot shift the clock (for stamped commands: an
+   unstamped duplicate that arrives after the tick answers the next state). Other messages
+   (arm, mode, interval requests, the companion's own telemetry) are handled where they
+   fall between ticks.
 3. The companion answers each new state (a ``time_boot_ms`` it has not answered) with
    exactly one actuator command, and answers a repeated state by re-sending that command.
 4. Lost packets: with no tick for ``lockstep_resend_s`` of wall time the state is published

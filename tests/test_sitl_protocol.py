@@ -577,3 +577,24 @@ def test_mavproxy_sees_the_vehicle_on_the_gcs_stream(sitl: Callable[..., Sitl],
         except subprocess.TimeoutExpired:
             proxy.kill()
             proxy.wait()
+
+
+def test_lockstep_ignores_duplicate_and_stale_answers_and_resends_a_lost_state(
+        sitl: Callable[..., Sitl]) -> None:
+    s = sitl("--lockstep", "--lockstep-timeout", "30")
+    _lockstep(s, 4000)
+    s.answer(CUT)
+    first = s.answer(CUT).time_boot_ms  # > 0: a time_usec of 0 means "unstamped"
+    for _ in range(20):  # every state answered twice, plus once more with an old stamp
+        st = s.next_state()
+        for _ in range(2):
+            s.link.send(s.actuator_target(CUT, st.time_boot_ms))
+        s.link.send(s.actuator_target(CUT, first))
+    st = s.next_state()
+    # one 4 ms period per state: the extra answers moved nothing
+    assert st.time_boot_ms == first + 21 * 4
+    # an answer that never comes: the same state is published again (same stamp), not a new one
+    again = s.expect("ATTITUDE", lambda m: m.time_boot_ms == st.time_boot_ms)
+    assert again.time_boot_ms == st.time_boot_ms
+    s.link.send(s.actuator_target(CUT, st.time_boot_ms))
+    assert s.next_state().time_boot_ms == st.time_boot_ms + 4
