@@ -10,30 +10,17 @@ kill. Waits are bounded condition waits.
 from __future__ import annotations
 
 import json
-import os
 import signal
 import subprocess
 import sys
 import time
-from pathlib import Path
-from typing import Any
 
-from pymavlink import mavutil
+from processes import ENV, ROOT, read_tlog, stop
 
 from autopilot.link import MavLink, free_udp_port
 
-ROOT = Path(__file__).resolve().parents[1]
-ENV = dict(os.environ, PYTHONPATH=str(ROOT))
 WAIT = 60.0  # s, bound of every wall-clock wait
 MAX_LOST_S = 0.5  # issue 6: at most 0.5 s of log lost to a SIGKILL
-
-
-def read_tlog(path: Path) -> list[Any]:
-    log = mavutil.mavlink_connection(str(path))
-    out = []
-    while (m := log.recv_match()) is not None:
-        out.append(m)
-    return out
 
 
 def test_killing_the_sitl_triggers_the_autopilot_failsafe_and_a_bounded_abort(tmp_path):
@@ -61,10 +48,7 @@ def test_killing_the_sitl_triggers_the_autopilot_failsafe_and_a_bounded_abort(tm
         sitl.wait(timeout=10)
         out, _ = pilot.communicate(timeout=WAIT)  # TimeoutExpired: it hangs (a bug)
     finally:
-        for p in (pilot, sitl):
-            if p.poll() is None:
-                p.kill()
-                p.wait()
+        stop(pilot, sitl)
         gcs.close()
     summary = json.loads(out)
     assert pilot.returncode == 1 and not summary["completed"]

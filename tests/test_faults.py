@@ -10,29 +10,19 @@ with wall-clock bounds only as generous timeouts.
 from __future__ import annotations
 
 import json
-import os
 import socket
-import subprocess
-import sys
 import time
 from pathlib import Path
 
 import pytest
 import yaml
-from pymavlink import mavutil
+from processes import ROOT, dualduct, read_tlog
 
 from autopilot.link import LinkError
 from autopilot.proxy import FaultProxy, LinkFaults
 
-ROOT = Path(__file__).resolve().parents[1]
-ENV = dict(os.environ, PYTHONPATH=str(ROOT))
 HELIX = ROOT / "mission_files" / "helix.yaml"
 BASE = HELIX if HELIX.exists() else ROOT / "mission_files" / "pitch_hover_30.yaml"
-
-
-def dualduct(*args: str, timeout: float = 240.0) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "autopilot", *args], capture_output=True,
-                          text=True, timeout=timeout, env=ENV, cwd=ROOT)
 
 
 def derived_mission(tmp_path: Path, name: str, segments: list, sim: dict | None = None,
@@ -45,14 +35,6 @@ def derived_mission(tmp_path: Path, name: str, segments: list, sim: dict | None 
     path = tmp_path / f"{name}.yaml"
     path.write_text(yaml.safe_dump(data))
     return path
-
-
-def read_tlog(path: Path) -> list:
-    log = mavutil.mavlink_connection(str(path))
-    out = []
-    while (m := log.recv_match()) is not None:
-        out.append(m)
-    return out
 
 
 def sim_time_of(msgs: list, index: int) -> float:

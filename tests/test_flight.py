@@ -8,7 +8,6 @@ killing the autopilot mid-flight leaves the SITL's offboard-loss failsafe to dis
 from __future__ import annotations
 
 import json
-import os
 import signal
 import subprocess
 import sys
@@ -17,20 +16,14 @@ from pathlib import Path
 
 import pytest
 import yaml
+from processes import ENV, ROOT, dualduct, stop
 
 from autopilot.link import MavLink, free_udp_port, mavlink
 from autopilot.mission import load_mission
 
 M = mavlink
-ROOT = Path(__file__).resolve().parents[1]
 MISSIONS = sorted((ROOT / "mission_files").glob("*.yaml"))
-ENV = dict(os.environ, PYTHONPATH=str(ROOT))
 WAIT = 60.0  # s, bound of every wall-clock wait
-
-
-def dualduct(*args: str, timeout: float = 300.0) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "autopilot", *args], capture_output=True,
-                          text=True, timeout=timeout, env=ENV, cwd=ROOT)
 
 
 @pytest.mark.parametrize("mission", MISSIONS, ids=[p.stem for p in MISSIONS])
@@ -144,8 +137,5 @@ def test_killing_the_autopilot_triggers_the_sitl_failsafe(tmp_path):
         assert killed_at - last <= 0.5
         assert n > 100
     finally:
-        for p in (pilot, sitl):
-            if p.poll() is None:
-                p.kill()
-                p.wait()
+        stop(pilot, sitl)
         gcs.close()

@@ -15,13 +15,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from processes import ENV, ROOT
 from pymavlink import DFReader, mavutil
 
 from autopilot.logs import LogError, read_log, scan_tlog
 
-ROOT = Path(__file__).resolve().parents[1]
 SHARED_LOGS = ROOT.parent / "shared" / "logs"
-ENV = dict(os.environ, PYTHONPATH=str(ROOT))
 
 
 def short_mission(tmp: Path) -> Path:

@@ -5,14 +5,12 @@ import math
 import os
 import subprocess
 import sys
-from pathlib import Path
 
 import pytest
+from processes import ROOT
 
 from autopilot.config import ConfigError
 from autopilot.mission import load_mission
-
-ROOT = Path(__file__).resolve().parents[1]
 
 
 def test_plan_waypoints_become_local_ned_relative_to_home():

@@ -25,14 +25,13 @@ from pathlib import Path
 import yaml
 from hypothesis import HealthCheck, given, seed, settings
 from hypothesis import strategies as st
+from processes import ENV, ROOT, stop
 from pymavlink import mavutil
 
 from autopilot.link import free_udp_port, mavlink
 from autopilot.proxy import FaultProxy
 
 M = mavlink
-ROOT = Path(__file__).resolve().parents[1]
-ENV = dict(os.environ, PYTHONPATH=str(ROOT))
 WAIT = 60.0  # s, bound of every wall-clock wait
 EXAMPLES = 600  # fuzz frames per run (bounded; a soak raises it: DUALDUCT_FUZZ_EXAMPLES)
 
@@ -178,10 +177,7 @@ def test_fuzzing_both_receivers_while_a_mission_flies(tmp_path):
             acks += sum(1 for m in parser.parse_buffer(data) or []
                         if m.get_type() == "COMMAND_ACK" and m.command == 31010)
     finally:
-        for p in (pilot, sitl):
-            if p.poll() is None:
-                p.kill()
-                p.wait()
+        stop(pilot, sitl)
         proxy.stop()
         relay.join(5)
         proxy.close()

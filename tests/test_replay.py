@@ -4,7 +4,6 @@ damaged and foreign logs, and re-publishing to a pymavlink listener on a real UD
 from __future__ import annotations
 
 import json
-import os
 import shutil
 import subprocess
 import sys
@@ -14,19 +13,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from processes import ENV, dualduct
 from pymavlink import mavutil
 from test_logs import ROOT, fly_short, packet_offsets, shared
 
 from autopilot.link import free_udp_port
 from autopilot.logs import scan_tlog
 from autopilot.replay import shadow
-
-ENV = dict(os.environ, PYTHONPATH=str(ROOT))
-
-
-def dualduct(*args: str, timeout: float = 120.0) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "autopilot", *args], capture_output=True,
-                          text=True, timeout=timeout, env=ENV, cwd=ROOT)
 
 
 def replay_json(*args: str) -> dict:

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import hashlib
 import json
-import os
 import re
 import signal
 import subprocess
@@ -21,13 +20,11 @@ from pathlib import Path
 from typing import Any
 
 import yaml
-from pymavlink import mavutil
+from processes import ENV, ROOT, read_tlog, stop
 
 from autopilot.link import MavLink, free_udp_port, load_signing_key, mavlink
 
 M = mavlink
-ROOT = Path(__file__).resolve().parents[1]
-ENV = dict(os.environ, PYTHONPATH=str(ROOT))
 WAIT = 20.0  # s, bound of every wall-clock wait
 PASSPHRASE = b"correct horse battery staple\n"
 RAW_KEY = bytes(range(100, 132))
@@ -52,14 +49,6 @@ def short_mission(tmp_path: Path) -> Path:
     path = tmp_path / "signed_hover.yaml"
     path.write_text(yaml.safe_dump(data))
     return path
-
-
-def read_tlog(path: Path) -> list[Any]:
-    log = mavutil.mavlink_connection(str(path))
-    out = []
-    while (m := log.recv_match()) is not None:
-        out.append(m)
-    return out
 
 
 def test_signed_mission_flies_and_logs_neither_key_nor_setup_signing(tmp_path):
@@ -239,10 +228,7 @@ def test_require_signed_autopilot_ignores_unsigned_state_and_never_arms(tmp_path
         sitl.send_signal(signal.SIGINT)
         sitl_out, _ = sitl.communicate(timeout=WAIT)
     finally:
-        for p in (pilot, sitl):
-            if p.poll() is None:
-                p.kill()
-                p.wait()
+        stop(pilot, sitl)
         gcs.close()
     summary = json.loads(out)
     assert pilot.returncode == 1 and not summary["completed"]
