@@ -248,6 +248,31 @@ def _add_fly(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=_fly)
 
 
+BENCHMARKS = ("controller", "plant", "lockstep")
+
+
+def _bench(args: argparse.Namespace) -> int:
+    import subprocess
+
+    folder = Path(__file__).resolve().parents[1] / "benchmarks"
+    if not folder.is_dir():
+        print(f"dualduct: no benchmarks/ folder beside the package ({folder}): the benchmarks "
+              "run from a source checkout", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    code = EXIT_OK
+    for name in args.which or BENCHMARKS:
+        r = subprocess.run([sys.executable, str(folder / f"bench_{name}.py")])
+        code = code or (EXIT_FAILED if r.returncode else EXIT_OK)
+    return code
+
+
+def _add_bench(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("bench", help="run the benchmarks (controller, plant, lockstep)")
+    p.add_argument("which", nargs="*", choices=BENCHMARKS, metavar="NAME",
+                   help=f"some of {', '.join(BENCHMARKS)} (default: all)")
+    p.set_defaults(func=_bench)
+
+
 def _add_trim(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("trim", help="hover trim and feasibility at an attitude")
     p.add_argument("--airframe", default="default", help="packaged name or YAML path")
@@ -309,8 +334,8 @@ def _add_report(sub: argparse._SubParsersAction) -> None:
 
 
 _COMMANDS: tuple[Callable[[argparse._SubParsersAction], None], ...] = (
-    _add_sim, _add_fly, _add_sitl, _add_trim, _add_reproduce, _add_replay,
-    _add_report, _add_proxy)
+    _add_sim, _add_fly, _add_sitl, _add_replay, _add_report, _add_proxy, _add_trim,
+    _add_reproduce, _add_bench)
 
 
 def build_parser() -> argparse.ArgumentParser:
