@@ -105,12 +105,20 @@ def _flown_controls(run: ShadowRun) -> tuple[np.ndarray, str]:
     return np.asarray(rows).reshape(-1, N_CONTROLS), "logged"
 
 
+def limit_mask(controls: np.ndarray) -> np.ndarray:
+    """(N, 6) True where a normalised command sits at its range limit; steps with both fans
+    idle (on the ground, before take-off or after landing) are not saturation."""
+    lo = np.array([0.0, 0.0, -1.0, -1.0, -1.0, -1.0])
+    mask = (controls <= lo + _LIMIT_EPS) | (controls >= 1.0 - _LIMIT_EPS)
+    mask[(controls[:, 0] <= _LIMIT_EPS) & (controls[:, 1] <= _LIMIT_EPS)] = False
+    return mask
+
+
 def actuator_metrics(run: ShadowRun) -> dict[str, Any]:
     """Share of steps at a range limit and control effort of the flown (or shadow) commands."""
     controls, source = _flown_controls(run)
     t = np.asarray(run.log.t)
-    lo = np.array([0.0, 0.0, -1.0, -1.0, -1.0, -1.0])
-    at_limit = (controls <= lo + _LIMIT_EPS) | (controls >= 1.0 - _LIMIT_EPS)
+    at_limit = limit_mask(controls)
     airframe = run.mission.airframe
     phys = [denormalize(tuple(c), airframe) for c in controls]
     thrust = np.array([p.thrust for p in phys]).reshape(-1, 2)
@@ -206,8 +214,7 @@ def write_plots(run: ShadowRun, out_dir: Path) -> list[str]:
             rho = {"logged": np.array([keys[int(k)] for k in run.keys]), **rho}
     figures["rho_hat"] = plots.series_figure(t, rho, "rho_hat (max over channels)",
                                              f"adaptive estimate, {name}")
-    lo = np.array([0.0, 0.0, -1.0, -1.0, -1.0, -1.0])
-    at_limit = (controls <= lo + _LIMIT_EPS) | (controls >= 1.0 - _LIMIT_EPS)
+    at_limit = limit_mask(controls)
     figures["saturation"] = plots.saturation_figure(
         t, at_limit, np.asarray(run.log.saturated, dtype=bool), CONTROL_NAMES,
         f"saturation ({source} commands), {name}")
