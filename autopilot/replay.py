@@ -395,7 +395,8 @@ class _ProgressLine:
 
 # -- command line ---------------------------------------------------------------------------------
 
-def _print_result(r: dict[str, Any]) -> None:
+def print_source(verb: str, r: dict[str, Any]) -> None:
+    """The lines ``replay`` and ``report`` both open with: the log, its damage, the reference."""
     lg = r["log"]
     dmg = lg["damage"]
     state = "intact" if not dmg["damaged"] else "DAMAGED, read around: " + "; ".join(
@@ -403,11 +404,15 @@ def _print_result(r: dict[str, Any]) -> None:
                     if dmg["skipped_bytes"] else "",
                     f"{dmg['truncated_bytes']} bytes of an incomplete last record"
                     if dmg["truncated_bytes"] else "", *dmg["notes"]) if x)
-    print(f"replay {lg['path']} ({lg['format']}, {lg['duration_s']:.1f} s, {lg['states']} "
+    print(f"{verb} {lg['path']} ({lg['format']}, {lg['duration_s']:.1f} s, {lg['states']} "
           f"states, {state})")
     print(f"reference: {r['reference']} ({r['mission']}), controller {r['law']}")
     for note in r["notes"]:
         print(f"  note: {note}")
+
+
+def _print_result(r: dict[str, Any]) -> None:
+    print_source("replay", r)
     c = r["commands"]
     print(f"shadow: {r['steps']} steps re-run, {c['compared']} logged commands compared"
           + (f" ({c['profile']})" if c.get("profile") else ""))

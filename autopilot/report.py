@@ -39,6 +39,7 @@ from autopilot.replay import (
     json_safe,
     latencies_us,
     loop_timing,
+    print_source,
     shadow,
 )
 
@@ -288,12 +289,7 @@ def write_report(log_path: str | Path, out_dir: str | Path,
 
 
 def _print_report(r: dict[str, Any], out_dir: str | None) -> None:
-    lg = r["log"]
-    print(f"report {lg['path']} ({lg['format']}, {lg['duration_s']:.1f} s, {lg['states']} "
-          f"states{', DAMAGED: read around' if lg['damage']['damaged'] else ''})")
-    print(f"reference: {r['reference']} ({r['mission']}), controller {r['law']}")
-    for note in r["notes"]:
-        print(f"  note: {note}")
+    print_source("report", r)
     m = r["tracking"]
     if m.get("samples"):
         print(f"  tracking: RMS position {m['rms_position_m'] * 100:.2f} cm (max "

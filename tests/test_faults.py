@@ -12,6 +12,8 @@ from __future__ import annotations
 import json
 import socket
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 import pytest
@@ -97,6 +99,23 @@ def _udp_pair() -> tuple[socket.socket, socket.socket]:
     return a, b
 
 
+@contextmanager
+def _proxied(faults: LinkFaults, seed: int) -> Iterator[tuple[socket.socket, socket.socket,
+                                                            FaultProxy]]:
+    """Two loopback sockets with a running fault proxy between them; all closed after."""
+    near, far = _udp_pair()
+    proxy = FaultProxy(("127.0.0.1", 0), far.getsockname(), faults, seed=seed)
+    thread = proxy.start_thread()
+    try:
+        yield near, far, proxy
+    finally:
+        proxy.stop()
+        thread.join(5)
+        proxy.close()
+        near.close()
+        far.close()
+
+
 def _recv_until(sock: socket.socket, n: int, idle: float = 0.5) -> list[bytes]:
     """Receive until ``n`` datagrams came or nothing came for ``idle`` s (bounded)."""
     out: list[bytes] = []
@@ -110,11 +129,8 @@ def _recv_until(sock: socket.socket, n: int, idle: float = 0.5) -> list[bytes]:
 
 
 def test_fault_proxy_counts_every_datagram_both_ways_with_seeded_faults():
-    near, far = _udp_pair()
     faults = LinkFaults(loss=0.1, jitter_ms=5.0, duplicate=0.05, reorder=0.05)
-    proxy = FaultProxy(("127.0.0.1", 0), far.getsockname(), faults, seed=7)
-    thread = proxy.start_thread()
-    try:
+    with _proxied(faults, seed=7) as (near, far, proxy):
         n = 400
         got: list[bytes] = []
         for i in range(n):  # near -> far, read as we go so no socket buffer overflows
@@ -136,20 +152,10 @@ def test_fault_proxy_counts_every_datagram_both_ways_with_seeded_faults():
         back = _recv_until(near, 200)
         down = proxy.stats["to_near"]
         assert down.received == 100 and len(back) == down.sent
-    finally:
-        proxy.stop()
-        thread.join(5)
-        proxy.close()
-        near.close()
-        far.close()
 
 
 def test_fault_proxy_blackout_drops_both_ways_and_then_forwards_again():
-    near, far = _udp_pair()
-    proxy = FaultProxy(("127.0.0.1", 0), far.getsockname(),
-                       LinkFaults(blackouts=((0.0, 0.3),)), seed=1)
-    thread = proxy.start_thread()
-    try:
+    with _proxied(LinkFaults(blackouts=((0.0, 0.3),)), seed=1) as (near, far, proxy):
         near.sendto(b"first", proxy.listen_address)  # starts the blackout clock
         deadline = time.monotonic() + 10.0
         while proxy.stats["to_far"].received < 1 and time.monotonic() < deadline:
@@ -162,12 +168,6 @@ def test_fault_proxy_blackout_drops_both_ways_and_then_forwards_again():
             got = _recv_until(far, 1, idle=0.1)
         assert got == [b"later"]
         assert proxy.stats["to_far"].blacked_out >= 1
-    finally:
-        proxy.stop()
-        thread.join(5)
-        proxy.close()
-        near.close()
-        far.close()
 
 
 def test_proxy_refuses_remote_addresses_without_the_flag_and_warns_with_it():
