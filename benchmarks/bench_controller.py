@@ -14,11 +14,11 @@ from pathlib import Path
 
 import numpy as np
 
-from autopilot.airframe import load_airframe
 from autopilot.config import Section, load_yaml
-from autopilot.control import controller_config, make_controller
-from autopilot.model import ControlModel
+from autopilot.control.laws import controller_config, make_controller
+from autopilot.control.model import ControlModel
 from autopilot.types import Reference, VehicleState
+from autopilot.vehicle.airframe import load_airframe
 
 ROOT = Path(__file__).resolve().parents[1]
 STEPS = 20000

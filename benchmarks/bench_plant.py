@@ -17,8 +17,8 @@ import platform
 import statistics
 import time
 
-from autopilot.airframe import load_airframe
 from autopilot.types import ActuatorCommand
+from autopilot.vehicle.airframe import load_airframe
 from sitl.plant import Plant
 from sitl.scenario import (
     DisturbanceConfig,

@@ -8,19 +8,19 @@ airframe, endpoint, option), with a one-line message and no traceback.
 from __future__ import annotations
 
 import argparse
-import ctypes
-import os
 import signal
 import sys
 from pathlib import Path
 from typing import Any
+
+from autopilot.tools.processes import die_with_parent
 
 DEFAULT_COMPANION = "udpout:127.0.0.1:14540"
 
 
 def build_parser(parser: argparse.ArgumentParser | None = None) -> argparse.ArgumentParser:
     """Add the SITL options to ``parser`` (a new one when omitted) and return it."""
-    from sitl.vehicle import FAILSAFE_ACTIONS, FailsafeConfig
+    from sitl.firmware.core import FAILSAFE_ACTIONS, FailsafeConfig
 
     if parser is None:
         parser = argparse.ArgumentParser(
@@ -87,33 +87,19 @@ def _first(*values: Any) -> Any:
     return next(v for v in values if v is not None)
 
 
-PARENT_PID_ENV = "DUALDUCT_PARENT_PID"  # set by the parent that spawned us (autopilot.sim)
 
 
-def die_with_parent() -> None:
-    """Linux: get SIGTERM when the parent process dies (child processes of ``dualduct sim``).
-
-    The parent may already have died while we were starting (before prctl): then exit now.
-    """
-    try:
-        libc = ctypes.CDLL("libc.so.6", use_errno=True)
-        libc.prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
-    except (OSError, AttributeError):
-        pass
-    expected = os.environ.get(PARENT_PID_ENV)
-    if expected and expected.isdigit() and os.getppid() != int(expected):
-        sys.exit("parent process gone before start-up finished")
 
 
 def run(args: argparse.Namespace) -> int:
     """Run the SITL with parsed options; return the exit code."""
-    from autopilot.airframe import load_airframe
     from autopilot.config import ConfigError
-    from autopilot.link import LinkError, MavLink, key_file_exposed, load_signing_key
-    from autopilot.tlog import TlogWriter
+    from autopilot.link.endpoint import LinkError, MavLink, key_file_exposed, load_signing_key
+    from autopilot.link.tlog import TlogWriter
+    from autopilot.vehicle.airframe import load_airframe
+    from sitl.firmware.core import COMPONENT_ID, SYSTEM_ID, FailsafeConfig, FlightController
     from sitl.plant import Plant
     from sitl.scenario import SimConfig
-    from sitl.vehicle import COMPONENT_ID, SYSTEM_ID, FailsafeConfig, FlightController
 
     if args.exit_with_parent:
         die_with_parent()

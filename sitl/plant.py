@@ -1,6 +1,6 @@
 """Independent Newton-Euler plant of the dual-duct vehicle in NED / body FRD (SPEC section 4).
 
-This is not the thesis control model (:mod:`autopilot.model` is never imported): it is
+This is not the thesis control model (:mod:`autopilot.control.model` is never imported): it is
 derived from the actual actuator states so that the controller is tested against physics it
 did not write.
 
@@ -35,9 +35,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from autopilot.airframe import Airframe
 from autopilot.frames import euler_to_quaternion, quaternion_to_euler, thrust_vector_frd
 from autopilot.types import ActuatorCommand, Vec3, VehicleState
+from autopilot.vehicle.airframe import Airframe
 from sitl.environment import Disturbance, Wind
 from sitl.scenario import InitialState, SimConfig
 from sitl.sensors import Sensors

@@ -386,7 +386,7 @@ def _parse_faults(s: Section) -> FaultsConfig:
 
 
 def _parse_failsafe(s: Section) -> FailsafeSettings:
-    from sitl.vehicle import FAILSAFE_ACTIONS
+    from sitl.firmware.core import FAILSAFE_ACTIONS
 
     timeout = None
     if s.raw("offboard_loss_timeout_s", None) is not None:

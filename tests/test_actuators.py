@@ -6,7 +6,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from autopilot.actuators import (
+from autopilot.types import ActuatorCommand
+from autopilot.vehicle.actuators import (
     controls_to_pwm,
     controls_valid,
     denormalize,
@@ -15,8 +16,7 @@ from autopilot.actuators import (
     pwm_to_controls,
     to_actuator_set,
 )
-from autopilot.airframe import load_airframe
-from autopilot.types import ActuatorCommand
+from autopilot.vehicle.airframe import load_airframe
 
 AF = load_airframe("default")
 controls = st.tuples(st.floats(0, 1), st.floats(0, 1), *[st.floats(-1, 1)] * 4)

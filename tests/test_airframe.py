@@ -7,8 +7,8 @@ import sys
 import pytest
 import yaml
 
-from autopilot.airframe import AIRFRAME_DIR, airframe_from_dict, load_airframe
 from autopilot.config import ConfigError
+from autopilot.vehicle.airframe import AIRFRAME_DIR, airframe_from_dict, load_airframe
 
 
 @pytest.fixture

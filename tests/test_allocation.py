@@ -7,9 +7,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from autopilot.airframe import load_airframe
-from autopilot.allocation import allocate, feasible, hover_force
-from autopilot.model import ControlModel
+from autopilot.control.allocation import allocate, feasible, hover_force
+from autopilot.control.model import ControlModel
+from autopilot.vehicle.airframe import load_airframe
 
 
 @pytest.fixture(scope="module")

@@ -4,12 +4,12 @@ import math
 
 import pytest
 
-from autopilot.airframe import load_airframe
 from autopilot.config import ConfigError, Section
-from autopilot.control import controller_config, make_controller
+from autopilot.control.laws import controller_config, make_controller
+from autopilot.control.model import ControlModel
 from autopilot.control.robust import robust_gain
-from autopilot.model import ControlModel
 from autopilot.types import Reference, VehicleState
+from autopilot.vehicle.airframe import load_airframe
 
 
 @pytest.fixture(scope="module")

@@ -20,8 +20,8 @@ import pytest
 import yaml
 from processes import ROOT, dualduct, read_tlog
 
-from autopilot.link import LinkError
-from autopilot.proxy import FaultProxy, LinkFaults
+from autopilot.link.endpoint import LinkError
+from autopilot.tools.proxy import FaultProxy, LinkFaults
 
 HELIX = ROOT / "mission_files" / "helix.yaml"
 BASE = HELIX if HELIX.exists() else ROOT / "mission_files" / "pitch_hover_30.yaml"

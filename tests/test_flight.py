@@ -18,8 +18,8 @@ import pytest
 import yaml
 from processes import ENV, ROOT, dualduct, stop
 
-from autopilot.link import MavLink, free_udp_port, mavlink
-from autopilot.mission import load_mission
+from autopilot.link.endpoint import MavLink, free_udp_port, mavlink
+from autopilot.mission.schema import load_mission
 
 M = mavlink
 MISSIONS = sorted((ROOT / "mission_files").glob("*.yaml"))

@@ -6,6 +6,7 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from autopilot.control.model import rotation
 from autopilot.frames import (
     body_rates_to_euler_rates,
     euler_rates_to_body_rates,
@@ -19,7 +20,6 @@ from autopilot.frames import (
     thrust_vector_frd,
     wrap_angle,
 )
-from autopilot.model import rotation
 from autopilot.types import Reference, VehicleState
 
 finite = st.floats(-50, 50, allow_nan=False)

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from autopilot.link import LinkError, MavLink, free_udp_port, load_signing_key, mavlink
+from autopilot.link.endpoint import LinkError, MavLink, free_udp_port, load_signing_key, mavlink
 
 
 def _pair(**server_kw: object) -> tuple[MavLink, MavLink, int]:

@@ -5,10 +5,10 @@ import math
 import numpy as np
 import pytest
 
-from autopilot.airframe import load_airframe
-from autopilot.allocation import join, split
-from autopilot.model import ControlModel
+from autopilot.control.allocation import join, split
+from autopilot.control.model import ControlModel
 from autopilot.types import ActuatorCommand
+from autopilot.vehicle.airframe import load_airframe
 
 
 @pytest.fixture(params=["default", "thesis_table"])

@@ -10,7 +10,7 @@ import pytest
 from processes import ROOT
 
 from autopilot.config import ConfigError
-from autopilot.mission import load_mission
+from autopilot.mission.schema import load_mission
 
 
 def test_plan_waypoints_become_local_ned_relative_to_home():

@@ -9,11 +9,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from autopilot.airframe import ActuatorLimits, Airframe, load_airframe
 from autopilot.config import ConfigError
+from autopilot.control.trim import hover_trim
 from autopilot.frames import euler_to_quaternion, thrust_vector_frd
-from autopilot.trim import hover_trim
 from autopilot.types import ActuatorCommand
+from autopilot.vehicle.airframe import ActuatorLimits, Airframe, load_airframe
 from sitl.environment import Disturbance, Wind
 from sitl.plant import Plant, PlantState, rotation_matrix
 from sitl.scenario import (

@@ -2,7 +2,7 @@
 
 With actuator dynamics, gyroscopic and reaction moments, drag, ground and noise off, the
 plant's NED/FRD accelerations converted to the thesis frame must equal
-M^-1 (R_f N u + d - C q' - G) of :mod:`autopilot.model`, thesis (3.49), to 1e-9.
+M^-1 (R_f N u + d - C q' - G) of :mod:`autopilot.control.model`, thesis (3.49), to 1e-9.
 """
 
 from __future__ import annotations
@@ -12,9 +12,9 @@ import math
 import numpy as np
 import pytest
 
-from autopilot.airframe import load_airframe
+from autopilot.control.model import ControlModel
 from autopilot.frames import euler_rates_to_body_rates, euler_to_quaternion, flip
-from autopilot.model import ControlModel
+from autopilot.vehicle.airframe import load_airframe
 from sitl.plant import Plant, PlantState, rotation_matrix
 from sitl.scenario import SimConfig
 

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from autopilot.references import Helix, Pose, Trajectory, Transition, hold, waypoints
+from autopilot.mission.references import Helix, Pose, Trajectory, Transition, hold, waypoints
 
 
 def series(traj, t):

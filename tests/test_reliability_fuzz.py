@@ -28,8 +28,8 @@ from hypothesis import strategies as st
 from processes import ENV, ROOT, stop
 from pymavlink import mavutil
 
-from autopilot.link import free_udp_port, mavlink
-from autopilot.proxy import FaultProxy
+from autopilot.link.endpoint import free_udp_port, mavlink
+from autopilot.tools.proxy import FaultProxy
 
 M = mavlink
 WAIT = 60.0  # s, bound of every wall-clock wait

@@ -17,9 +17,9 @@ from processes import ENV, dualduct
 from pymavlink import mavutil
 from test_logs import ROOT, fly_short, packet_offsets, shared
 
-from autopilot.link import free_udp_port
+from autopilot.analysis.replay import shadow
+from autopilot.link.endpoint import free_udp_port
 from autopilot.logs import scan_tlog
-from autopilot.replay import shadow
 
 
 def replay_json(*args: str) -> dict:

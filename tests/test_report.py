@@ -13,7 +13,7 @@ import pytest
 from test_logs import fly_short, packet_offsets, shared
 from test_replay import SHARED, dualduct
 
-from autopilot.report import PLOTS, write_report
+from autopilot.analysis.report import PLOTS, write_report
 
 TRACKING_KEYS = ("samples", "rms_position_m", "max_position_m", "rms_attitude_deg",
                  "max_attitude_deg", "rms_attitude_axes_deg", "saturation_share",

@@ -6,7 +6,7 @@ import sys
 
 import pytest
 
-from autopilot.reproduce import Case, simulate
+from autopilot.analysis.reproduce import Case, simulate
 
 
 @pytest.fixture(scope="module")

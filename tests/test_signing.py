@@ -1,7 +1,7 @@
 """MAVLink 2 signing end to end (SPEC section 5 Security, issue 6 item 4).
 
 Separate processes over UDP on 127.0.0.1: ``dualduct sim``/``fly`` and ``python -m sitl``. Signing
-is pymavlink's (``setup_signing`` via :class:`autopilot.link.MavLink`); forged packets are
+is pymavlink's (``setup_signing`` via :class:`autopilot.link.endpoint.MavLink`); forged packets are
 pymavlink-signed packets with a flipped signature byte, a wrong key, or an old timestamp
 (replay). Waits are bounded condition waits; checks are on counts and simulation time.
 """
@@ -22,7 +22,7 @@ from typing import Any
 import yaml
 from processes import ENV, ROOT, read_tlog, stop
 
-from autopilot.link import MavLink, free_udp_port, load_signing_key, mavlink
+from autopilot.link.endpoint import MavLink, free_udp_port, load_signing_key, mavlink
 
 M = mavlink
 WAIT = 20.0  # s, bound of every wall-clock wait

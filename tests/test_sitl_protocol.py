@@ -1,7 +1,7 @@
 """The SITL as a MAVLink flight controller, over real UDP, as a separate process.
 
 Each test starts ``python -m sitl`` on ephemeral loopback ports and talks to it with a
-pymavlink client (:class:`autopilot.link.MavLink`). Timing is checked in simulation time
+pymavlink client (:class:`autopilot.link.endpoint.MavLink`). Timing is checked in simulation time
 (``time_boot_ms``/``time_usec``); wall-clock waits are bounded condition waits only.
 """
 
@@ -21,9 +21,9 @@ from typing import Any
 
 import pytest
 
-from autopilot.actuators import to_actuator_set
-from autopilot.link import MavLink, free_udp_port, mavlink
-from autopilot.tlog import TlogWriter
+from autopilot.link.endpoint import MavLink, free_udp_port, mavlink
+from autopilot.link.tlog import TlogWriter
+from autopilot.vehicle.actuators import to_actuator_set
 
 M = mavlink
 ROOT = Path(__file__).resolve().parents[1]

@@ -14,8 +14,8 @@ from pathlib import Path
 
 import pytest
 
-from autopilot.link import MavLink, free_udp_port, mavlink
-from autopilot.tlog import TlogWriter
+from autopilot.link.endpoint import MavLink, free_udp_port, mavlink
+from autopilot.link.tlog import TlogWriter
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -127,8 +127,8 @@ def _child(script: str) -> subprocess.Popen:
 def test_normal_exit_without_close_loses_nothing(tmp_path: Path) -> None:
     path = tmp_path / "f.tlog"
     proc = _child(f"""
-        from autopilot.tlog import TlogWriter
-        from autopilot.link import mavlink
+        from autopilot.link.tlog import TlogWriter
+        from autopilot.link.endpoint import mavlink
         def _packets(n):
             mav = mavlink.MAVLink(None, 1, 1)
             return [mavlink.MAVLink_attitude_message(i, 0, 0, 0, 0, 0, 0).pack(mav)
@@ -146,8 +146,8 @@ def test_idle_buffer_is_flushed_before_a_kill(tmp_path: Path) -> None:
     path = tmp_path / "g.tlog"
     proc = _child(f"""
         import sys
-        from autopilot.tlog import TlogWriter
-        from autopilot.link import mavlink
+        from autopilot.link.tlog import TlogWriter
+        from autopilot.link.endpoint import mavlink
         def _packets(n):
             mav = mavlink.MAVLink(None, 1, 1)
             return [mavlink.MAVLink_attitude_message(i, 0, 0, 0, 0, 0, 0).pack(mav)

@@ -8,11 +8,11 @@ import sys
 import numpy as np
 import pytest
 
-from autopilot.airframe import load_airframe
-from autopilot.allocation import join
+from autopilot.control.allocation import join
+from autopilot.control.model import ControlModel
+from autopilot.control.trim import hover_trim
 from autopilot.frames import flip
-from autopilot.model import ControlModel
-from autopilot.trim import hover_trim
+from autopilot.vehicle.airframe import load_airframe
 
 
 @pytest.mark.parametrize("pitch", [30.0, 45.0, 60.0])

@@ -11,9 +11,9 @@ from __future__ import annotations
 
 from typing import Protocol
 
-from autopilot.allocation import allocate
+from autopilot.control.allocation import allocate
+from autopilot.control.model import ControlModel, Vec6
 from autopilot.frames import reference_to_thesis, state_to_thesis, wrap_angle
-from autopilot.model import ControlModel, Vec6
 from autopilot.types import ControlOutput, Reference, VehicleState
 
 

@@ -9,14 +9,14 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from autopilot.allocation import allocate
+from autopilot.control.allocation import allocate
+from autopilot.control.model import ControlModel, Vec6, rotation
 from autopilot.frames import (
     euler_rates_to_body_rates,
     reference_to_thesis,
     state_to_thesis,
     wrap_angle,
 )
-from autopilot.model import ControlModel, Vec6, rotation
 from autopilot.types import ControlOutput, Reference, VehicleState
 
 

@@ -191,7 +191,6 @@ def airframe_from_dict(data: object, source: str) -> Airframe:
     top.done()
     frame = Airframe(name, mass, gravity, ixx, iyy, izz, arm, s, h, c, k_t, i_r, i_d,
                      thrust, alpha, beta, outputs, source)
-    from autopilot.model import input_matrix  # here: the model module imports this one
 
     if np.linalg.cond(input_matrix(frame)) > 1e12:
         raise ConfigError(source, "fan.drag_torque_ratio_m",
@@ -199,3 +198,21 @@ def airframe_from_dict(data: object, source: str) -> Airframe:
                           "pivots through the centre of mass the fans' drag torque is the only "
                           "pitch torque, so it must be > 0")
     return frame
+
+
+def input_matrix(airframe: Airframe) -> np.ndarray:
+    """N of (3.73): body wrench [tau; F] = N u, from torque = sum L_i x F_i + fan drag torques.
+
+    Pivots L_1 = [s, -l, h] (right duct) and L_2 = [s, l, h] (left duct); the right fan spins
+    counter-clockwise, the left clockwise (3.46), so drag torques are -c F_1 and +c F_2.
+    """
+    l, s, h, c = airframe.l, airframe.s, airframe.h, airframe.c  # noqa: E741 (thesis symbol)
+    return np.array([
+        # u1    u2    u3    u4    u5    u6
+        [-c, c, -l, l, -h, -h],  # tau_x
+        [h, h, -s, -s, -c, c],  # tau_y
+        [l, -l, -c, c, s, s],  # tau_z
+        [1.0, 1.0, 0.0, 0.0, 0.0, 0.0],  # F_x
+        [0.0, 0.0, 0.0, 0.0, 1.0, 1.0],  # F_y
+        [0.0, 0.0, 1.0, 1.0, 0.0, 0.0],  # F_z
+    ])

@@ -9,7 +9,7 @@ acknowledged and retried; fly the mission's trajectory from the first armed stat
 the last segment wait for touchdown and disarm. Every step also sends the reference
 (POSITION_TARGET_LOCAL_NED, ATTITUDE_TARGET) and the adaptive estimate (NAMED_VALUE_FLOAT
 ``rho_hat``, ``q_norm``). State older than the telemetry timeout triggers the telemetry-loss
-failsafe (:mod:`autopilot.failsafe`) until fresh state returns.
+failsafe (:mod:`autopilot.flight.failsafe`) until fresh state returns.
 """
 
 from __future__ import annotations
@@ -20,19 +20,17 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
-import numpy as np
-
-from autopilot.actuators import controls_valid, normalize
-from autopilot.airframe import Airframe
-from autopilot.control import Controller, make_controller
-from autopilot.failsafe import FailsafeConfig, telemetry_loss_command
+from autopilot.control.laws import make_controller
+from autopilot.control.model import ControlModel
+from autopilot.flight.failsafe import FailsafeConfig, telemetry_loss_command
+from autopilot.flight.step import FlightLog, control_step
 from autopilot.frames import euler_rates_to_body_rates, euler_to_quaternion
-from autopilot.link import MavLink, mavlink
-from autopilot.mission import Mission
-from autopilot.model import ControlModel
-from autopilot.outputs import OutputProfile
-from autopilot.telemetry import StateAssembler
+from autopilot.link.endpoint import MavLink, mavlink
+from autopilot.link.outputs import OutputProfile
+from autopilot.link.state_input import StateAssembler
+from autopilot.mission.schema import Mission
 from autopilot.types import ActuatorCommand, ControlOutput, Reference, VehicleState
+from autopilot.vehicle.actuators import normalize
 
 M = mavlink
 AUTOPILOT_COMPONENT = 191  # MAV_COMP_ID_ONBOARD_COMPUTER
@@ -65,58 +63,8 @@ class FlightConfig:
     failsafe: FailsafeConfig = field(default_factory=FailsafeConfig)
 
 
-@dataclass
-class FlightLog:
-    """What the autopilot saw and did at each control step (for metrics and the summary)."""
-
-    t: list[float] = field(default_factory=list)  # s, mission time
-    position: list[tuple] = field(default_factory=list)  # m NED, measured
-    attitude: list[tuple] = field(default_factory=list)  # rad, measured
-    ref_position: list[tuple] = field(default_factory=list)
-    ref_attitude: list[tuple] = field(default_factory=list)
-    error: list[tuple] = field(default_factory=list)  # thesis e
-    controls: list[tuple] = field(default_factory=list)  # normalised, as sent
-    saturated: list[bool] = field(default_factory=list)
-    rho_hat: list[float] = field(default_factory=list)  # max over channels
-    step_time_us: list[float] = field(default_factory=list)  # controller wall time
 
 
-    def record(self, tm: float, state: VehicleState, ref: Reference, out: ControlOutput,
-               controls: tuple[float, ...], dt_us: float) -> None:
-        """Append one control step."""
-        self.t.append(tm)
-        self.position.append(state.position)
-        self.attitude.append(state.attitude)
-        self.ref_position.append(ref.position)
-        self.ref_attitude.append(ref.attitude)
-        self.error.append(out.error)
-        self.controls.append(controls)
-        self.saturated.append(out.saturated)
-        self.rho_hat.append(max(out.rho_hat) if out.rho_hat else 0.0)
-        self.step_time_us.append(dt_us)
-
-
-def control_step(controller: Controller, airframe: Airframe, tm: float, state: VehicleState,
-                 ref: Reference, log: FlightLog | None = None,
-                 ) -> tuple[tuple[float, ...], ControlOutput, bool]:
-    """One mission control step, as flown and as replayed: the normalised controls to send.
-
-    Never NaN: an invalid controller output becomes the level-hover trim (``valid`` False).
-
-    Returns
-    -------
-    controls, output, valid
-    """
-    w0 = time.perf_counter()
-    out = controller.update(tm, state, ref)
-    dt_us = (time.perf_counter() - w0) * 1e6
-    controls = normalize(out.command, airframe)
-    valid = controls_valid(controls)
-    if not valid:
-        controls = normalize(telemetry_loss_command(airframe, 0.0, FailsafeConfig()), airframe)
-    if log is not None:
-        log.record(tm, state, ref, out, controls, dt_us)
-    return controls, out, valid
 
 
 @dataclass
@@ -474,42 +422,5 @@ class Flight:
                       state.t / wall if wall > 0 else 0.0)
 
 
-def tracking_metrics(mission: Mission, log: FlightLog) -> dict[str, float]:
-    """RMS and max position/attitude error over the mission's scored windows."""
-    if not log.t:
-        return {"samples": 0}
-    t = np.asarray(log.t)
-    e = np.asarray(log.error)
-    pos = np.linalg.norm(e[:, 3:], axis=1)
-    att = np.degrees(np.linalg.norm(e[:, :3], axis=1))
-    sel = np.zeros(len(t), dtype=bool)
-    for a, b in mission.score_windows:
-        sel |= (t >= a) & (t <= b)
-    if not sel.any():
-        return {"samples": 0}
-    return {
-        "samples": int(sel.sum()),
-        "rms_position_m": float(np.sqrt(np.mean(pos[sel] ** 2))),
-        "max_position_m": float(pos[sel].max()),
-        "rms_attitude_deg": float(np.sqrt(np.mean(att[sel] ** 2))),
-        "max_attitude_deg": float(att[sel].max()),
-        "rms_attitude_axes_deg": [float(x) for x in
-                                  np.degrees(np.sqrt(np.mean(e[sel, :3] ** 2, axis=0)))],
-        "saturation_share": float(np.mean(np.asarray(log.saturated)[sel])),
-        "final_rho_hat": float(log.rho_hat[-1]),
-        "controller_step_median_us": float(np.median(log.step_time_us)),
-    }
 
 
-def acceptance_verdict(mission: Mission, metrics: dict) -> tuple[bool, list[str]]:
-    """Compare metrics with the mission's acceptance; returns (passed, reasons for failure)."""
-    acc = mission.acceptance
-    if not metrics.get("samples"):
-        return False, ["no scored samples (the flight ended before the scored segments)"]
-    failures = []
-    for key, limit in (("rms_position_m", acc.rms_position_m),
-                       ("rms_attitude_deg", acc.rms_attitude_deg),
-                       ("max_position_m", acc.max_position_m)):
-        if metrics[key] > limit:
-            failures.append(f"{key} {metrics[key]:.4g} > {limit:g}")
-    return not failures, failures

@@ -16,12 +16,12 @@ from pathlib import Path
 
 import numpy as np
 
-from autopilot.airframe import Airframe, load_airframe
-from autopilot.control import ControllerConfig, make_controller
 from autopilot.control.adaptive import AdaptiveOptions
+from autopilot.control.laws import ControllerConfig, make_controller
+from autopilot.control.model import ControlModel, Vec6
 from autopilot.frames import reference_to_thesis, thesis_to_state
-from autopilot.model import ControlModel, Vec6
-from autopilot.references import Helix, Pose, Trajectory, hold
+from autopilot.mission.references import Helix, Pose, Trajectory, hold
+from autopilot.vehicle.airframe import Airframe, load_airframe
 
 THESIS_DISTURBANCE = 5.0  # amplitude of d = 5 sin t on each channel (thesis 4.4.3)
 ADAPTIVE_GAMMA = 0.2  # adaptation gain, not stated in the thesis (ASSUMED): rho_hat settles
@@ -193,7 +193,13 @@ def all_cases(duration: float = 30.0) -> list[Case]:
 
 def write_plots(run: Run, out_dir: Path) -> list[Path]:
     """Thesis-style PNGs of one run: attitude and position vs reference, tilts and thrusts."""
-    from autopilot.plots import ANGLE_NAMES, AXIS_NAMES, actuator_figure, save, tracking_figure
+    from autopilot.analysis.plots import (
+        ANGLE_NAMES,
+        AXIS_NAMES,
+        actuator_figure,
+        save,
+        tracking_figure,
+    )
 
     c = run.case
     stem = f"{c.mission}_{c.law}_{'disturbed' if c.disturbed else 'clean'}"

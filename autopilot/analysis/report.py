@@ -1,11 +1,11 @@
 """Flight reports: metrics JSON and thesis-style PNG plots (``dualduct report``, SPEC section 8).
 
 A report reads the log (:mod:`autopilot.logs`), re-runs the controller in shadow mode on it
-(:mod:`autopilot.replay`: this gives the tracking error exactly as the controller computed it,
-the allocation's saturation flag and the adaptive estimate) and measures:
+(:mod:`autopilot.analysis.replay`: this gives the tracking error exactly as the controller
+computed it, the allocation's saturation flag and the adaptive estimate) and measures:
 
 * tracking: RMS and max position/attitude error over the mission's scored windows (after each
-  transition), by :func:`autopilot.flight.tracking_metrics`, the same function that writes
+  transition), by :func:`autopilot.flight.metrics.tracking_metrics`, the same function that writes
   ``summary.json``; for a log of our own run the numbers are the summary's;
 * settling: per scored segment, the time from its start until the error stays inside a band;
 * actuators: share of steps at a range limit (per channel and any), control effort;
@@ -21,27 +21,23 @@ when the log has timed commands, the latency histogram.
 from __future__ import annotations
 
 import json
-import sys
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from autopilot.actuators import N_CONTROLS, denormalize
-from autopilot.config import ConfigError
-from autopilot.flight import tracking_metrics
-from autopilot.logs import LogError
-from autopilot.mission import Mission
-from autopilot.replay import (
+from autopilot.analysis.replay import (
     CONTROL_NAMES,
     ShadowRun,
     compare_commands,
-    json_safe,
     latencies_us,
     loop_timing,
-    print_source,
     shadow,
 )
+from autopilot.analysis.results import json_safe
+from autopilot.flight.metrics import tracking_metrics
+from autopilot.mission.schema import Mission
+from autopilot.vehicle.actuators import N_CONTROLS, denormalize
 
 SETTLE_POSITION_M = 0.02  # m, settling band of the position error norm (SPEC section 10)
 SETTLE_ATTITUDE_DEG = 1.0  # deg, settling band of the attitude error norm
@@ -176,7 +172,7 @@ def report_metrics(run: ShadowRun) -> dict[str, Any]:
 
 def write_plots(run: ShadowRun, out_dir: Path) -> list[str]:
     """Write the report's PNG figures into ``out_dir``; returns the file names."""
-    from autopilot import plots
+    from autopilot.analysis import plots
 
     out_dir.mkdir(parents=True, exist_ok=True)
     t = np.asarray(run.log.t)
@@ -245,7 +241,7 @@ def build_report(log_path: str | Path, out_dir: str | Path | None = None,
     mission : str, Path or Mission, optional
         Default: the mission named by ``summary.json`` beside the log, if any.
     reference : str
-        See :func:`autopilot.replay.shadow`.
+        See :func:`autopilot.analysis.replay.shadow`.
 
     Returns
     -------
@@ -288,55 +284,5 @@ def write_report(log_path: str | Path, out_dir: str | Path,
     return build_report(log_path, out_dir, mission)
 
 
-def _print_report(r: dict[str, Any], out_dir: str | None) -> None:
-    print_source("report", r)
-    m = r["tracking"]
-    if m.get("samples"):
-        print(f"  tracking: RMS position {m['rms_position_m'] * 100:.2f} cm (max "
-              f"{m['max_position_m'] * 100:.2f} cm), RMS attitude {m['rms_attitude_deg']:.2f} "
-              f"deg (max {m['max_attitude_deg']:.2f} deg), allocation saturated "
-              f"{m['saturation_share']:.1%}")
-    for s in r["settling"]:
-        def fmt(v: float | None) -> str:
-            return "not settled" if v is None else f"{v:.2f} s"
-        print(f"  settling of the segment at {s['segment_start_s']:.1f} s: position "
-              f"{fmt(s['position_s'])} (band {s['position_band_m'] * 100:g} cm), attitude "
-              f"{fmt(s['attitude_s'])} (band {s['attitude_band_deg']:g} deg)")
-    a = r["actuators"]
-    print(f"  actuators ({a['source']}): at a limit {a['at_limit_share']:.1%} of steps, mean "
-          f"thrust {a['mean_thrust_n'][0]:.2f} / {a['mean_thrust_n'][1]:.2f} N, peak "
-          f"{a['peak_thrust_n']:.2f} N")
-    rho = r["rho_hat"]
-    if rho.get("replayed_final") is not None:
-        logged = f", logged final {rho['logged_final']:.3g}" if "logged_final" in rho else ""
-        print(f"  rho_hat: replayed final {rho['replayed_final']:.3g} (max "
-              f"{rho['replayed_max']:.3g}){logged}")
-    t = r["timing"]
-    if "command_latency_median_us" in t:
-        print(f"  loop: command latency median {t['command_latency_median_us']:.0f} us, p95 "
-              f"{t['command_latency_p95_us']:.0f} us, jitter {t['command_latency_jitter_us']:.0f}"
-              f" us; state {t['state_rate_hz']:.1f} Hz")
-    elif "state_rate_hz" in t:
-        print(f"  loop: state {t['state_rate_hz']:.1f} Hz (no timed commands in this log)")
-    c = r["shadow"]
-    if c.get("compared"):
-        print(f"  shadow: {c['compared']} commands compared, max |replayed - logged| "
-              f"{c['max_abs_diff_wire']:.3g} ({'match' if c['match'] else 'differ'})")
-    if out_dir:
-        print(f"  written to {out_dir}/: report.json, {', '.join(r['plots'])}")
 
 
-def run_report(args: Any) -> int:
-    """``dualduct report``."""
-    try:
-        report = build_report(args.log, args.out, args.mission)
-    except LogError as exc:
-        print(f"dualduct: {exc}", file=sys.stderr)
-        return 2
-    except ConfigError:
-        raise  # the CLI prints it and exits 2
-    if args.json:
-        print(json.dumps(json_safe(report), indent=2))
-    else:
-        _print_report(report, args.out)
-    return 0

@@ -16,7 +16,7 @@ import math
 
 import numpy as np
 
-from autopilot.airframe import Airframe
+from autopilot.vehicle.airframe import Airframe, input_matrix
 
 Vec6 = list[float]
 
@@ -36,24 +36,6 @@ def euler_matrix(phi: float, theta: float) -> np.ndarray:
     sp, cp = math.sin(phi), math.cos(phi)
     st, ct = math.sin(theta), math.cos(theta)
     return np.array([[1.0, 0.0, -st], [0.0, cp, sp * ct], [0.0, -sp, cp * ct]])
-
-
-def input_matrix(airframe: Airframe) -> np.ndarray:
-    """N of (3.73): body wrench [tau; F] = N u, from torque = sum L_i x F_i + fan drag torques.
-
-    Pivots L_1 = [s, -l, h] (right duct) and L_2 = [s, l, h] (left duct); the right fan spins
-    counter-clockwise, the left clockwise (3.46), so drag torques are -c F_1 and +c F_2.
-    """
-    l, s, h, c = airframe.l, airframe.s, airframe.h, airframe.c  # noqa: E741 (thesis symbol)
-    return np.array([
-        # u1    u2    u3    u4    u5    u6
-        [-c, c, -l, l, -h, -h],  # tau_x
-        [h, h, -s, -s, -c, c],  # tau_y
-        [l, -l, -c, c, s, s],  # tau_z
-        [1.0, 1.0, 0.0, 0.0, 0.0, 0.0],  # F_x
-        [0.0, 0.0, 0.0, 0.0, 1.0, 1.0],  # F_y
-        [0.0, 0.0, 1.0, 1.0, 0.0, 0.0],  # F_z
-    ])
 
 
 def _min_eig_sym3(a00: float, a11: float, a22: float, a01: float, a02: float,

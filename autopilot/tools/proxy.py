@@ -38,7 +38,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
-from autopilot.link import LinkError, is_loopback, parse_endpoint
+from autopilot.link.endpoint import LinkError, is_loopback, parse_endpoint
 
 REORDER_HOLD_S = 0.05  # s, longest a held-back datagram waits for one to overtake it
 _MAX_DATAGRAM = 65535
@@ -397,7 +397,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     """Run ``dualduct proxy`` with parsed options; return the exit code."""
     if args.exit_with_parent:
-        from sitl.cli import die_with_parent
+        from autopilot.tools.processes import die_with_parent
 
         die_with_parent()
     try:

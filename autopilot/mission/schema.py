@@ -2,7 +2,7 @@
 
 Top-level keys: ``name``, ``description``, ``airframe``, ``seed``, ``initial`` (start pose,
 also read by the SITL), ``controller`` (law, rate and gains, see
-:func:`autopilot.control.controller_config`), ``segments`` (the reference), ``acceptance``
+:func:`autopilot.control.laws.controller_config`), ``segments`` (the reference), ``acceptance``
 (what a run must reach) and ``sim`` (disturbances, wind, noise, faults: read only by the SITL).
 Angles in degrees, NED/FRD. Segment kinds:
 
@@ -23,12 +23,12 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from autopilot.airframe import Airframe, load_airframe
 from autopilot.config import ConfigError, Section, load_yaml
-from autopilot.control import ControllerConfig, controller_config
-from autopilot.plan_import import load_plan, load_waypoints
-from autopilot.references import Helix, Pose, Segment, Trajectory, Transition, hold
-from autopilot.trim import hover_trim
+from autopilot.control.laws import ControllerConfig, controller_config
+from autopilot.control.trim import hover_trim
+from autopilot.mission.plan_import import load_plan, load_waypoints
+from autopilot.mission.references import Helix, Pose, Segment, Trajectory, Transition, hold
+from autopilot.vehicle.airframe import Airframe, load_airframe
 
 SEGMENT_KINDS = ("takeoff", "hold", "waypoints", "helix", "land")
 _DEG = math.pi / 180.0

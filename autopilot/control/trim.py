@@ -9,11 +9,11 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from autopilot.airframe import Airframe
-from autopilot.allocation import feasible, split
+from autopilot.control.allocation import feasible, split
+from autopilot.control.model import ControlModel
 from autopilot.frames import flip
-from autopilot.model import ControlModel
 from autopilot.types import ActuatorCommand
+from autopilot.vehicle.airframe import Airframe
 
 
 @dataclass(frozen=True)

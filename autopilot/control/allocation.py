@@ -14,9 +14,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from autopilot.airframe import Airframe
-from autopilot.model import ControlModel, Vec6, rotation
+from autopilot.control.model import ControlModel, Vec6, rotation
 from autopilot.types import ActuatorCommand
+from autopilot.vehicle.airframe import Airframe
 
 _BISECTION_STEPS = 12  # resolution 2^-12 of the kept fraction
 

@@ -3,7 +3,7 @@
 One :class:`MavLink` wraps one pymavlink connection (``mavutil.mavlink_connection``) forced to
 MAVLink 2 and the common dialect. It sends and receives through pymavlink only (framing, CRC
 and signing are pymavlink's), records every packet it sends and every valid packet it receives
-in an optional :class:`~autopilot.tlog.TlogWriter`, and counts traffic and bad data.
+in an optional :class:`~autopilot.link.tlog.TlogWriter`, and counts traffic and bad data.
 
 Endpoints are pymavlink device strings: ``udpin:HOST:PORT`` (listen; replies go to every
 address heard from, as pymavlink does, until ``lock_peer`` pins one), ``udpout:HOST:PORT``
@@ -46,7 +46,7 @@ os.environ.setdefault("MAVLINK_DIALECT", "common")
 
 from pymavlink import mavutil  # noqa: E402 - must follow MAVLINK20
 
-from autopilot.tlog import TlogWriter  # noqa: E402
+from autopilot.link.tlog import TlogWriter
 
 mavutil.set_dialect("common")
 mavlink: Any = mavutil.mavlink

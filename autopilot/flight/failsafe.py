@@ -10,8 +10,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from autopilot.airframe import Airframe
 from autopilot.types import ActuatorCommand
+from autopilot.vehicle.airframe import Airframe
 
 
 @dataclass(frozen=True)

@@ -20,29 +20,23 @@ MAVLink endpoint with the recorded timing scaled by ``speed``.
 from __future__ import annotations
 
 import json
-import sys
 import time
-from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from autopilot.actuators import (
-    N_CONTROLS,
-    controls_to_pwm,
-    to_actuator_set,
-)
-from autopilot.airframe import Airframe, load_airframe
-from autopilot.config import ConfigError
-from autopilot.control import ControllerConfig, make_controller
-from autopilot.flight import FlightLog, control_step, tracking_metrics
-from autopilot.logs import FlightData, LogError, read_log, read_packets
-from autopilot.mission import Acceptance, Mission, load_mission
-from autopilot.model import ControlModel
-from autopilot.references import Pose, Trajectory, hold
+from autopilot.control.laws import ControllerConfig, make_controller
+from autopilot.control.model import ControlModel
+from autopilot.flight.metrics import tracking_metrics
+from autopilot.flight.step import FlightLog, control_step
+from autopilot.logs import FlightData, LogError, read_log
+from autopilot.mission.references import Pose, Trajectory, hold
+from autopilot.mission.schema import Acceptance, Mission, load_mission
 from autopilot.types import Reference
+from autopilot.vehicle.actuators import N_CONTROLS, controls_to_pwm, to_actuator_set
+from autopilot.vehicle.airframe import Airframe, load_airframe
 
 REFERENCES = ("auto", "mission", "log", "hold")
 MATCH_TOLERANCE = 1e-9  # largest |replayed - logged| wire value counted as a match
@@ -311,182 +305,15 @@ def replay_result(run: ShadowRun) -> dict[str, Any]:
 
 # -- re-publishing --------------------------------------------------------------------------------
 
-def republish(path: str | Path, endpoint: str, speed: float = 1.0,
-              progress: Callable[[float, float], None] | None = None,
-              allow_remote: bool = False) -> dict[str, Any]:
-    """Send a tlog's raw packets onto ``endpoint`` with the recorded timing divided by ``speed``.
-
-    Parameters
-    ----------
-    path : str or Path
-        The tlog (damaged ones are read around, as everywhere).
-    endpoint : str
-        pymavlink device string, e.g. ``udpout:127.0.0.1:14550`` for QGroundControl/MAVProxy.
-    speed : float
-        Time scale: 2 plays twice as fast.
-    progress : callable, optional
-        ``progress(elapsed_log_s, total_log_s)``, called a few times a second and at the end.
-    allow_remote : bool
-        Permit a non-loopback endpoint.
-
-    Returns
-    -------
-    dict
-        Packets sent, log span and wall time.
-
-    Raises
-    ------
-    LogError
-        Not a tlog, nothing readable, or a speed that is not positive.
-    LinkError
-        Unusable endpoint.
-    """
-    from autopilot.link import MavLink
-
-    if not speed > 0:
-        raise LogError(f"--speed must be > 0, got {speed:g}")
-    records, damage = read_packets(path)
-    link = MavLink(endpoint, 255, 0, allow_remote=allow_remote, name="replay")
-    first = records[0][0]
-    total = (records[-1][0] - first) * 1e-6
-    wall0 = time.monotonic()
-    next_progress = 0.0
-    sent = 0
-    try:
-        for stamp, packet in records:
-            elapsed = (stamp - first) * 1e-6
-            delay = wall0 + elapsed / speed - time.monotonic()
-            if delay > 0:
-                time.sleep(delay)
-            try:
-                link.conn.write(packet)  # the logged bytes as they are: no re-framing
-                sent += 1
-            except OSError:
-                pass  # nobody listening yet: UDP drops it, as a live link would
-            if progress is not None and time.monotonic() >= next_progress:
-                next_progress = time.monotonic() + 0.2
-                progress(elapsed, total)
-    finally:
-        link.close()
-    wall = time.monotonic() - wall0
-    if progress is not None:
-        progress(total, total)
-    return {"endpoint": endpoint, "speed": speed, "packets": len(records), "sent": sent,
-            "log_span_s": total, "wall_s": wall, "damage": damage.as_dict()}
 
 
-class _ProgressLine:
-    """``re-publishing  12.3 / 48.6 s`` on stderr, rewritten in place on a terminal."""
-
-    def __init__(self, speed: float) -> None:
-        self.speed = speed
-        self.tty = sys.stderr.isatty()
-        self._last = -1e9
-
-    def __call__(self, elapsed: float, total: float) -> None:
-        line = f"re-publishing {elapsed:7.1f} / {total:.1f} s  ({self.speed:g}x)"
-        if self.tty:
-            sys.stderr.write("\r" + line + ("\n" if elapsed >= total else ""))
-        elif elapsed >= total or time.monotonic() - self._last > 2.0:
-            self._last = time.monotonic()
-            sys.stderr.write(line + "\n")
-        sys.stderr.flush()
 
 
 # -- command line ---------------------------------------------------------------------------------
 
-def print_source(verb: str, r: dict[str, Any]) -> None:
-    """The lines ``replay`` and ``report`` both open with: the log, its damage, the reference."""
-    lg = r["log"]
-    dmg = lg["damage"]
-    state = "intact" if not dmg["damaged"] else "DAMAGED, read around: " + "; ".join(
-        x for x in (f"{dmg['skipped_bytes']} bytes skipped in {dmg['skipped_regions']} places"
-                    if dmg["skipped_bytes"] else "",
-                    f"{dmg['truncated_bytes']} bytes of an incomplete last record"
-                    if dmg["truncated_bytes"] else "", *dmg["notes"]) if x)
-    print(f"{verb} {lg['path']} ({lg['format']}, {lg['duration_s']:.1f} s, {lg['states']} "
-          f"states, {state})")
-    print(f"reference: {r['reference']} ({r['mission']}), controller {r['law']}")
-    for note in r["notes"]:
-        print(f"  note: {note}")
 
 
-def _print_result(r: dict[str, Any]) -> None:
-    print_source("replay", r)
-    c = r["commands"]
-    print(f"shadow: {r['steps']} steps re-run, {c['compared']} logged commands compared"
-          + (f" ({c['profile']})" if c.get("profile") else ""))
-    if c["compared"]:
-        verdict = "all match" if c["match"] else f"{c['mismatched_steps']} steps differ"
-        print(f"  {verdict} (tolerance {c['tolerance']:g}): max |replayed - logged| "
-              f"{c['max_abs_diff_wire']:.3g} on the wire, {c['max_abs_diff_normalised']:.3g} "
-              f"normalised (RMS {c['rms_diff_normalised']:.3g})")
-        print("  per channel: " + "  ".join(f"{k} {v:.3g}" for k, v in
-                                            c["max_abs_diff_per_channel"].items()))
-        for m in c["first_mismatches"]:
-            print(f"    t {m['t_s']:8.3f} s  {m['channel']:6s} logged {m['logged']:.9g}  "
-                  f"replayed {m['replayed']:.9g}")
-    elif c.get("note"):
-        print(f"  {c['note']}")
-    m = r["tracking"]
-    if m.get("samples"):
-        print(f"tracking ({m['samples']} scored steps): RMS position "
-              f"{m['rms_position_m'] * 100:.2f} cm, max {m['max_position_m'] * 100:.2f} cm; "
-              f"RMS attitude "
-              f"{m['rms_attitude_deg']:.2f} deg, max {m['max_attitude_deg']:.2f} deg; saturated "
-              f"{m['saturation_share']:.1%}; final rho_hat {m['final_rho_hat']:.3g}")
-    t = r["timing"]
-    print(f"timing: replay {t['replay_wall_s']:.2f} s ({t['replay_steps_per_s']:.0f} steps/s, "
-          f"{t['replay_realtime_factor']:.1f}x real time), controller step median "
-          f"{t['controller_step_median_us']:.0f} us")
-    lt = t["logged_loop"]
-    if "state_rate_hz" in lt:
-        line = (f"  logged loop: state {lt['state_rate_hz']:.1f} Hz (period std "
-                f"{lt['state_period_std_ms']:.3f} ms)")
-        if "arrival_jitter_ms" in lt:
-            line += f", arrival jitter {lt['arrival_jitter_ms']:.3f} ms"
-        if "command_latency_median_us" in lt:
-            line += (f", command latency median {lt['command_latency_median_us']:.0f} us, p95 "
-                     f"{lt['command_latency_p95_us']:.0f} us, max "
-                     f"{lt['command_latency_max_us']:.0f} us")
-        print(line)
 
 
-def json_safe(x: Any) -> Any:
-    """Non-finite floats as None (JSON has no NaN or inf), recursively."""
-    if isinstance(x, float) and not np.isfinite(x):
-        return None
-    if isinstance(x, dict):
-        return {k: json_safe(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [json_safe(v) for v in x]
-    return x
 
 
-def run_replay(args: Any) -> int:
-    """``dualduct replay``: shadow mode, or re-publishing with ``--to``."""
-    from autopilot.link import LinkError
-
-    try:
-        if args.to:
-            result = republish(args.log, args.to, args.speed,
-                               None if args.json else _ProgressLine(args.speed),
-                               allow_remote=args.allow_remote)
-            if args.json:
-                print(json.dumps(result, indent=2))
-            else:
-                print(f"sent {result['sent']} packets ({result['log_span_s']:.1f} s of log) to "
-                      f"{args.to} in {result['wall_s']:.1f} s")
-            return 0
-        run = shadow(args.log, args.mission, args.reference)
-    except (LogError, LinkError) as exc:
-        print(f"dualduct: {exc}", file=sys.stderr)
-        return 2
-    except ConfigError:
-        raise  # the CLI prints it and exits 2
-    result = replay_result(run)
-    if args.json:
-        print(json.dumps(json_safe(result), indent=2))
-    else:
-        _print_result(result)
-    return 0

@@ -10,8 +10,8 @@ from __future__ import annotations
 
 import math
 
-from autopilot.airframe import Airframe, OutputChannel
 from autopilot.types import ActuatorCommand
+from autopilot.vehicle.airframe import Airframe, OutputChannel
 
 N_CONTROLS = 6
 

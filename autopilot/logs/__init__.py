@@ -34,16 +34,16 @@ from typing import Any
 
 import numpy as np
 
-from autopilot.actuators import N_CONTROLS, from_actuator_set, pwm_to_controls
-from autopilot.airframe import Airframe
 from autopilot.frames import (
     body_rates_to_euler_rates,
     euler_rates_to_body_rates,
     quaternion_to_euler,
     wrap_angle,
 )
-from autopilot.telemetry import StateAssembler
+from autopilot.link.state_input import StateAssembler
 from autopilot.types import Reference, VehicleState
+from autopilot.vehicle.actuators import N_CONTROLS, from_actuator_set, pwm_to_controls
+from autopilot.vehicle.airframe import Airframe
 
 _STAMP = struct.Struct(">Q")
 _MAGIC_V1, _MAGIC_V2 = 0xFE, 0xFD
@@ -496,7 +496,7 @@ def _command(msg: Any, airframe: Airframe | None) -> tuple[tuple, tuple, str] | 
         return wire, from_actuator_set(wire), "px4-actuator-set"
     if mtype == "RC_CHANNELS_OVERRIDE":
         if airframe is None:
-            from autopilot.airframe import load_airframe
+            from autopilot.vehicle.airframe import load_airframe
 
             airframe = load_airframe("default")
         pwm = {ch: getattr(msg, f"chan{ch}_raw") for ch in range(1, 19)}

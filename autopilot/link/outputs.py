@@ -13,8 +13,8 @@ from __future__ import annotations
 
 from typing import Any
 
-from autopilot.actuators import controls_to_pwm, to_actuator_set
-from autopilot.airframe import Airframe
+from autopilot.vehicle.actuators import controls_to_pwm, to_actuator_set
+from autopilot.vehicle.airframe import Airframe
 
 PROFILES = ("actuator-target", "px4-actuator-set", "ardupilot-rc-override")
 # RC_CHANNELS_OVERRIDE "ignore this channel": 0 or UINT16_MAX on channels 1-8, 0 or UINT16_MAX

@@ -96,7 +96,9 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
-from autopilot.actuators import (
+from autopilot.frames import euler_to_quaternion
+from autopilot.link.endpoint import MavLink, mavlink
+from autopilot.vehicle.actuators import (
     N_CONTROLS,
     controls_to_pwm,
     controls_valid,
@@ -104,9 +106,7 @@ from autopilot.actuators import (
     from_actuator_set,
     pwm_to_controls,
 )
-from autopilot.airframe import Airframe
-from autopilot.frames import euler_to_quaternion
-from autopilot.link import MavLink, mavlink
+from autopilot.vehicle.airframe import Airframe
 from sitl.clock import SimClock
 from sitl.plant import Plant
 

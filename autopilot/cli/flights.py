@@ -1,0 +1,184 @@
+"""``dualduct sim``, ``fly``, ``sitl`` and ``proxy``: fly missions and run the simulators."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+from autopilot.cli.console import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_OK, ProgressLine
+from autopilot.flight.process import FlightConfig
+
+
+def _flight_config(args: argparse.Namespace) -> FlightConfig:
+    from autopilot.flight.failsafe import FailsafeConfig
+
+    return FlightConfig(output=args.output, failsafe=FailsafeConfig(
+        telemetry_timeout_s=args.telemetry_timeout))
+
+
+def _print_summary(summary: dict, as_json: bool) -> None:
+    if as_json:
+        print(json.dumps(summary, indent=2, default=str))
+        return
+    m = summary.get("metrics", {})
+    verdict = "PASSED" if summary.get("passed") else "FAILED"
+    print(f"{summary['mission']}: {verdict}", end="")
+    if m.get("samples"):
+        print(f"  RMS position {m['rms_position_m'] * 100:.2f} cm, RMS attitude "
+              f"{m['rms_attitude_deg']:.2f} deg (scored), max position "
+              f"{m['max_position_m'] * 100:.2f} cm, saturated {m['saturation_share']:.1%}")
+    else:
+        print()
+    for f in summary.get("failures", []):
+        print(f"  {f}")
+    if "realtime_factor" in summary:
+        print(f"  sim time {summary['sim_time_s']:.1f} s in {summary['wall_time_s']:.1f} s "
+              f"({summary['realtime_factor']:.1f}x real time)")
+    rep = summary.get("report")
+    if rep and "error" not in rep:
+        shadow = rep.get("shadow", {})
+        print(f"  report: report.json and {len(rep['plots'])} plots; shadow replay of "
+              f"{shadow.get('compared', 0)} commands, max difference "
+              f"{shadow.get('max_abs_diff_wire', float('nan')):.3g}")
+    elif rep:
+        print(f"  report: not written ({rep['error']})")
+    print(f"  run folder: {summary['run_folder']}")
+
+
+def _signing_key(args: argparse.Namespace) -> bytes | None:
+    """The --signing-key file's key (LinkError when unusable), warning when others can read it."""
+    from autopilot.link.endpoint import LinkError, key_file_exposed, load_signing_key
+
+    if not args.signing_key:
+        if args.require_signed:
+            raise LinkError("--require-signed needs --signing-key")
+        return None
+    key = load_signing_key(args.signing_key)
+    if key_file_exposed(args.signing_key):
+        print(f"dualduct: warning: {args.signing_key} is readable by others "
+              f"(chmod 600 {args.signing_key})", file=sys.stderr)
+    return key
+
+
+def _sim(args: argparse.Namespace) -> int:
+    from autopilot.flight.run import run_folder
+    from autopilot.link.endpoint import LinkError
+    from autopilot.mission.schema import load_mission
+    from autopilot.tools.proxy import faults_from_args
+    from autopilot.tools.sim import has_scenario, sim
+    from sitl.scenario import SimConfig
+
+    mission = load_mission(args.mission)
+    if has_scenario(mission):
+        SimConfig.from_mission(args.mission)  # the SITL's part of the file, checked first
+    try:
+        faults = faults_from_args(args)
+        _signing_key(args)
+    except (LinkError, ValueError) as exc:
+        print(f"dualduct: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    folder = run_folder(mission, args.log)
+    progress = ProgressLine(not args.json)
+    try:
+        summary = sim(mission, folder, not args.realtime, args.gcs, _flight_config(args),
+                      progress, faults=faults, fault_seed=args.fault_seed,
+                      signing_key_file=args.signing_key, require_signed=args.require_signed,
+                      report=not args.no_report)
+    finally:
+        progress.close()
+    _print_summary(summary, args.json)
+    return EXIT_OK if summary["passed"] else EXIT_FAILED
+
+
+def _fly(args: argparse.Namespace) -> int:
+    from autopilot.flight.run import fly, run_folder
+    from autopilot.link.endpoint import LinkError
+    from autopilot.mission.schema import load_mission
+
+    mission = load_mission(args.mission)
+    try:
+        key = _signing_key(args)
+    except LinkError as exc:
+        print(f"dualduct: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    folder = run_folder(mission, args.log)
+    if args.allow_remote:
+        print("dualduct: warning: non-loopback endpoints allowed (--allow-remote); use "
+              "--signing-key on an untrusted network", file=sys.stderr)
+    progress = ProgressLine(not args.json)
+    try:
+        summary = fly(mission, args.connect, folder, _flight_config(args), progress,
+                      allow_remote=args.allow_remote, system_id=args.system_id,
+                      signing_key=key, require_signed=args.require_signed,
+                      report=not args.no_report)
+    except LinkError as exc:
+        print(f"dualduct: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    finally:
+        progress.close()
+    _print_summary(summary, args.json)
+    return EXIT_OK if summary["passed"] else EXIT_FAILED
+
+
+def _flight_arguments(p: argparse.ArgumentParser) -> None:
+    from autopilot.link.outputs import PROFILES
+
+    p.add_argument("mission", help="mission YAML file")
+    p.add_argument("--output", choices=PROFILES, default="actuator-target",
+                   help="actuator message profile (default: actuator-target)")
+    p.add_argument("--log", metavar="DIR", help="run folder (default runs/<mission>-<time>)")
+    p.add_argument("--telemetry-timeout", metavar="S", type=float, default=0.3,
+                   help="state age that triggers the telemetry-loss failsafe (default 0.3)")
+    p.add_argument("--signing-key", metavar="FILE",
+                   help="MAVLink 2 signing key: 32 raw bytes or a passphrase (SHA-256, as "
+                        "MAVProxy); signs what we send")
+    p.add_argument("--require-signed", action="store_true",
+                   help="with --signing-key: ignore unsigned or badly signed packets (state "
+                        "included)")
+    p.add_argument("--json", action="store_true", help="print summary.json instead")
+    p.add_argument("--no-report", action="store_true",
+                   help="skip report.json and the plots (they take a few seconds)")
+
+
+def add_sim(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("sim", help="fly a mission against the SITL (lockstep by default)")
+    _flight_arguments(p)
+    p.add_argument("--realtime", action="store_true", help="wall-clock SITL instead of lockstep")
+    p.add_argument("--gcs", metavar="ENDPOINT", action="append", default=[],
+                   help="extra GCS stream from the SITL, e.g. udpout:127.0.0.1:14550")
+    from autopilot.tools.proxy import add_fault_arguments
+
+    add_fault_arguments(p, seed_flag="--fault-seed")
+    p.set_defaults(func=_sim)
+
+
+def add_proxy(sub: argparse._SubParsersAction) -> None:
+    from autopilot.tools import proxy
+
+    p = sub.add_parser("proxy", help="UDP fault proxy between two MAVLink peers (loss, "
+                                     "delay, jitter, duplication, reordering, blackouts)")
+    proxy.add_arguments(p)
+    p.set_defaults(func=proxy.run)
+
+
+def add_fly(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("fly", help="fly a mission on any MAVLink endpoint")
+    _flight_arguments(p)
+    p.add_argument("--connect", metavar="ENDPOINT", default="udpin:127.0.0.1:14540",
+                   help="flight controller link (default udpin:127.0.0.1:14540)")
+    p.add_argument("--allow-remote", action="store_true",
+                   help="permit a non-loopback network endpoint")
+    p.add_argument("--system-id", type=int, default=1, metavar="N",
+                   help="our MAVLink system id (ArduPilot takes RC overrides from SYSID_MYGCS)")
+    p.set_defaults(func=_fly)
+
+
+def add_sitl(sub: argparse._SubParsersAction) -> None:
+    try:
+        from sitl import cli as sitl_cli
+    except ImportError:  # SITL not installed alongside
+        return
+    p = sub.add_parser("sitl", help="run the SITL plant as a MAVLink flight controller")
+    sitl_cli.build_parser(p)
+    p.set_defaults(func=sitl_cli.run)

@@ -1,0 +1,111 @@
+"""Control laws behind one interface: ``controller.update(t, state, reference) -> ControlOutput``.
+
+* ``nominal`` (4.18), ``robust`` (4.26)/(4.31), ``adaptive`` (4.44)/(4.49)/(4.51) share the
+  thesis tracking structure of :mod:`autopilot.control.base`;
+* ``pid`` is a cascaded PID baseline.
+
+:func:`controller_config` reads a mission's ``controller:`` block; :func:`make_controller`
+builds the law it names.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, fields
+
+from autopilot.config import Section
+from autopilot.control.adaptive import AdaptiveOptions, AdaptiveTerm
+from autopilot.control.base import Controller, TrackingController
+from autopilot.control.model import ControlModel
+from autopilot.control.nominal import NominalTerm
+from autopilot.control.pid import CascadedPid, PidGains
+from autopilot.control.robust import RobustTerm
+
+LAWS = ("nominal", "robust", "adaptive", "pid")
+
+__all__ = ["LAWS", "Controller", "ControllerConfig", "controller_config", "make_controller"]
+
+
+@dataclass(frozen=True)
+class ControllerConfig:
+    """Which law, at what rate, with which gains (per axis: roll, pitch, yaw, north, east, down)."""
+
+    law: str = "adaptive"
+    rate_hz: float = 250.0  # control loop rate [Hz]
+    l1: tuple[float, ...] = (4.0,) * 6  # L1 diagonal [1/s]
+    l2: tuple[float, ...] = (4.0,) * 6  # L2 diagonal [1/s]
+    robust_rho: float = 10.0  # known bound on ||M^-1 d||
+    robust_bound: float = 0.5  # wanted ultimate bound on ||Q||
+    adaptive: AdaptiveOptions = field(default_factory=AdaptiveOptions)
+    pid: PidGains = field(default_factory=PidGains)
+    limits: bool = True  # allocate within actuator limits
+
+
+def controller_config(sec: Section) -> ControllerConfig:
+    """Read and validate a ``controller:`` block (errors name the field).
+
+    ``adaptive:`` keys: ``form`` (channel | scalar), ``gamma``, ``delta0``,
+    ``delta_decay_per_s``, ``delta_floor``, ``rho0``, ``rho_max``, ``dead_zone``,
+    ``freeze_on_saturation``, ``reset_delta_on_segment``, and the noise additions of
+    :mod:`autopilot.control.adaptive`: ``q_filter_rad_s`` (low-pass cutoff on Q per channel,
+    0 = off) and ``max_gain_per_s`` (cap on rho_j^2 / delta_j per channel; one number with
+    the scalar form). Omitted, both keep the thesis law.
+    """
+    law = sec.string("law", "adaptive", choices=LAWS)
+    rate = sec.number("rate_hz", 250.0, minimum=10.0, maximum=2000.0)
+    l1 = sec.vector("L1", 6, 4.0, positive=True)
+    l2 = sec.vector("L2", 6, 4.0, positive=True)
+    rob = sec.section("robust", {})
+    rho = rob.number("rho", 10.0, positive=True)
+    bound = rob.number("ultimate_bound", 0.5, positive=True)
+    rob.done()
+    ad = sec.section("adaptive", {})
+    form = ad.string("form", "channel", choices=("channel", "scalar"))
+    n = 6 if form == "channel" else 1
+    rho_max_default = [math.inf] * n
+    rho_max = ad.raw("rho_max", None)
+    max_gain = ad.raw("max_gain_per_s", None)
+    adaptive = AdaptiveOptions(
+        per_channel=form == "channel",
+        gamma=ad.number("gamma", 1.0, minimum=0.0),
+        delta0=ad.number("delta0", 10.0, minimum=0.0),
+        delta_decay=ad.number("delta_decay_per_s", 0.1, minimum=0.0),
+        delta_floor=ad.number("delta_floor", 0.0, minimum=0.0),
+        rho0=ad.number("rho0", 0.0, minimum=0.0),
+        rho_max=tuple(rho_max_default) if rho_max is None
+        else ad.vector("rho_max", n, positive=True),
+        dead_zone=ad.number("dead_zone", 0.0, minimum=0.0),
+        freeze_on_saturation=ad.boolean("freeze_on_saturation", False),
+        reset_delta_on_segment=ad.boolean("reset_delta_on_segment", False),
+        q_filter=ad.vector("q_filter_rad_s", 6, 0.0, minimum=0.0),
+        max_gain=(math.inf,) * n if max_gain is None
+        else ad.vector("max_gain_per_s", n, positive=True),
+    )
+    if adaptive.delta0 == 0.0 and adaptive.delta_floor == 0.0:
+        raise ad.error("delta_floor", "delta0 and delta_floor cannot both be 0 (division by 0)")
+    ad.done()
+    pid_sec = sec.section("pid", {})
+    pid_kwargs = {}
+    for f in fields(PidGains):
+        default = getattr(PidGains, f.name)
+        if isinstance(default, tuple):
+            pid_kwargs[f.name] = pid_sec.vector(f.name, 3, default, minimum=0.0)
+        else:
+            pid_kwargs[f.name] = pid_sec.number(f.name, default, positive=True)
+    pid_sec.done()
+    limits = sec.boolean("actuator_limits", True)
+    sec.done()
+    return ControllerConfig(law, rate, l1, l2, rho, bound, adaptive, PidGains(**pid_kwargs), limits)
+
+
+def make_controller(config: ControllerConfig, model: ControlModel) -> Controller:
+    """Build the controller a configuration names."""
+    if config.law == "pid":
+        return CascadedPid(model, config.pid, config.limits)
+    if config.law == "nominal":
+        term = NominalTerm()
+    elif config.law == "robust":
+        term = RobustTerm(config.robust_rho, config.robust_bound, min(config.l2))
+    else:
+        term = AdaptiveTerm(model, config.adaptive)
+    return TrackingController(config.law, model, config.l1, config.l2, term, config.limits)

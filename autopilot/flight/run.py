@@ -1,0 +1,142 @@
+"""One flight into a run folder: ``dualduct fly`` on any MAVLink endpoint.
+
+:func:`fly` connects to a flight controller (PX4, ArduPilot, or a SITL started by hand or by
+:func:`autopilot.tools.sim.sim`), flies the mission with :class:`~autopilot.flight.process.Flight`
+and writes the run folder (default ``runs/<mission>-<timestamp>/``): ``autopilot.tlog``,
+``summary.json`` (metrics, acceptance verdict, versions, seed), a copy of the mission flown and,
+unless disabled, ``report.json`` and the plots. On a ``udpin`` endpoint the autopilot pins its
+peer to the first flight-controller HEARTBEAT, so another program that sends to its port
+neither receives its stream nor redirects its commands.
+"""
+
+from __future__ import annotations
+
+import json
+import platform
+import shutil
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from autopilot import __version__
+from autopilot.flight.metrics import acceptance_verdict, tracking_metrics
+from autopilot.flight.process import AUTOPILOT_COMPONENT, Flight, FlightConfig, FlightError
+from autopilot.link.endpoint import MavLink
+from autopilot.link.tlog import TlogWriter
+from autopilot.mission.schema import Mission
+
+
+def run_folder(mission: Mission, log_dir: str | None) -> Path:
+    """The run folder: ``log_dir`` or ``runs/<mission>-<timestamp>``."""
+    path = Path(log_dir) if log_dir else Path("runs") / (
+        f"{mission.name}-{time.strftime('%Y%m%d-%H%M%S')}")
+    path.mkdir(parents=True, exist_ok=True)
+    return path
+
+
+def versions() -> dict[str, str]:
+    """Versions of dualduct and the libraries that shape a flight, for ``summary.json``."""
+    import pymavlink
+
+    return {"dualduct": __version__, "python": platform.python_version(),
+            "pymavlink": getattr(pymavlink, "__version__", "unknown"),
+            "numpy": np.__version__}
+
+
+def fly(mission: Mission, endpoint: str, folder: Path, config: FlightConfig,
+        progress: Callable[..., None] | None = None, extra: dict[str, Any] | None = None,
+        allow_remote: bool = False, system_id: int = 1, signing_key: bytes | None = None,
+        require_signed: bool = False, report: bool = True) -> dict[str, Any]:
+    """Fly ``mission`` over ``endpoint``; write ``autopilot.tlog``, ``summary.json``, a copy
+    of the mission (so a shadow replay uses exactly what was flown) and the report.
+
+    Parameters
+    ----------
+    signing_key : bytes, optional
+        32-byte MAVLink 2 key: sign what we send.
+    require_signed : bool
+        With a key, drop every unsigned or badly signed packet (state included); without it
+        unsigned packets are accepted.
+    report : bool
+        Write ``report.json`` and the plots into the run folder after the flight.
+    """
+    copy = folder / f"mission{Path(mission.source).suffix}"
+    if Path(mission.source).resolve() != copy.resolve():
+        shutil.copyfile(mission.source, copy)
+    def from_fc(msg: Any) -> bool:
+        return (msg.get_type() == "HEARTBEAT" and msg.get_srcSystem() == config.target_system
+                and msg.get_srcComponent() == config.target_component)
+
+    with TlogWriter(folder / "autopilot.tlog") as tlog:
+        link = MavLink(endpoint, system_id, AUTOPILOT_COMPONENT, tlog=tlog,
+                       allow_remote=allow_remote, name="autopilot", signing_key=signing_key,
+                       allow_unsigned=None if require_signed else (lambda _msg_id: True),
+                       lock_peer=from_fc)
+        try:
+            result = Flight(link, mission, config, progress).run()
+            error = None
+        except FlightError as exc:
+            result, error = None, str(exc)
+            if require_signed and link.rejected_signature:
+                error += (f"; dropped {link.rejected_signature} unsigned or badly signed "
+                          "packets (--require-signed: does the FC sign with this key?)")
+        finally:
+            link.close()
+    summary: dict[str, Any] = {
+        "mission": mission.name, "mission_file": mission.source, "airframe": mission.airframe.name,
+        "law": mission.controller.law, "rate_hz": mission.controller.rate_hz,
+        "output": config.output, "endpoint": endpoint, "seed": mission.seed,
+        "mission_copy": copy.name,
+        "signing": signing_key is not None, "require_signed": require_signed,
+        "versions": versions(), "run_folder": str(folder), **(extra or {}),
+    }
+    if result is None:
+        summary.update(completed=False, reason=error, passed=False, failures=[error])
+    else:
+        metrics = tracking_metrics(mission, result.log)
+        passed, failures = acceptance_verdict(mission, metrics)
+        passed = passed and result.completed
+        if not result.completed:
+            failures.append(f"flight not completed: {result.reason}")
+        summary.update(
+            completed=result.completed, reason=result.reason, passed=passed, failures=failures,
+            metrics=metrics, acceptance={k: v for k, v in vars(mission.acceptance).items()
+                                         if not isinstance(v, float) or np.isfinite(v)},
+            events=result.events, rejected_state=result.rejected,
+            telemetry_failsafes=result.failsafe_entries, link=result.link_stats,
+            sim_time_s=result.sim_time_s, wall_time_s=result.wall_time_s,
+            realtime_factor=result.sim_time_s / result.wall_time_s if result.wall_time_s else 0)
+    (folder / "summary.json").write_text(json.dumps(summary, indent=2, default=str) + "\n")
+    if report and result is not None:
+        summary["report"] = write_run_report(folder, mission)
+        (folder / "summary.json").write_text(json.dumps(summary, indent=2, default=str) + "\n")
+    return summary
+
+
+def write_run_report(folder: Path, mission: Mission) -> dict[str, Any]:
+    """``report.json`` and plots of the run's autopilot log, into the run folder."""
+    from autopilot.analysis.report import write_report
+    from autopilot.logs import LogError
+
+    try:
+        r = write_report(folder / "autopilot.tlog", folder, mission)
+    except LogError as exc:
+        return {"error": str(exc)}
+    return {"file": "report.json", "plots": sorted(p.name for p in folder.glob("*.png")),
+            "shadow": {k: r["shadow"][k] for k in ("compared", "max_abs_diff_wire", "match")
+                       if k in r.get("shadow", {})}}
+
+
+
+
+
+
+
+
+
+
+
+
