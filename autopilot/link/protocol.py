@@ -1,0 +1,26 @@
+"""MAVLink conventions that pymavlink's common dialect does not name.
+
+Message ids, commands and enums come from the dialect (``mavlink.MAVLINK_MSG_ID_ATTITUDE``,
+``mavlink.MAV_CMD_DO_SET_ACTUATOR``, ...); what lives here are the firmware conventions both
+the autopilot and the SITL speak.
+"""
+
+from __future__ import annotations
+
+# MAV_CMD_COMPONENT_ARM_DISARM param2 that skips the checks (arm) or disarms in the air:
+# PX4 Commander::handle_command, ArduPilot GCS_MAVLINK::handle_command_component_arm_disarm.
+FORCE_ARM_DISARM = 21196
+
+# PX4 packs its mode into HEARTBEAT.custom_mode: main mode in bits 16-23, sub mode in bits
+# 24-31 (px4_custom_mode.h, union px4_custom_mode).
+PX4_MAIN_OFFBOARD = 6
+
+
+def px4_custom_mode(main_mode: int, sub_mode: int = 0) -> int:
+    """HEARTBEAT.custom_mode of a PX4 main and sub mode."""
+    return (main_mode << 16) | (sub_mode << 24)
+
+
+def px4_main_mode(custom_mode: int) -> int:
+    """The PX4 main mode in a HEARTBEAT.custom_mode."""
+    return (custom_mode >> 16) & 0xFF
