@@ -2,6 +2,11 @@
 
 Everything here is in the MAVLink frames: local NED (x north, y east, z down) and body FRD,
 ZYX Euler angles (roll, pitch positive nose-up, yaw positive clockwise from above).
+
+Vectors: a 3-vector at a boundary (states, references, configuration) is an immutable
+:data:`Vec3` tuple; the thesis 6-vectors inside the control model (q, q', u, e in the thesis
+frame and order of :mod:`autopilot.frames`) are :data:`Vec6` lists of floats, built once per
+step. Plain floats, not numpy arrays, keep a 250 Hz control step in tens of microseconds.
 """
 
 from __future__ import annotations
@@ -9,6 +14,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 Vec3 = tuple[float, float, float]
+Vec6 = list[float]
 ZERO3: Vec3 = (0.0, 0.0, 0.0)
 
 

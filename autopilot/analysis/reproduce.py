@@ -18,9 +18,10 @@ import numpy as np
 
 from autopilot.control.adaptive import AdaptiveOptions
 from autopilot.control.laws import ControllerConfig, make_controller
-from autopilot.control.model import ControlModel, Vec6
+from autopilot.control.model import ControlModel
 from autopilot.frames import reference_to_thesis, thesis_to_state
 from autopilot.mission.references import Helix, Pose, Trajectory, hold
+from autopilot.types import Vec6
 from autopilot.vehicle.airframe import Airframe, load_airframe
 
 THESIS_DISTURBANCE = 5.0  # amplitude of d = 5 sin t on each channel (thesis 4.4.3)

@@ -35,7 +35,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from autopilot.control.model import ControlModel, Vec6
+from autopilot.control.model import ControlModel
+from autopilot.types import Vec6
 
 _MAX_DT = 0.1  # s, longest step integrated at once (a stalled loop must not jump rho_hat)
 

@@ -14,8 +14,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from autopilot.control.model import ControlModel, Vec6, rotation
-from autopilot.types import ActuatorCommand
+from autopilot.control.model import ControlModel, rotation
+from autopilot.types import ActuatorCommand, Vec6
 from autopilot.vehicle.airframe import Airframe
 
 _BISECTION_STEPS = 12  # resolution 2^-12 of the kept fraction

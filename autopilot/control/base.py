@@ -12,9 +12,9 @@ from __future__ import annotations
 from typing import Protocol
 
 from autopilot.control.allocation import allocate
-from autopilot.control.model import ControlModel, Vec6
+from autopilot.control.model import ControlModel
 from autopilot.frames import reference_to_thesis, state_to_thesis, wrap_angle
-from autopilot.types import ControlOutput, Reference, VehicleState
+from autopilot.types import ControlOutput, Reference, Vec6, VehicleState
 
 
 class Controller(Protocol):

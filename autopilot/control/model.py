@@ -16,9 +16,8 @@ import math
 
 import numpy as np
 
+from autopilot.types import Vec6
 from autopilot.vehicle.airframe import Airframe, input_matrix
-
-Vec6 = list[float]
 
 
 def rotation(phi: float, theta: float, psi: float) -> tuple[tuple[float, ...], ...]:

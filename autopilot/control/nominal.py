@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from autopilot.control.model import Vec6
+from autopilot.types import Vec6
 
 _ZERO6 = [0.0] * 6
 

@@ -10,14 +10,14 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from autopilot.control.allocation import allocate
-from autopilot.control.model import ControlModel, Vec6, rotation
+from autopilot.control.model import ControlModel, rotation
 from autopilot.frames import (
     euler_rates_to_body_rates,
     reference_to_thesis,
     state_to_thesis,
     wrap_angle,
 )
-from autopilot.types import ControlOutput, Reference, VehicleState
+from autopilot.types import ControlOutput, Reference, Vec6, VehicleState
 
 
 @dataclass(frozen=True)

@@ -7,8 +7,8 @@ With V = Q^T Q / 2, V' <= -lambda_min(L2) ||Q||^2 - eps ||Q||^2 + rho ||Q||
 
 from __future__ import annotations
 
-from autopilot.control.model import Vec6
 from autopilot.control.nominal import StaticTerm
+from autopilot.types import Vec6
 
 
 def robust_gain(rho: float, ultimate_bound: float, l2_min: float) -> float:
