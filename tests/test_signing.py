@@ -1,4 +1,4 @@
-"""MAVLink 2 signing end to end (SPEC section 5 Security, issue 6 item 4).
+"""MAVLink 2 signing end to end (issue 6 item 4).
 
 Separate processes over UDP on 127.0.0.1: ``dualduct sim``/``fly`` and ``python -m sitl``. Signing
 is pymavlink's (``setup_signing`` via :class:`autopilot.link.endpoint.MavLink`); forged packets are

@@ -1,4 +1,4 @@
-"""Shadow-mode replay and re-publishing of flight logs (``dualduct replay``, SPEC section 8).
+"""Shadow-mode replay and re-publishing of flight logs (``dualduct replay``).
 
 Shadow mode re-runs the controller offline on a log's state stream and compares what it
 commands with what was logged. Our own autopilot marks every control step (NAMED_VALUE_FLOAT

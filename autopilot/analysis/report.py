@@ -1,4 +1,4 @@
-"""Flight reports: metrics JSON and thesis-style PNG plots (``dualduct report``, SPEC section 8).
+"""Flight reports: metrics JSON and thesis-style PNG plots (``dualduct report``).
 
 A report reads the log (:mod:`autopilot.logs`), re-runs the controller in shadow mode on it
 (:mod:`autopilot.analysis.replay`: this gives the tracking error exactly as the controller
@@ -39,7 +39,7 @@ from autopilot.flight.metrics import tracking_metrics
 from autopilot.mission.schema import Mission
 from autopilot.vehicle.actuators import N_CONTROLS, denormalize
 
-SETTLE_POSITION_M = 0.02  # m, settling band of the position error norm (SPEC section 10)
+SETTLE_POSITION_M = 0.02  # m, settling band of the position error norm (the 2 cm acceptance)
 SETTLE_ATTITUDE_DEG = 1.0  # deg, settling band of the attitude error norm
 _LIMIT_EPS = 1e-6  # normalised distance from a range end that counts as "at the limit"
 PLOTS = ("attitude", "position", "tilts", "thrust", "path3d", "rho_hat", "saturation",

@@ -7,7 +7,7 @@ delta(t) = delta0 e^(-lambda t), an L1 function (4.52).
 Per channel: with a bound per channel |(M^-1 d)_j| <= rho_j the Lyapunov argument of
 (4.45)-(4.56) holds channel by channel: rho_j' = gamma |Q_j|, u2_j = -rho_j^2 Q_j /
 (rho_j |Q_j| + delta). It does not push all six axes with the norm set by the smallest inertia,
-so it stays within the actuators where the scalar law saturates them (SPEC section 6).
+so it stays within the actuators where the scalar law saturates them.
 
 Practical additions, each switchable: a floor on delta (a boundary layer against chattering
 once delta has decayed), projection of rho_hat into [0, rho_max], adaptation frozen while the

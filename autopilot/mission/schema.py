@@ -1,4 +1,4 @@
-"""Mission files: one YAML file = one experiment (SPEC section 7).
+"""Mission files: one YAML file = one experiment.
 
 Top-level keys: ``name``, ``description``, ``airframe``, ``seed``, ``initial`` (start pose,
 also read by the SITL), ``controller`` (law, rate and gains, see
@@ -152,7 +152,7 @@ def _segments(top: Section, airframe: Airframe, start: Pose) -> tuple[list[Segme
             tilt = max(abs(current.attitude[0]), abs(current.attitude[1]))
             new = []
             level_time = s.number("level_s", 5.0, positive=True)
-            if tilt > 0.0:  # level out first: pitch is the weak channel (SPEC section 6)
+            if tilt > 0.0:  # level out first: pitch is the weak channel (README, Hover trim)
                 new.append((Transition(current, level, level_time), kind, level_time))
             # aim a little below the start height so the vehicle settles on the ground
             goal = Pose((current.position[0], current.position[1],

@@ -44,7 +44,7 @@ class OutputChannel:
 
 @dataclass(frozen=True)
 class Airframe:
-    """Physical parameters of the dual-duct vehicle (thesis Table 1 and SPEC section 3)."""
+    """Physical parameters of the dual-duct vehicle (thesis Table 1; the YAML files comment every assumed value)."""
 
     name: str
     mass: float  # kg
