@@ -23,7 +23,7 @@ def test_adaptive_rejects_the_thesis_disturbance(hover30):
     nominal, adaptive = hover30[("nominal", True)], hover30[("adaptive", True)]
     assert adaptive["max_err_last_5s"] * 10 < nominal["max_err_last_5s"]
     assert adaptive["max_err_last_5s"] < adaptive["max_err_5_10s"]  # keeps shrinking
-    assert adaptive["max_err_last_5s"] < 1e-2 * adaptive["max_err_first_5s"]  # the thesis's adaptive law keeps shrinking the error
+    assert adaptive["max_err_last_5s"] < 1e-2 * adaptive["max_err_first_5s"]
 
 
 def test_robust_stays_inside_its_ultimate_bound():

@@ -44,7 +44,8 @@ class OutputChannel:
 
 @dataclass(frozen=True)
 class Airframe:
-    """Physical parameters of the dual-duct vehicle (thesis Table 1; the YAML files comment every assumed value)."""
+    """Physical parameters of the dual-duct vehicle (thesis Table 1; the YAML files comment
+    every assumed value)."""
 
     name: str
     mass: float  # kg
