@@ -13,6 +13,8 @@ from typing import Any
 
 import yaml
 
+from autopilot.types import Vec3
+
 _MISSING = object()
 
 
@@ -126,6 +128,22 @@ class Section:
             check_number(self, f"{key}[{i}]", v, minimum, maximum, positive, False)
             for i, v in enumerate(value)
         )
+
+    def vector3(
+        self,
+        key: str,
+        default: Any = _MISSING,
+        *,
+        minimum: float | None = None,
+        maximum: float | None = None,
+        positive: bool = False,
+        scale: float = 1.0,
+    ) -> Vec3:
+        """A 3-vector (see :meth:`vector`), each entry times ``scale`` after the range checks
+        (``math.pi / 180`` turns the file's degrees into radians)."""
+        x, y, z = self.vector(key, 3, default, minimum=minimum, maximum=maximum,
+                              positive=positive)
+        return (x * scale, y * scale, z * scale) if scale != 1.0 else (x, y, z)
 
     def section(self, key: str, default: Any = _MISSING) -> Section:
         return Section(self.raw(key, default), self.source, self.field(key))

@@ -173,8 +173,11 @@ def shadow(log: str | Path | FlightData, mission: str | Path | Mission | None = 
     if reference == "auto":
         reference = "mission" if mission is not None else "log" if data.targets is not None \
             else "hold"
-    flown = mission if reference == "mission" else hold_mission(
-        data, mission.airframe if mission else None, mission.controller if mission else None)
+    if reference == "mission" and mission is not None:
+        flown = mission
+    else:
+        flown = hold_mission(data, mission.airframe if mission else None,
+                             mission.controller if mission else None)
     index, t0 = replay_steps(data)
     refs = _log_reference(data, index) if reference == "log" else None
     airframe = flown.airframe

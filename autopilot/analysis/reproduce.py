@@ -148,8 +148,9 @@ def simulate(case: Case, airframe: Airframe | None = None, rate_hz: float = 1000
         if not all(math.isfinite(x) for x in q + qdot):
             n = k + 1
             break
-    t = np.arange(n) * dt
-    run = Run(case, t, rec["pose"][:n], rec["ref"][:n], rec["e"][:n], rec["T"][:n], rec["a"][:n],
+    times = np.arange(n) * dt
+    run = Run(case, times, rec["pose"][:n], rec["ref"][:n], rec["e"][:n], rec["T"][:n],
+              rec["a"][:n],
               rec["b"][:n], rec["rho"][:n, 0], rec["Q"][:n, 0])
     run.metrics = metrics(run)
     return run

@@ -12,10 +12,11 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, fields
+from typing import Any
 
 from autopilot.config import Section
 from autopilot.control.adaptive import AdaptiveOptions, AdaptiveTerm
-from autopilot.control.base import Controller, TrackingController
+from autopilot.control.base import Controller, RejectionTerm, TrackingController
 from autopilot.control.model import ControlModel
 from autopilot.control.nominal import NominalTerm
 from autopilot.control.pid import CascadedPid, PidGains
@@ -85,7 +86,7 @@ def controller_config(sec: Section) -> ControllerConfig:
         raise ad.error("delta_floor", "delta0 and delta_floor cannot both be 0 (division by 0)")
     ad.done()
     pid_sec = sec.section("pid", {})
-    pid_kwargs = {}
+    pid_kwargs: dict[str, Any] = {}
     for f in fields(PidGains):
         default = getattr(PidGains, f.name)
         if isinstance(default, tuple):
@@ -102,10 +103,12 @@ def make_controller(config: ControllerConfig, model: ControlModel) -> Controller
     """Build the controller a configuration names."""
     if config.law == "pid":
         return CascadedPid(model, config.pid, config.limits)
+    term: RejectionTerm
     if config.law == "nominal":
         term = NominalTerm()
     elif config.law == "robust":
         term = RobustTerm(config.robust_rho, config.robust_bound, min(config.l2))
     else:
         term = AdaptiveTerm(model, config.adaptive)
-    return TrackingController(config.law, model, config.l1, config.l2, term, config.limits)
+    return TrackingController(config.law, model, list(config.l1), list(config.l2), term,
+                              config.limits)

@@ -13,11 +13,14 @@ a 6-vector in numpy costs more in call overhead than the arithmetic itself.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 import numpy as np
 
 from autopilot.types import Vec6
 from autopilot.vehicle.airframe import Airframe, input_matrix
+
+_NO_DISTURBANCE = (0.0,) * 6  # d of (3.49) when none is given
 
 
 def rotation(phi: float, theta: float, psi: float) -> tuple[tuple[float, ...], ...]:
@@ -172,14 +175,15 @@ class ControlModel:
         """u = N^-1 R_f^-1 (M nu + C q' + G) (4.23)."""
         return self.wrench_to_input(self.body_wrench(q, qdot, nu))
 
-    def accelerations(self, q: Vec6, qdot: Vec6, u: Vec6, d: Vec6 | None = None) -> Vec6:
+    def accelerations(self, q: Vec6, qdot: Vec6, u: Vec6,
+                      d: Sequence[float] | None = None) -> Vec6:
         """Forward dynamics q'' = M^-1 (R_f N u + d - C q' - G).
 
         ``d`` is the generalized disturbance: body torque (thesis axes) and inertial force.
         """
         w = self.input_to_wrench(u)
         if d is None:
-            d = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+            d = _NO_DISTURBANCE
         ix, iy, iz = self.inertia
         wx, wy, wz, jdx, jdy, jdz = self._rates(q, qdot)
         # body angular acceleration from Euler's equation, then q_r'' = J^-1 (w' - J' q_r')

@@ -80,7 +80,8 @@ class CascadedPid:
         acc = [acc[j] + qd_ddot[3 + j] for j in range(3)]
         # rotation: angle error -> Euler-rate set-point -> body-rate set-point
         euler = (q[0], q[1], q[2])
-        rate_sp_euler = tuple(qd_dot[j] - g.att_p[j] * e[j] for j in range(3))
+        rate_sp_euler = (qd_dot[0] - g.att_p[0] * e[0], qd_dot[1] - g.att_p[1] * e[1],
+                         qd_dot[2] - g.att_p[2] * e[2])
         rate_sp = euler_rates_to_body_rates(euler, rate_sp_euler)
         rates = euler_rates_to_body_rates(euler, (qdot[0], qdot[1], qdot[2]))
         rate_err = [rate_sp[j] - rates[j] for j in range(3)]

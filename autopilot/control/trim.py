@@ -75,5 +75,5 @@ def hover_trim(airframe: Airframe, roll: float, pitch: float, yaw: float = 0.0) 
                                   " deg")
     authority = airframe.c * math.sin(airframe.beta.maximum) * (cmd.thrust[0] + cmd.thrust[1])
     ok = feasible(cmd, airframe)
-    return Trim(airframe.name, tuple(math.degrees(a) for a in (roll, pitch, yaw)), cmd,
+    return Trim(airframe.name, (math.degrees(roll), math.degrees(pitch), math.degrees(yaw)), cmd,
                 tuple(u), ok, tuple(violations), authority)

@@ -6,13 +6,15 @@ the three agree to the last digit.
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from autopilot.flight.step import FlightLog
 from autopilot.mission.schema import Mission
 
 
-def tracking_metrics(mission: Mission, log: FlightLog) -> dict[str, float]:
+def tracking_metrics(mission: Mission, log: FlightLog) -> dict[str, Any]:
     """RMS and max position/attitude error over the mission's scored windows."""
     if not log.t:
         return {"samples": 0}

@@ -69,10 +69,10 @@ class Mission:
 
 
 def _pose(sec: Section, previous: Pose) -> Pose:
-    pos = sec.vector("position_m", 3, list(previous.position), minimum=-1e4, maximum=1e4)
-    att = sec.vector("attitude_deg", 3, [math.degrees(a) for a in previous.attitude],
-                     minimum=-180.0, maximum=180.0)
-    return Pose(pos, tuple(a * _DEG for a in att))
+    pos = sec.vector3("position_m", list(previous.position), minimum=-1e4, maximum=1e4)
+    att = sec.vector3("attitude_deg", [math.degrees(a) for a in previous.attitude],
+                      minimum=-180.0, maximum=180.0, scale=_DEG)
+    return Pose(pos, att)
 
 
 def _check_attitude(sec: Section, key: str, pose: Pose, airframe: Airframe) -> None:
@@ -132,8 +132,8 @@ def _segments(top: Section, airframe: Airframe, start: Pose) -> tuple[list[Segme
                 new.append((Transition(current, goal, trans, dwell), kind, trans))
                 current = new[-1][0].end
         elif kind == "helix":
-            att = tuple(a * _DEG for a in s.vector("attitude_deg", 3, [math.degrees(a) for a in
-                                                                       current.attitude]))
+            att = s.vector3("attitude_deg", [math.degrees(a) for a in current.attitude],
+                            scale=_DEG)
             trans = s.number("transition_s", 5.0, minimum=0.0)
             goal = Pose(current.position, att)
             _check_attitude(s, "attitude_deg", goal, airframe)
@@ -192,14 +192,15 @@ def mission_from_dict(data: Any, source: str) -> Mission:
     airframe = load_airframe(top.string("airframe", "default"))
     seed = int(top.number("seed", 0, integer=True, minimum=0))
     ini = top.section("initial", {})
-    pos = ini.vector("position_m", 3, [0.0, 0.0, 0.0])
-    att = ini.vector("attitude_deg", 3, [0.0, 0.0, 0.0], minimum=-180.0, maximum=180.0)
+    pos = ini.vector3("position_m", [0.0, 0.0, 0.0])
+    att = ini.vector3("attitude_deg", [0.0, 0.0, 0.0], minimum=-180.0, maximum=180.0,
+                      scale=_DEG)
     ini.raw("velocity_m_s", None)  # read by the SITL
     ini.raw("rates_deg_s", None)
     ini.done()
     if pos[2] > 0.0:
         raise ini.error("position_m", "down must be <= 0: the ground is at z = 0 (NED)")
-    initial = Pose(pos, tuple(a * _DEG for a in att))
+    initial = Pose(pos, att)
     controller = controller_config(top.section("controller", {}))
     segs, kinds, transitions = _segments(top, airframe, initial)
     acceptance = _acceptance(top)
