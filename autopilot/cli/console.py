@@ -12,48 +12,56 @@ from typing import Any
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
 
 
-class ProgressLine:
-    """A one-line live display on stderr (rewritten in place on a terminal)."""
+class StatusLine:
+    """One live line on stderr: rewritten in place on a terminal, a line every 2 s in a log.
 
-    def __init__(self, enabled: bool) -> None:
+    Parameters
+    ----------
+    enabled : bool
+        False prints nothing (``--json``).
+    """
+
+    def __init__(self, enabled: bool = True) -> None:
         self.enabled = enabled
         self.tty = sys.stderr.isatty()
-        self._last = 0.0
+        self._last = -1e9  # time.monotonic() of the last line written to a log
 
-    def __call__(self, t: float, phase: str, pos_err: float, att_err: float, rho: float,
-                 rtf: float) -> None:
+    def show(self, line: str, final: bool = False) -> None:
+        """Display ``line``; ``final`` ends it on a terminal and always reaches a log."""
         if not self.enabled:
             return
-        line = (f"t {t:6.1f} s  {phase:9s}  pos err {pos_err * 100:6.2f} cm  att err "
-                f"{att_err:5.2f} deg  rho_hat {rho:5.2f}  {rtf:5.1f}x real time")
         if self.tty:
-            sys.stderr.write("\r" + line)
-        elif time.monotonic() - self._last > 2.0:  # logs: a line every 2 s
+            sys.stderr.write("\r" + line + ("\n" if final else ""))
+        elif final or time.monotonic() - self._last > 2.0:
             self._last = time.monotonic()
             sys.stderr.write(line + "\n")
         sys.stderr.flush()
 
     def close(self) -> None:
+        """End the line on a terminal."""
         if self.enabled and self.tty:
             sys.stderr.write("\n")
 
 
-class RepublishProgress:
-    """``re-publishing  12.3 / 48.6 s`` on stderr, rewritten in place on a terminal."""
+class ProgressLine(StatusLine):
+    """``t 12.3 s  flying  pos err ...`` while a mission flies (the flight's progress hook)."""
+
+    def __call__(self, t: float, phase: str, pos_err: float, att_err: float, rho: float,
+                 rtf: float) -> None:
+        self.show(f"t {t:6.1f} s  {phase:9s}  pos err {pos_err * 100:6.2f} cm  att err "
+                  f"{att_err:5.2f} deg  rho_hat {rho:5.2f}  {rtf:5.1f}x real time")
+
+
+class RepublishProgress(StatusLine):
+    """``re-publishing  12.3 / 48.6 s  (2x)`` while a log is re-published."""
 
     def __init__(self, speed: float) -> None:
+        super().__init__()
         self.speed = speed
-        self.tty = sys.stderr.isatty()
-        self._last = -1e9
 
     def __call__(self, elapsed: float, total: float) -> None:
-        line = f"re-publishing {elapsed:7.1f} / {total:.1f} s  ({self.speed:g}x)"
-        if self.tty:
-            sys.stderr.write("\r" + line + ("\n" if elapsed >= total else ""))
-        elif elapsed >= total or time.monotonic() - self._last > 2.0:
-            self._last = time.monotonic()
-            sys.stderr.write(line + "\n")
-        sys.stderr.flush()
+        self.show(f"re-publishing {elapsed:7.1f} / {total:.1f} s  ({self.speed:g}x)",
+                  final=elapsed >= total)
 
 
 def print_source(verb: str, r: dict[str, Any]) -> None:
