@@ -1,5 +1,6 @@
 """What the process-level tests share: the repository, the environment children run in, the
-``dualduct`` command, tlog reading and stopping children."""
+``dualduct`` command, a short mission flown in SITL, the shared real logs, tlog reading and
+stopping children. Fixtures built on these live in ``conftest.py``."""
 
 from __future__ import annotations
 
@@ -9,10 +10,13 @@ import sys
 from pathlib import Path
 from typing import Any
 
+import pytest
+import yaml
 from pymavlink import mavutil
 
 ROOT = Path(__file__).resolve().parents[1]
 ENV = dict(os.environ, PYTHONPATH=str(ROOT))
+SHARED_LOGS = ROOT.parent / "shared" / "logs"  # real logs of other projects, beside the clone
 
 
 def dualduct(*args: str, timeout: float = 300.0) -> subprocess.CompletedProcess:
@@ -36,3 +40,37 @@ def stop(*procs: subprocess.Popen) -> None:
         if p.poll() is None:
             p.kill()
             p.wait()
+
+
+def short_mission(tmp: Path) -> Path:
+    """pitch_hover_30 shortened to take-off 2 s, 10 deg pitched hold 3 s, land 3 s."""
+    data = yaml.safe_load((ROOT / "mission_files" / "pitch_hover_30.yaml").read_text())
+    data["name"] = "short_hover"
+    data["segments"] = [
+        {"takeoff": {"altitude_m": 1.0, "duration_s": 2.0}},
+        {"hold": {"position_m": [0.0, 0.0, -1.0], "attitude_deg": [0.0, 10.0, 0.0],
+                  "transition_s": 1.5, "duration_s": 1.5}},
+        {"land": {"duration_s": 3.0, "level_s": 1.0}},
+    ]
+    path = tmp / "short_hover.yaml"
+    path.write_text(yaml.safe_dump(data))
+    return path
+
+
+def fly_short(tmp: Path, *extra: str) -> Path:
+    """Fly the short mission with ``dualduct sim`` (a subprocess); returns the run folder."""
+    folder = tmp / "run"
+    r = dualduct("sim", str(short_mission(tmp)), "--log", str(folder), "--json", *extra,
+                 timeout=120)
+    assert r.returncode in (0, 1), r.stderr[-2000:]
+    return folder
+
+
+def shared_log(name: str) -> Path:
+    """A log of ``../shared/logs``; absent, the test skips, or fails in CI (CI always has it)."""
+    path = SHARED_LOGS / name
+    if not path.exists():
+        if os.environ.get("CI"):
+            pytest.fail(f"{path} absent in CI")
+        pytest.skip(f"{path} absent: the shared test logs are not beside the repository")
+    return path
