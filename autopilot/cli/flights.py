@@ -67,8 +67,13 @@ def _sim(args: argparse.Namespace) -> int:
     from autopilot.mission.schema import load_mission
     from autopilot.tools.proxy import faults_from_args
     from autopilot.tools.sim import has_scenario, sim
-    from sitl.scenario import SimConfig
 
+    try:  # the simulator is a separate package: a companion computer may not have it
+        from sitl.scenario import SimConfig
+    except ImportError:
+        print("dualduct: sim needs the simulator (the sitl package); use fly on a vehicle",
+              file=sys.stderr)
+        return EXIT_BAD_INPUT
     mission = load_mission(args.mission)
     if has_scenario(mission):
         SimConfig.from_mission(args.mission)  # the SITL's part of the file, checked first
