@@ -176,14 +176,16 @@ except ModuleNotFoundError:
     pass
 else:
     raise SystemExit("sitl still importable")
-from autopilot.cli import build_parser
+from autopilot.cli import build_parser, main
 build_parser().parse_args(["fly", "x.yaml"])
+assert main(["sim", "mission_files/pitch_hover_30.yaml"]) == 2
 print("imported", len({names!r}))
 """
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=ENV,
                        cwd=ROOT, timeout=120)
     assert r.returncode == 0, r.stderr[-3000:]
     assert r.stdout.split() == ["imported", str(len(names))]
+    assert "sim needs the simulator" in r.stderr
 
 
 @pytest.mark.process
