@@ -9,16 +9,12 @@ physics step for an exact delay). The returned state keeps the time of its truth
 from __future__ import annotations
 
 from collections import deque
-from typing import TYPE_CHECKING
 
 import numpy as np
 
-from autopilot.frames import quaternion_to_euler, wrap_angle
+from autopilot.frames import wrap_angle
 from autopilot.types import VehicleState
 from sitl.scenario import SensorConfig
-
-if TYPE_CHECKING:
-    from sitl.plant import PlantState
 
 _EPS_T = 1e-9  # s, tolerance when comparing sample ages
 
@@ -57,13 +53,14 @@ class Sensors:
             rates=_add(truth.rates, e[3:6]),
         )
 
-    def measure(self, truth: PlantState | VehicleState) -> VehicleState:
+    def measure(self, truth: VehicleState) -> VehicleState:
         """Corrupt and queue a truth sample; return the newest sample at least latency old.
 
         Parameters
         ----------
-        truth : PlantState or VehicleState
-            Current truth (its ``t`` is the current time).
+        truth : VehicleState
+            Current truth (its ``t`` is the current time), e.g.
+            :meth:`sitl.plant.Plant.vehicle_state`.
 
         Returns
         -------
@@ -71,9 +68,8 @@ class Sensors:
             The delayed measurement (the oldest sample while the queue is younger than the
             latency), with the time of its truth sample.
         """
-        state = truth if isinstance(truth, VehicleState) else truth_vehicle_state(truth)
-        self._queue.append(self.corrupt(state))
-        due = state.t - self.config.latency_s + _EPS_T
+        self._queue.append(self.corrupt(truth))
+        due = truth.t - self.config.latency_s + _EPS_T
         queue = self._queue
         while len(queue) > 1 and queue[1].t <= due:
             queue.popleft()
@@ -82,18 +78,6 @@ class Sensors:
     def reset(self) -> None:
         """Forget queued samples (e.g. after the plant is reset)."""
         self._queue.clear()
-
-
-def truth_vehicle_state(s: PlantState) -> VehicleState:
-    """NED VehicleState of a plant truth state (Euler angles from the quaternion)."""
-    q = s.quaternion
-    return VehicleState(
-        t=float(s.t),
-        position=(float(s.position[0]), float(s.position[1]), float(s.position[2])),
-        velocity=(float(s.velocity[0]), float(s.velocity[1]), float(s.velocity[2])),
-        attitude=quaternion_to_euler((float(q[0]), float(q[1]), float(q[2]), float(q[3]))),
-        rates=(float(s.rates[0]), float(s.rates[1]), float(s.rates[2])),
-    )
 
 
 def _add(v: tuple[float, float, float], e: np.ndarray) -> tuple[float, float, float]:

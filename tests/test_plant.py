@@ -15,7 +15,8 @@ from autopilot.frames import euler_to_quaternion, thrust_vector_frd
 from autopilot.types import ActuatorCommand
 from autopilot.vehicle.airframe import ActuatorLimits, Airframe, load_airframe
 from sitl.environment import Disturbance, Wind
-from sitl.plant import Plant, PlantState, rotation_matrix
+from sitl.plant import Plant
+from sitl.plant_state import PlantState, rotation_matrix
 from sitl.scenario import (
     DisturbanceConfig,
     Effects,

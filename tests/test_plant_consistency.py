@@ -15,7 +15,8 @@ import pytest
 from autopilot.control.model import ControlModel
 from autopilot.frames import euler_rates_to_body_rates, euler_to_quaternion, flip
 from autopilot.vehicle.airframe import load_airframe
-from sitl.plant import Plant, PlantState, rotation_matrix
+from sitl.plant import Plant
+from sitl.plant_state import PlantState, rotation_matrix
 from sitl.scenario import SimConfig
 
 AIRFRAMES = ("default", "thesis_table")

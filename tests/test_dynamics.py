@@ -1,0 +1,127 @@
+"""The plant's pure pieces on their own: RK4 step, ground contact, actuator lag, imports."""
+
+from __future__ import annotations
+
+import ast
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from sitl.actuator_dynamics import lag_slew_clip
+from sitl.dynamics import external_loads, ground_contact, held_inputs, rk4_step
+
+pytestmark = pytest.mark.unit
+
+SITL = Path(__file__).resolve().parent.parent / "sitl"
+NO_LOADS = (0.0,) * 9
+MASS, IXX, IYY, IZZ = 2.0, 0.05, 0.08, 0.1
+BODY = (0.0,) * 6 + (False, 1.0 / MASS, IXX, IYY, IZZ)  # no drag
+
+
+def inputs(loads: tuple[float, ...] = NO_LOADS, gravity: float = 9.8) -> tuple[float, ...]:
+    ext = external_loads((0.0, 0.0, 0.0), (0.0, 0.0, 0.0), 1.0 / MASS, gravity)
+    return held_inputs(loads, ext, (0.0, 0.0, 0.0), BODY)
+
+
+def quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    aw, ax, ay, az = a
+    bw, bx, by, bz = b
+    return np.array([aw * bw - ax * bx - ay * by - az * bz,
+                     aw * bx + ax * bw + ay * bz - az * by,
+                     aw * by - ax * bz + ay * bw + az * bx,
+                     aw * bz + ax * by - ay * bx + az * bw])
+
+
+def test_rk4_step_integrates_a_throw_exactly() -> None:
+    rng = np.random.default_rng(7)
+    v0 = rng.normal(size=3)
+    x = (0.0, 0.0, -10.0, *v0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    dt, n = 1e-3, 500
+    for _ in range(n):
+        x = rk4_step(x, inputs(), dt)
+    t = n * dt
+    np.testing.assert_allclose(x[0:3], [v0[0] * t, v0[1] * t, -10.0 + v0[2] * t + 4.9 * t * t],
+                               atol=1e-12)
+    np.testing.assert_allclose(x[3:6], [v0[0], v0[1], v0[2] + 9.8 * t], atol=1e-12)
+
+
+def test_rk4_step_turns_the_quaternion_by_a_steady_principal_spin() -> None:
+    # spin about the body z axis alone: Euler's equations keep omega constant
+    w = 1.3
+    x = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, w)
+    dt, n = 1e-3, 1000
+    for _ in range(n):
+        x = rk4_step(x, inputs(gravity=0.0), dt)
+    half = 0.5 * w * n * dt
+    expected = quat_mul(np.array([1.0, 0.0, 0.0, 0.0]),
+                        np.array([math.cos(half), 0.0, 0.0, math.sin(half)]))
+    np.testing.assert_allclose(x[6:10], expected, atol=1e-12)
+    assert x[12] == pytest.approx(w, abs=1e-15)
+
+
+def test_rk4_step_applies_the_stored_momentum_as_a_gyroscopic_moment() -> None:
+    # I w' = M - w x (I w + h): momentum h along body x and a yaw rate r pitch the body,
+    # Iyy q' = -r hx
+    hx, r = 0.02, 0.5
+    loads = (0.0,) * 6 + (hx, 0.0, 0.0)
+    x = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, r)
+    dt = 1e-4
+    x1 = rk4_step(x, inputs(loads, gravity=0.0), dt)
+    assert (x1[11] - x[11]) / dt == pytest.approx(-r * hx / IYY, rel=1e-3)
+
+
+def test_ground_contact_stops_the_fall_and_bounds_friction_by_the_impulse() -> None:
+    friction, lever = 0.5, 0.001  # a short lever: rates slowed, not stopped
+    x = (1.0, 2.0, 0.01, 3.0, 4.0, 2.0, 1.0, 0.0, 0.0, 0.0, 0.4, -0.3, 0.2)
+    g = ground_contact(x, friction, MASS, lever, IXX, IYY, IZZ)
+    assert g[2] == 0.0 and g[5] == 0.0
+    # horizontal speed 5 m/s loses friction * 2 m/s, direction kept
+    assert math.hypot(g[3], g[4]) == pytest.approx(5.0 - friction * 2.0)
+    assert g[3] / g[4] == pytest.approx(3.0 / 4.0)
+    dw = friction * 2.0 * MASS * lever
+    assert g[10:13] == pytest.approx((max(0.0, 0.4 - dw / IXX), -max(0.0, 0.3 - dw / IYY),
+                                      max(0.0, 0.2 - dw / IZZ)))
+
+
+def test_ground_contact_lets_a_rising_vehicle_go_without_friction() -> None:
+    x = (0.0, 0.0, 0.0, 1.0, 0.0, -0.5, 1.0, 0.0, 0.0, 0.0, 0.1, 0.0, 0.0)
+    g = ground_contact(x, 0.8, MASS, 0.3, IXX, IYY, IZZ)
+    assert g[3] == 1.0 and g[5] == -0.5 and g[10] == 0.1
+
+
+def test_lag_slew_clip_follows_the_exact_lag_then_the_slew_and_range_limits() -> None:
+    decay = math.exp(-0.001 / 0.05)
+    x = [0.0]
+    for _ in range(100):
+        x = lag_slew_clip(x, [1.0], [-2.0], [2.0], [math.inf], [decay])
+    assert x[0] == pytest.approx(1.0 - decay ** 100, rel=1e-12)
+    slewed = lag_slew_clip([0.0, 0.0], [1.0, -1.0], [-2.0, -2.0], [2.0, 2.0], [0.01, 0.01],
+                           [0.0, 0.0])
+    assert slewed == [0.01, -0.01]
+    clipped = lag_slew_clip([1.9], [5.0], [-2.0], [2.0], [1.0], [0.0])
+    assert clipped == [2.0]
+
+
+def imports_of(path: Path) -> set[str]:
+    names = set()
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.ImportFrom) and node.module:
+            names.add(node.module)
+        elif isinstance(node, ast.Import):
+            names.update(a.name for a in node.names)
+    return names
+
+
+@pytest.mark.parametrize("module", ["plant_state", "dynamics", "actuator_dynamics", "wrench",
+                                    "sensors", "environment"])
+def test_the_plant_parts_do_not_import_the_plant(module: str) -> None:
+    assert "sitl.plant" not in imports_of(SITL / f"{module}.py")
+
+
+@pytest.mark.parametrize("module", ["plant", "plant_state", "dynamics", "actuator_dynamics",
+                                    "wrench", "sensors", "environment"])
+def test_the_plant_imports_nothing_of_the_control_model(module: str) -> None:
+    names = imports_of(SITL / f"{module}.py")
+    assert not any(name.startswith("autopilot.control") for name in names)
