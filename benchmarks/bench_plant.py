@@ -1,4 +1,4 @@
-"""Median time of one 1 kHz SITL plant step with every effect on (SPEC section 10).
+"""Median time of one 1 kHz SITL plant step with every effect on (README, Performance).
 
 Effects: actuator dynamics and limits, gyroscopic and duct reaction moments, body drag, wind
 (mean, a gust, Dryden turbulence), the disturbance d(t) on all six axes, ground contact.
@@ -30,11 +30,11 @@ from sitl.scenario import (
     WindConfig,
 )
 
-TARGET_US = 30.0  # brief's target; SPEC section 10 asks <= 50
+TARGET_US = 30.0  # us; the plant budget of a 1 kHz step at 20x real time is 50
 
 
 def full_config() -> SimConfig:
-    """Every effect on, with the SPEC's physically scaled disturbance (0.2 N m, 5 N, sin t)."""
+    """Every effect on, with the disturbed missions' physically scaled disturbance (0.2 N m, 5 N, sin t)."""
     return SimConfig(
         wind=WindConfig(mean_m_s=(3.0, 1.0, 0.0),
                         gusts=(Gust(start_s=0.0, duration_s=1e6, amplitude_m_s=(1.0, 0.0, 0.0)),),

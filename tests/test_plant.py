@@ -139,7 +139,7 @@ def test_pitched_hover_trim_holds_pose(airframe: Airframe, pitch_deg: float) -> 
 
 
 def test_thesis_table_trim_holds_with_out_of_range_thrust() -> None:
-    """Table 1 pivots need hundreds of newtons (SPEC section 3); the geometry still balances."""
+    """Table 1 pivots need hundreds of newtons (README, Hover trim); the geometry still balances."""
     airframe = load_airframe("thesis_table")
     pitch = math.radians(30.0)
     trim = hover_trim(airframe, 0.0, pitch)

@@ -1,4 +1,4 @@
-"""The SITL plant against the thesis control model (SPEC section 4 consistency check).
+"""The SITL plant against the thesis control model (one model checked against the other).
 
 With actuator dynamics, gyroscopic and reaction moments, drag, ground and noise off, the
 plant's NED/FRD accelerations converted to the thesis frame must equal
@@ -38,7 +38,7 @@ def euler_matrix_rate(phi: float, theta: float, dphi: float, dtheta: float) -> n
 
 
 def inverse_map(f: np.ndarray) -> tuple[float, float, float]:
-    """T, alpha, beta of one duct's thesis-body thrust vector (SPEC section 3)."""
+    """T, alpha, beta of one duct's thesis-body thrust vector (thesis 3.3)."""
     return (float(np.linalg.norm(f)), math.atan2(f[0], f[2]),
             math.atan2(f[1], math.hypot(f[0], f[2])))
 
