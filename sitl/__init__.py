@@ -1,7 +1,15 @@
 """dualduct SITL: an independent plant of the dual-duct vehicle that plays the flight controller.
 
-:mod:`sitl.plant` is the Newton-Euler rigid body with actuators (SPEC section 4),
-:mod:`sitl.environment` the wind and the generalized disturbance d(t), :mod:`sitl.sensors`
-the noise, bias and latency of what is published, :mod:`sitl.scenario` the ``sim:`` and
-``initial:`` blocks of a mission file. None of them uses :mod:`autopilot.control.model`.
+* :mod:`sitl.plant`: the Newton-Euler rigid body with its actuators and the loads of thesis
+  (3.32)-(3.49);
+* :mod:`sitl.sensors`: the noise, bias and latency of what is published;
+* :mod:`sitl.environment`: the wind and the generalized disturbance d(t);
+* :mod:`sitl.scenario`: the ``sim:`` and ``initial:`` blocks of a mission file;
+* :mod:`sitl.clock`: simulation time as an integer count of physics steps;
+* :mod:`sitl.firmware`: the PX4-like flight controller on MAVLink around the plant (streams,
+  commands, actuator intake, the lockstep handshake, failsafe);
+* :mod:`sitl.cli`: ``python -m sitl`` / ``dualduct sitl``, the SITL as a process.
+
+None of them uses :mod:`autopilot.control.model`: the controller is tested against physics it
+did not write.
 """

@@ -8,20 +8,20 @@ airframe, endpoint, option), with a one-line message and no traceback.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import signal
 import sys
 from pathlib import Path
 from typing import Any
 
 from autopilot.tools.processes import die_with_parent
+from sitl.firmware.failsafe import FAILSAFE_ACTIONS, FailsafeConfig
 
 DEFAULT_COMPANION = "udpout:127.0.0.1:14540"
 
 
 def build_parser(parser: argparse.ArgumentParser | None = None) -> argparse.ArgumentParser:
     """Add the SITL options to ``parser`` (a new one when omitted) and return it."""
-    from sitl.firmware.core import FAILSAFE_ACTIONS, FailsafeConfig
-
     if parser is None:
         parser = argparse.ArgumentParser(
             prog="python -m sitl",
@@ -82,13 +82,12 @@ def _mission_airframe(path: str) -> str | None:
     return value if isinstance(value, str) else None
 
 
-def _first(*values: Any) -> Any:
-    """The first value that is not None (CLI flag, then mission, then default)."""
-    return next(v for v in values if v is not None)
-
-
-
-
+def _failsafe_config(args: argparse.Namespace, mission: FailsafeConfig) -> FailsafeConfig:
+    """The mission's ``sim.failsafe`` settings with the flags given on the command line."""
+    flags = {"offboard_loss_timeout_s": args.offboard_loss_timeout,
+             "action": args.failsafe_action, "max_arm_tilt_deg": args.max_arm_tilt,
+             "lockstep_timeout_s": args.lockstep_timeout}
+    return dataclasses.replace(mission, **{k: v for k, v in flags.items() if v is not None})
 
 
 def run(args: argparse.Namespace) -> int:
@@ -97,7 +96,8 @@ def run(args: argparse.Namespace) -> int:
     from autopilot.link.endpoint import LinkError, MavLink, key_file_exposed, load_signing_key
     from autopilot.link.tlog import TlogWriter
     from autopilot.vehicle.airframe import load_airframe
-    from sitl.firmware.core import COMPONENT_ID, SYSTEM_ID, FailsafeConfig, FlightController
+    from sitl.firmware.core import FlightController
+    from sitl.firmware.identity import COMPONENT_ID, SYSTEM_ID
     from sitl.plant import Plant
     from sitl.scenario import SimConfig
 
@@ -108,15 +108,7 @@ def run(args: argparse.Namespace) -> int:
         airframe_name = args.airframe or (
             _mission_airframe(args.mission) if args.mission else None) or "default"
         airframe = load_airframe(airframe_name)
-        d, mission_fs = FailsafeConfig(), config.failsafe
-        failsafe = FailsafeConfig(offboard_loss_timeout_s=_first(
-                                      args.offboard_loss_timeout,
-                                      mission_fs.offboard_loss_timeout_s,
-                                      d.offboard_loss_timeout_s),
-                                  action=_first(args.failsafe_action, mission_fs.action,
-                                                d.action),
-                                  max_arm_tilt_deg=args.max_arm_tilt,
-                                  lockstep_timeout_s=args.lockstep_timeout)
+        failsafe = _failsafe_config(args, config.failsafe)
         if args.duration is not None and not args.duration > 0:
             raise ValueError("--duration must be > 0")
         key = None

@@ -71,6 +71,7 @@ from typing import Any
 
 from autopilot.config import ConfigError, Section, load_yaml
 from autopilot.types import ZERO3, Vec3
+from sitl.firmware.failsafe import FAILSAFE_ACTIONS, FailsafeConfig
 
 Vec6 = tuple[float, float, float, float, float, float]
 _DEG = math.pi / 180.0
@@ -184,14 +185,6 @@ class FaultsConfig:
 
 
 @dataclass(frozen=True)
-class FailsafeSettings:
-    """The mission's offboard-loss failsafe settings; None keeps the SITL default."""
-
-    offboard_loss_timeout_s: float | None = None  # s sim time
-    action: str | None = None  # disarm, hold-trim or land
-
-
-@dataclass(frozen=True)
 class InitialState:
     """Initial truth state; on the ground at the origin by default."""
 
@@ -214,7 +207,7 @@ class SimConfig:
     sensors: SensorConfig = field(default_factory=SensorConfig)
     ground: GroundConfig = field(default_factory=GroundConfig)
     faults: FaultsConfig = field(default_factory=FaultsConfig)
-    failsafe: FailsafeSettings = field(default_factory=FailsafeSettings)
+    failsafe: FailsafeConfig = field(default_factory=FailsafeConfig)  # sim.failsafe filled in
     initial: InitialState = field(default_factory=InitialState)
     source: str = "(defaults)"  # file the settings came from
 
@@ -385,17 +378,16 @@ def _parse_faults(s: Section) -> FaultsConfig:
     return FaultsConfig(telemetry_freeze=tuple(windows))
 
 
-def _parse_failsafe(s: Section) -> FailsafeSettings:
-    from sitl.firmware.core import FAILSAFE_ACTIONS
-
-    timeout = None
+def _parse_failsafe(s: Section) -> FailsafeConfig:
+    """The flight controller's settings with the block's keys (null keeps a default)."""
+    d = FailsafeConfig()
+    timeout, action = d.offboard_loss_timeout_s, d.action
     if s.raw("offboard_loss_timeout_s", None) is not None:
         timeout = s.number("offboard_loss_timeout_s", positive=True, maximum=3600.0)
-    action = None
     if s.raw("action", None) is not None:
         action = s.string("action", choices=FAILSAFE_ACTIONS)
     s.done()
-    return FailsafeSettings(offboard_loss_timeout_s=timeout, action=action)
+    return dataclasses.replace(d, offboard_loss_timeout_s=timeout, action=action)
 
 
 def _parse_initial(s: Section) -> InitialState:

@@ -1,1 +1,54 @@
-"""TODO door."""
+"""The flight controller the SITL plays around the plant: a PX4-like firmware on MAVLink.
+
+Interface: build a :class:`sitl.firmware.core.FlightController` from a
+:class:`~sitl.plant.Plant`, its :class:`~autopilot.vehicle.airframe.Airframe`, the companion's
+:class:`~autopilot.link.endpoint.MavLink` and any GCS links, with ``lockstep`` and a
+:class:`sitl.firmware.failsafe.FailsafeConfig`; call ``run(duration)`` (simulation time [s])
+and ``summary()``; ``stop()`` from a signal handler. :mod:`sitl.cli` does exactly this.
+
+On the wire it is system 1, component 1, booting disarmed in AUTO.LOITER. It publishes state
+and status streams per link, answers commands with COMMAND_ACK, obeys normalised actuator
+commands [T1, T2, alpha1, alpha2, beta1, beta2] when armed in OFFBOARD (RC overrides in any
+mode), rejects and reports bad ones, and runs PX4's offboard-loss failsafe.
+
+Lockstep handshake, in short (:mod:`~sitl.firmware.lockstep` has the rules): after publishing
+the state of time t the SITL waits; the companion's first actuator command answering that
+state (same ``time_usec``, or the first unstamped one) advances the plant one control period
+(the ATTITUDE / LOCAL_POSITION_NED interval) and the state of t + P goes out. Duplicates and
+answers to older states are counted as stale and ignored; a lost state or answer is re-sent
+after ``lockstep_resend_s``; after ``lockstep_timeout_s`` of silence physics is paced in real
+time until the companion answers again.
+
+Modules, one job each:
+
+* :mod:`~sitl.firmware.core`: ``FlightController``, the wiring and the main loop;
+* :mod:`~sitl.firmware.lockstep`: the clock handshake and real-time pacing (no sockets);
+* :mod:`~sitl.firmware.streams`: stream tables per link and their publication schedule;
+* :mod:`~sitl.firmware.telemetry`: the published messages, built from the plant;
+* :mod:`~sitl.firmware.intake`: actuator messages to validated controls, rejection reasons;
+* :mod:`~sitl.firmware.outputs`: the applied command and the plant's setpoint;
+* :mod:`~sitl.firmware.commands`: COMMAND_LONG/INT with ACKs, parameter and time requests;
+* :mod:`~sitl.firmware.commander`: arming, pre-arm checks and mode switches;
+* :mod:`~sitl.firmware.modes`: flight modes and their PX4 encoding;
+* :mod:`~sitl.firmware.status`: ``VehicleStatus`` and its HEARTBEAT;
+* :mod:`~sitl.firmware.failsafe`: ``FailsafeConfig``, offboard loss, the own hold/land loop;
+* :mod:`~sitl.firmware.reporting`: counters, rejection and signing reports, the exit summary;
+* :mod:`~sitl.firmware.identity`: system and component ids, addressing.
+
+How to add a personality (e.g. ``px4.py``, ``ardupilot.py``): subclass
+:class:`~sitl.firmware.core.FlightController`, keep its loop, the lockstep and the
+publication, and swap the seams it names as class attributes:
+
+* stream rules: ``companion_rates_hz`` and ``gcs_rates_hz``, {message id: default rate [Hz]};
+* arming checks and mode switches: ``commander_type``, a
+  :class:`~sitl.firmware.commander.Commander` subclass overriding ``prearm_failure`` and, for
+  another mode encoding, ``set_mode`` with its own mode class (the interface of
+  :class:`~sitl.firmware.modes.FlightMode`: ``offboard``, ``landing``, ``name``,
+  ``custom_mode``, ``base_mode``) and its own ``decode_mode_request``;
+* actuator acceptance: ``acceptance_type``, an
+  :class:`~sitl.firmware.intake.ActuatorAcceptance` subclass (``from_message``,
+  ``from_do_set_actuator``, ``obeys``).
+
+This package's door imports nothing, so :mod:`sitl.scenario` can import
+:mod:`sitl.firmware.failsafe` without a circle.
+"""

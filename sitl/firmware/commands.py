@@ -1,0 +1,109 @@
+"""Commands and requests the flight controller answers (actuator commands aside).
+
+COMMAND_LONG, and COMMAND_INT with x/y/z as params 5-7, addressed to us, each answered with a
+COMMAND_ACK: SET_MESSAGE_INTERVAL (interval us, -1 off, 0 default; on the link it arrives on),
+REQUEST_MESSAGE and REQUEST_AUTOPILOT_CAPABILITIES (the message follows its ACK),
+COMPONENT_ARM_DISARM and DO_SET_MODE (:mod:`sitl.firmware.commander`); anything else is
+UNSUPPORTED, and a non-finite param1/param2 DENIED (DO_SET_MODE checks its own). A command for
+another system or component gets no ACK (that one may answer). MAV_CMD_DO_SET_ACTUATOR is an
+actuator command (:mod:`sitl.firmware.intake`), streamed without ACK.
+
+Requests: TIMESYNC (answered with simulation time), MISSION_REQUEST_LIST (no mission: count
+0) and PARAM_REQUEST_LIST (the failsafe settings as PX4 parameters, and the physics rate).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+from autopilot.link.endpoint import mavlink
+from sitl.clock import SimClock
+from sitl.firmware.commander import Commander
+from sitl.firmware.failsafe import FAILSAFE_ACTIONS, FailsafeConfig
+from sitl.firmware.identity import addressed_to_us
+from sitl.firmware.streams import Peer, Publisher
+
+M = mavlink
+
+
+def command_params(msg: Any) -> list[float]:
+    """The seven params of a COMMAND_LONG, or of a COMMAND_INT (x, y, z as params 5-7)."""
+    if msg.get_type() == "COMMAND_INT":
+        return [msg.param1, msg.param2, msg.param3, msg.param4, float(msg.x), float(msg.y),
+                msg.z]
+    return [msg.param1, msg.param2, msg.param3, msg.param4, msg.param5, msg.param6, msg.param7]
+
+
+class CommandHandler:
+    """Answers COMMAND_LONG / COMMAND_INT and the parameter, mission and time requests.
+
+    Parameters
+    ----------
+    commander : Commander
+        Arming and mode switches.
+    publisher : Publisher
+        Stream schedule and requested messages.
+    clock : SimClock
+        Simulation time (intervals, TIMESYNC).
+    config : FailsafeConfig
+        Settings reported as parameters.
+    """
+
+    def __init__(self, commander: Commander, publisher: Publisher, clock: SimClock,
+                 config: FailsafeConfig) -> None:
+        self.commander = commander
+        self.publisher = publisher
+        self.clock = clock
+        self.config = config
+
+    def command(self, msg: Any, peer: Peer, p: list[float]) -> None:
+        """Handle a command (its params ``p`` from :func:`command_params`) and ACK it."""
+        cmd = msg.command
+        if not addressed_to_us(msg):
+            return
+        if not all(math.isfinite(v) for v in p[:2]) and cmd != M.MAV_CMD_DO_SET_MODE:
+            self._ack(peer, msg, M.MAV_RESULT_DENIED)
+            return
+        if cmd == M.MAV_CMD_SET_MESSAGE_INTERVAL:
+            result = peer.set_interval(p[0], p[1], self.clock)
+            if result == M.MAV_RESULT_ACCEPTED:
+                self.publisher.reschedule()
+        elif cmd == M.MAV_CMD_REQUEST_MESSAGE:
+            result = peer.request(p[0])
+        elif cmd == M.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES:
+            result = peer.request(M.MAVLINK_MSG_ID_AUTOPILOT_VERSION)
+        elif cmd == M.MAV_CMD_COMPONENT_ARM_DISARM:
+            result = self.commander.arm_disarm(p[0], p[1])
+        elif cmd == M.MAV_CMD_DO_SET_MODE:
+            result = self.commander.set_mode(p[0], p[1], p[2])
+        else:
+            result = M.MAV_RESULT_UNSUPPORTED
+        self._ack(peer, msg, result)
+        if peer.one_shot:
+            self.publisher.publish_requested(peer)
+
+    @staticmethod
+    def _ack(peer: Peer, msg: Any, result: int) -> None:
+        peer.link.send(M.MAVLink_command_ack_message(msg.command, result, 0, 0,
+                                                     msg.get_srcSystem(),
+                                                     msg.get_srcComponent()))
+
+    def request(self, msg: Any, peer: Peer) -> None:
+        """TIMESYNC, MISSION_REQUEST_LIST or PARAM_REQUEST_LIST; other messages are ignored."""
+        mtype = msg.get_type()
+        if mtype == "TIMESYNC" and msg.tc1 == 0:
+            peer.link.send(M.MAVLink_timesync_message(self.clock.time_usec * 1000, msg.ts1))
+        elif mtype == "MISSION_REQUEST_LIST" and addressed_to_us(msg):
+            peer.link.send(M.MAVLink_mission_count_message(
+                msg.get_srcSystem(), msg.get_srcComponent(), 0, msg.mission_type))
+        elif mtype == "PARAM_REQUEST_LIST" and addressed_to_us(msg):
+            self._send_params(peer)
+
+    def _send_params(self, peer: Peer) -> None:
+        params = (("COM_OF_LOSS_T", self.config.offboard_loss_timeout_s),
+                  ("COM_OBL_RC_ACT", float(FAILSAFE_ACTIONS.index(self.config.action))),
+                  ("SIM_RATE_HZ", float(self.clock.rate_hz)))
+        for i, (name, value) in enumerate(params):
+            peer.link.send(M.MAVLink_param_value_message(
+                name.encode(), value, M.MAV_PARAM_TYPE_REAL32, len(params), i))
