@@ -1,0 +1,254 @@
+"""The SITL's flight controller in the test process: commands, modes, arming, intake.
+
+A :class:`~sitl.firmware.core.FlightController` around a real :class:`~sitl.plant.Plant`
+talks over real UDP loopback links to a client :class:`~autopilot.link.endpoint.MavLink` in
+the test. The test drives it message by message: the client sends, the controller handles
+what arrived (:meth:`FlightController.handle`), the client reads the replies. Lockstep
+advances the clock only on answers, so every test is deterministic and fast.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable, Iterator
+from typing import Any
+
+import pytest
+
+from autopilot.link.endpoint import MavLink, free_udp_port, mavlink
+from autopilot.link.protocol import FORCE_ARM_DISARM, PX4_MAIN_OFFBOARD, px4_main_mode
+from autopilot.vehicle.actuators import to_actuator_set
+from autopilot.vehicle.airframe import load_airframe
+from sitl.firmware.core import FlightController
+from sitl.firmware.identity import COMPONENT_ID, SYSTEM_ID
+from sitl.firmware.outputs import CUT
+from sitl.plant import Plant
+from sitl.scenario import InitialState, SimConfig
+
+pytestmark = pytest.mark.process
+
+M = mavlink
+WAIT = 5.0  # s, bound of every wall-clock wait for a datagram on loopback
+CLIENT_COMPONENT = M.MAV_COMP_ID_ONBOARD_COMPUTER
+TRIM = (0.5, 0.5, 0.25, -0.25, 0.0, 0.0)  # a valid normalised command, exact in float32
+
+
+class Bench:
+    """A flight controller and the companion-side client link to it."""
+
+    def __init__(self, initial: InitialState | None = None) -> None:
+        port = free_udp_port()
+        self.client = MavLink(f"udpin:127.0.0.1:{port}", 1, CLIENT_COMPONENT)
+        self.link = MavLink(f"udpout:127.0.0.1:{port}", SYSTEM_ID, COMPONENT_ID)
+        airframe = load_airframe("default")
+        config = SimConfig(initial=initial or InitialState())
+        self.fc = FlightController(Plant(airframe, config, seed=0), airframe, self.link)
+        self.received: list[Any] = []  # every reply, for checks after the fact
+        self._unseen: list[Any] = []  # replies expect() has not returned yet
+        self.fc.run(duration=0.0)  # publishes everything at t = 0; the client learns the peer
+        self.boot_heartbeat = self.expect("HEARTBEAT")
+        self.expect("ATTITUDE")
+
+    def close(self) -> None:
+        self.client.close()
+        self.link.close()
+
+    def deliver(self, msg: Any) -> None:
+        """Send ``msg`` from the client and let the controller handle it."""
+        self.client.send(msg)
+        arrived = self.link.recv(WAIT)
+        assert arrived, f"{msg.get_type()} did not arrive"
+        for m in arrived:
+            self.fc.handle(m, self.fc.peers[0])
+
+    def expect(self, mtype: str, cond: Callable[[Any], bool] | None = None) -> Any:
+        """The first reply of ``mtype`` passing ``cond`` not returned before."""
+        deadline = time.monotonic() + WAIT
+        while True:
+            for i, m in enumerate(self._unseen):
+                if m.get_type() == mtype and (cond is None or cond(m)):
+                    return self._unseen.pop(i)
+            remaining = deadline - time.monotonic()
+            assert remaining > 0, f"no {mtype}"
+            msgs = self.client.recv(remaining)
+            self.received.extend(msgs)
+            self._unseen.extend(msgs)
+
+    def command(self, command: int, *params: float, target: tuple[int, int] = (1, 1)) -> Any:
+        p = (list(params) + [0.0] * 7)[:7]
+        return self.client.mav.command_long_encode(*target, command, 0, *p)
+
+    def ack(self, command: int, *params: float) -> int:
+        """Send a command to the controller; its COMMAND_ACK result."""
+        self.deliver(self.command(command, *params))
+        return self.expect("COMMAND_ACK", lambda m: m.command == command).result
+
+    def text(self) -> str:
+        return self.expect("STATUSTEXT").text
+
+    def actuators(self, controls: tuple[float, ...], stamp_us: int = 0) -> Any:
+        return self.client.mav.set_actuator_control_target_encode(
+            stamp_us, 0, SYSTEM_ID, COMPONENT_ID, list(controls) + [0.0, 0.0])
+
+    def answer(self, controls: tuple[float, ...]) -> None:
+        """One unstamped actuator command: the lockstep tick of the published state."""
+        self.deliver(self.actuators(controls))
+
+    def offboard(self) -> int:
+        return self.ack(M.MAV_CMD_DO_SET_MODE, M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED,
+                        PX4_MAIN_OFFBOARD)
+
+
+@pytest.fixture
+def bench() -> Iterator[Bench]:
+    b = Bench()
+    yield b
+    b.close()
+
+
+def test_unknown_command_is_unsupported(bench: Bench) -> None:
+    assert bench.ack(M.MAV_CMD_NAV_TAKEOFF) == M.MAV_RESULT_UNSUPPORTED
+
+
+def test_commands_for_another_system_or_component_are_not_acked(bench: Bench) -> None:
+    for target in ((2, 1), (1, 2)):
+        bench.deliver(bench.command(M.MAV_CMD_COMPONENT_ARM_DISARM, 1, target=target))
+    assert bench.ack(M.MAV_CMD_NAV_TAKEOFF) == M.MAV_RESULT_UNSUPPORTED
+    acks = [m.command for m in bench.received if m.get_type() == "COMMAND_ACK"]
+    assert acks == [M.MAV_CMD_NAV_TAKEOFF]  # the first ACK to arrive answers the last command
+    assert not bench.fc.status.armed
+
+
+def test_message_interval_sets_the_stream_and_the_lockstep_period(bench: Bench) -> None:
+    fc = bench.fc
+    assert bench.ack(M.MAV_CMD_SET_MESSAGE_INTERVAL, M.MAVLINK_MSG_ID_ATTITUDE,
+                     4000) == M.MAV_RESULT_ACCEPTED
+    assert bench.ack(M.MAV_CMD_SET_MESSAGE_INTERVAL, M.MAVLINK_MSG_ID_LOCAL_POSITION_NED,
+                     4000) == M.MAV_RESULT_ACCEPTED
+    bench.answer(CUT)
+    assert fc.clock.step == fc.clock.steps(0.004)  # one tick = the new 250 Hz control period
+    state = bench.expect("ATTITUDE", lambda m: m.time_boot_ms > 0)
+    assert state.time_boot_ms == 4
+
+
+@pytest.mark.parametrize(("msg_id", "interval_us"), [
+    (M.MAVLINK_MSG_ID_GPS_RAW_INT, 4000),  # not a stream of ours
+    (M.MAVLINK_MSG_ID_ATTITUDE, -5),  # negative, not -1 (off)
+    (M.MAVLINK_MSG_ID_ATTITUDE + 0.5, 4000),  # not a message id
+    (M.MAVLINK_MSG_ID_ATTITUDE, math.nan),
+])
+def test_bad_message_interval_requests_are_denied(bench: Bench, msg_id: float,
+                                                  interval_us: float) -> None:
+    assert bench.ack(M.MAV_CMD_SET_MESSAGE_INTERVAL, msg_id, interval_us) == \
+        M.MAV_RESULT_DENIED
+    assert bench.fc.peers[0].control_period(bench.fc.clock) == bench.fc.clock.steps(0.02)
+
+
+def test_request_message_follows_its_ack(bench: Bench) -> None:
+    assert bench.ack(M.MAV_CMD_REQUEST_MESSAGE,
+                     M.MAVLINK_MSG_ID_AUTOPILOT_VERSION) == M.MAV_RESULT_ACCEPTED
+    version = bench.expect("AUTOPILOT_VERSION")
+    assert version.capabilities & M.MAV_PROTOCOL_CAPABILITY_MAVLINK2
+    assert bench.ack(M.MAV_CMD_REQUEST_MESSAGE, M.MAVLINK_MSG_ID_GPS_RAW_INT) == \
+        M.MAV_RESULT_DENIED
+
+
+def test_offboard_needs_a_fresh_actuator_stream(bench: Bench) -> None:
+    assert bench.offboard() == M.MAV_RESULT_DENIED
+    assert bench.text() == "Offboard denied: no valid actuator stream"
+    bench.answer(CUT)  # valid, ignored while disarmed, and fresh
+    assert bench.offboard() == M.MAV_RESULT_ACCEPTED
+    assert bench.text() == "Mode OFFBOARD"
+    assert px4_main_mode(bench.boot_heartbeat.custom_mode) != PX4_MAIN_OFFBOARD
+    heartbeat = bench.expect("HEARTBEAT")  # announced at once, not at the next 1 Hz one
+    assert px4_main_mode(heartbeat.custom_mode) == PX4_MAIN_OFFBOARD
+    assert bench.fc.counters.ignored == 1
+
+
+def test_arming_in_offboard_with_a_stale_stream_is_denied_with_the_reason(bench: Bench) -> None:
+    fc = bench.fc
+    bench.answer(CUT)
+    assert bench.offboard() == M.MAV_RESULT_ACCEPTED
+    nan = (math.nan,) * 6
+    while fc.clock.step <= fc.clock.steps(fc.config.offboard_loss_timeout_s):
+        bench.answer(nan)  # rejected, yet each one ticks the clock: the stream goes stale
+    assert bench.ack(M.MAV_CMD_COMPONENT_ARM_DISARM, 1) == M.MAV_RESULT_DENIED
+    assert bench.expect("STATUSTEXT", lambda m: m.text.startswith("Arming")).text == \
+        "Arming denied: no offboard actuator stream"
+    assert not fc.status.armed
+
+
+def test_arming_in_the_air_is_denied_unless_forced() -> None:
+    b = Bench(InitialState(position_m=(0.0, 0.0, -5.0)))
+    try:
+        assert b.ack(M.MAV_CMD_COMPONENT_ARM_DISARM, 1) == M.MAV_RESULT_DENIED
+        assert b.text() == "Arming denied: vehicle not landed"
+        assert b.ack(M.MAV_CMD_COMPONENT_ARM_DISARM, 1,
+                     FORCE_ARM_DISARM) == M.MAV_RESULT_ACCEPTED
+        assert b.fc.status.armed
+    finally:
+        b.close()
+
+
+def test_armed_in_offboard_valid_commands_drive_the_plant(bench: Bench) -> None:
+    fc = bench.fc
+    bench.answer(CUT)
+    assert bench.offboard() == M.MAV_RESULT_ACCEPTED
+    assert bench.ack(M.MAV_CMD_COMPONENT_ARM_DISARM, 1) == M.MAV_RESULT_ACCEPTED
+    assert bench.expect("STATUSTEXT", lambda m: m.text == "Armed")
+    bench.answer(TRIM)
+    assert fc.outputs.applied == TRIM and fc.counters.obeyed == 1
+    bench.deliver(bench.command(M.MAV_CMD_DO_SET_ACTUATOR, *to_actuator_set(CUT), 0))
+    assert fc.outputs.applied == CUT and fc.counters.obeyed == 2
+
+
+def test_a_nan_actuator_command_is_rejected_counted_and_never_applied(bench: Bench) -> None:
+    fc = bench.fc
+    bench.answer(CUT)
+    assert bench.offboard() == M.MAV_RESULT_ACCEPTED
+    assert bench.ack(M.MAV_CMD_COMPONENT_ARM_DISARM, 1) == M.MAV_RESULT_ACCEPTED
+    bench.answer(TRIM)
+    bench.answer((math.nan, 0.4, 0.0, 0.0, 0.0, 0.0))
+    assert fc.counters.rejected["non_finite"] == 1 and fc.counters.rejected_total == 1
+    assert fc.outputs.applied == TRIM  # the last valid command still drives the plant
+    assert fc.lockstep.ticks == 3  # rejected, it still answered its state
+    assert "rejected 1 (non_finite 1)" in fc.summary()
+
+
+def test_wrong_target_and_group_commands_are_rejected_without_a_tick(bench: Bench) -> None:
+    fc = bench.fc
+    other = bench.client.mav.set_actuator_control_target_encode(0, 0, 2, 1, list(TRIM) + [0, 0])
+    bench.deliver(other)
+    assert fc.counters.rejected["target"] == 1 and fc.lockstep.ticks == 0
+    group = bench.client.mav.set_actuator_control_target_encode(0, 1, 1, 1, list(TRIM) + [0, 0])
+    bench.deliver(group)
+    assert fc.counters.rejected["group"] == 1 and fc.lockstep.ticks == 1  # it answers
+
+
+def test_a_stamped_duplicate_answer_is_stale_and_does_not_move_the_clock(bench: Bench) -> None:
+    fc = bench.fc
+    bench.answer(CUT)
+    period = fc.clock.step
+    state = bench.expect("ATTITUDE", lambda m: m.time_boot_ms > 0)
+    answer = bench.actuators(CUT, stamp_us=state.time_boot_ms * 1000)
+    bench.deliver(answer)
+    bench.deliver(answer)
+    assert fc.clock.step == 2 * period
+    assert (fc.lockstep.ticks, fc.lockstep.stale) == (2, 1)
+
+
+def test_offboard_loss_disarms_after_the_timeout(bench: Bench) -> None:
+    fc = bench.fc
+    bench.answer(CUT)
+    assert bench.offboard() == M.MAV_RESULT_ACCEPTED
+    assert bench.ack(M.MAV_CMD_COMPONENT_ARM_DISARM, 1) == M.MAV_RESULT_ACCEPTED
+    armed_at = fc.clock.step
+    while fc.status.armed:
+        bench.answer((math.nan,) * 6)
+        assert fc.clock.step <= armed_at + 2 * fc.clock.steps(fc.config.offboard_loss_timeout_s)
+    assert fc.counters.failsafes == 1 and fc.status.failsafe_active
+    assert bench.expect("STATUSTEXT", lambda m: m.text.startswith("Failsafe")).text == \
+        "Failsafe: offboard lost, thrust cut, disarmed"
+    bench.answer(TRIM)
+    assert not fc.status.failsafe_active  # a valid command clears it
