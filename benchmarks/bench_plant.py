@@ -34,7 +34,7 @@ TARGET_US = 30.0  # us; the plant budget of a 1 kHz step at 20x real time is 50
 
 
 def full_config() -> SimConfig:
-    """Every effect on, with the disturbed missions' physically scaled disturbance (0.2 N m, 5 N, sin t)."""
+    """Every effect on, with the disturbed missions' scaled disturbance (0.2 N m, 5 N, sin t)."""
     return SimConfig(
         wind=WindConfig(mean_m_s=(3.0, 1.0, 0.0),
                         gusts=(Gust(start_s=0.0, duration_s=1e6, amplitude_m_s=(1.0, 0.0, 0.0)),),

@@ -38,7 +38,7 @@ def euler_matrix_rate(phi: float, theta: float, dphi: float, dtheta: float) -> n
 
 
 def inverse_map(f: np.ndarray) -> tuple[float, float, float]:
-    """T, alpha, beta of one duct's thesis-body thrust vector (alpha tilts it forward, beta to the left)."""
+    """T, alpha, beta of one duct's thesis-body thrust vector (alpha tilts it forward)."""
     return (float(np.linalg.norm(f)), math.atan2(f[0], f[2]),
             math.atan2(f[1], math.hypot(f[0], f[2])))
 
