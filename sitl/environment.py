@@ -78,7 +78,7 @@ class Wind:
         self.dt = dt
         self.rng = rng
         self.enabled = enabled
-        self.mean = tuple(config.mean_m_s) if enabled else ZERO3
+        self.mean: Vec3 = config.mean_m_s if enabled else ZERO3
         self.gusts = config.gusts if enabled else ()
         turb = config.turbulence
         self.turbulent = enabled and any(s > 0.0 for s in turb.sigma_m_s)

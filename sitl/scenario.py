@@ -73,7 +73,6 @@ from autopilot.config import ConfigError, Section, load_yaml
 from autopilot.types import ZERO3, Vec3
 from sitl.firmware.failsafe import FAILSAFE_ACTIONS, FailsafeConfig
 
-Vec6 = tuple[float, float, float, float, float, float]
 _DEG = math.pi / 180.0
 
 
@@ -135,8 +134,8 @@ class DisturbanceConfig:
 
     torque_n_m: Vec3 = ZERO3  # N m, body FRD amplitudes
     force_n: Vec3 = ZERO3  # N, NED amplitudes
-    frequency_rad_s: Vec6 = (1.0,) * 6  # rad/s, torque xyz then force xyz
-    phase_rad: Vec6 = (0.0,) * 6  # rad (YAML: phase_deg)
+    frequency_rad_s: tuple[float, ...] = (1.0,) * 6  # rad/s, 6: torque xyz then force xyz
+    phase_rad: tuple[float, ...] = (0.0,) * 6  # rad, 6 as frequency_rad_s (YAML: phase_deg)
 
 
 @dataclass(frozen=True)
@@ -300,21 +299,21 @@ def _parse_effects(s: Section) -> Effects:
 def _parse_drag(s: Section) -> DragConfig:
     d = DragConfig()
     out = DragConfig(
-        linear_n_s_m=s.vector("linear_n_s_m", 3, d.linear_n_s_m, minimum=0.0),
-        quadratic_n_s2_m2=s.vector("quadratic_n_s2_m2", 3, d.quadratic_n_s2_m2, minimum=0.0),
+        linear_n_s_m=s.vector3("linear_n_s_m", d.linear_n_s_m, minimum=0.0),
+        quadratic_n_s2_m2=s.vector3("quadratic_n_s2_m2", d.quadratic_n_s2_m2, minimum=0.0),
     )
     s.done()
     return out
 
 
 def _parse_wind(s: Section) -> WindConfig:
-    mean = s.vector("mean_m_s", 3, ZERO3, minimum=-100.0, maximum=100.0)
+    mean = s.vector3("mean_m_s", ZERO3, minimum=-100.0, maximum=100.0)
     gusts = []
     for i, item in enumerate(s.sequence("gusts", [])):
         g = Section(item, s.source, s.field(f"gusts[{i}]"))
         gusts.append(Gust(start_s=g.number("start_s", minimum=0.0),
                           duration_s=g.number("duration_s", positive=True),
-                          amplitude_m_s=g.vector("amplitude_m_s", 3, minimum=-100.0,
+                          amplitude_m_s=g.vector3("amplitude_m_s", minimum=-100.0,
                                                  maximum=100.0)))
         g.done()
     t = s.section("turbulence", None)
@@ -323,8 +322,8 @@ def _parse_wind(s: Section) -> WindConfig:
     if airspeed is not None:
         airspeed = t.number("airspeed_m_s", positive=True, maximum=200.0)
     turbulence = TurbulenceConfig(
-        sigma_m_s=t.vector("sigma_m_s", 3, td.sigma_m_s, minimum=0.0, maximum=50.0),
-        length_m=t.vector("length_m", 3, td.length_m, positive=True),
+        sigma_m_s=t.vector3("sigma_m_s", td.sigma_m_s, minimum=0.0, maximum=50.0),
+        length_m=t.vector3("length_m", td.length_m, positive=True),
         airspeed_m_s=airspeed,
     )
     t.done()
@@ -334,8 +333,8 @@ def _parse_wind(s: Section) -> WindConfig:
 
 def _parse_disturbance(s: Section) -> DisturbanceConfig:
     out = DisturbanceConfig(
-        torque_n_m=s.vector("torque_n_m", 3, ZERO3, minimum=-1000.0, maximum=1000.0),
-        force_n=s.vector("force_n", 3, ZERO3, minimum=-10000.0, maximum=10000.0),
+        torque_n_m=s.vector3("torque_n_m", ZERO3, minimum=-1000.0, maximum=1000.0),
+        force_n=s.vector3("force_n", ZERO3, minimum=-10000.0, maximum=10000.0),
         frequency_rad_s=s.vector("frequency_rad_s", 6, 1.0, minimum=0.0, maximum=10000.0),
         phase_rad=tuple(p * _DEG for p in s.vector("phase_deg", 6, 0.0)),
     )
@@ -349,11 +348,11 @@ def _parse_sensors(s: Section) -> SensorConfig:
         rate_noise_rad_s=s.number("rate_noise_deg_s", 0.0, minimum=0.0, maximum=1000.0) * _DEG,
         position_noise_m=s.number("position_noise_m", 0.0, minimum=0.0, maximum=100.0),
         velocity_noise_m_s=s.number("velocity_noise_m_s", 0.0, minimum=0.0, maximum=100.0),
-        attitude_bias_rad=_deg3(s.vector("attitude_bias_deg", 3, ZERO3, minimum=-90.0,
-                                         maximum=90.0)),
-        rate_bias_rad_s=_deg3(s.vector("rate_bias_deg_s", 3, ZERO3)),
-        position_bias_m=s.vector("position_bias_m", 3, ZERO3),
-        velocity_bias_m_s=s.vector("velocity_bias_m_s", 3, ZERO3),
+        attitude_bias_rad=s.vector3("attitude_bias_deg", ZERO3, minimum=-90.0, maximum=90.0,
+                                    scale=_DEG),
+        rate_bias_rad_s=s.vector3("rate_bias_deg_s", ZERO3, scale=_DEG),
+        position_bias_m=s.vector3("position_bias_m", ZERO3),
+        velocity_bias_m_s=s.vector3("velocity_bias_m_s", ZERO3),
         latency_s=s.number("latency_s", 0.0, minimum=0.0, maximum=5.0),
     )
     s.done()
@@ -391,17 +390,18 @@ def _parse_failsafe(s: Section) -> FailsafeConfig:
 
 
 def _parse_initial(s: Section) -> InitialState:
-    position = s.vector("position_m", 3, ZERO3, minimum=-100000.0, maximum=100000.0)
+    position = s.vector3("position_m", ZERO3, minimum=-100000.0, maximum=100000.0)
     if position[2] > 0.0:
         raise s.error("position_m[2]", f"z = {position[2]} m NED is below the ground (z <= 0)")
-    attitude = s.vector("attitude_deg", 3, ZERO3, minimum=-180.0, maximum=180.0)
+    attitude = s.vector3("attitude_deg", ZERO3, minimum=-180.0, maximum=180.0)
     if abs(attitude[1]) > 90.0:
         raise s.error("attitude_deg[1]", f"pitch must lie within -90..90 deg, got {attitude[1]}")
     out = InitialState(
         position_m=position,
-        velocity_m_s=s.vector("velocity_m_s", 3, ZERO3, minimum=-1000.0, maximum=1000.0),
+        velocity_m_s=s.vector3("velocity_m_s", ZERO3, minimum=-1000.0, maximum=1000.0),
         attitude_rad=_deg3(attitude),
-        rates_rad_s=_deg3(s.vector("rates_deg_s", 3, ZERO3, minimum=-10000.0, maximum=10000.0)),
+        rates_rad_s=s.vector3("rates_deg_s", ZERO3, minimum=-10000.0, maximum=10000.0,
+                              scale=_DEG),
     )
     s.done()
     return out
