@@ -2,8 +2,8 @@
 
 Only what a waypoint mission says is taken: take-off altitude, waypoint positions and yaw
 (NAV_WAYPOINT param 4), land or return-to-launch at the end. Positions become local NED
-relative to the plan's home (flat-earth approximation, fine over a few kilometres);
-altitudes in relative frames are above home, in the global frame above mean sea level.
+relative to the plan's home (flat earth, :mod:`autopilot.geodesy`); altitudes in relative
+frames are above home, in the global frame above mean sea level.
 Transition times follow from the plan's hover speed with a minimum-jerk profile.
 """
 
@@ -15,8 +15,8 @@ from pathlib import Path
 from typing import Any
 
 from autopilot.config import ConfigError
+from autopilot.geodesy import geodetic_to_local_ned
 
-EARTH_RADIUS_M = 6378137.0  # WGS-84 equatorial radius
 NAV_WAYPOINT, NAV_RTL, NAV_LAND, NAV_TAKEOFF = 16, 20, 21, 22
 FRAME_GLOBAL_RELATIVE_ALT, FRAME_GLOBAL_RELATIVE_ALT_INT = 3, 6  # else AMSL (0, 5)
 _RELATIVE_FRAMES = {FRAME_GLOBAL_RELATIVE_ALT, FRAME_GLOBAL_RELATIVE_ALT_INT}
@@ -27,11 +27,9 @@ DEFAULT_SPEED_M_S = 2.0
 
 def _ned(home: tuple[float, float, float], lat: float, lon: float, alt: float,
          relative: bool) -> list[float]:
-    lat0, lon0, alt0 = home
-    north = math.radians(lat - lat0) * EARTH_RADIUS_M
-    east = math.radians(lon - lon0) * EARTH_RADIUS_M * math.cos(math.radians(lat0))
-    up = alt if relative else alt - alt0
-    return [north, east, -up]
+    """Local NED [m] about home; relative altitudes are already above home."""
+    origin = (home[0], home[1], 0.0 if relative else home[2])
+    return list(geodetic_to_local_ned(lat, lon, alt, origin))
 
 
 def _items_to_mission(source: str, home: tuple[float, float, float],
