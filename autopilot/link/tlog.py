@@ -20,7 +20,8 @@ from collections.abc import Callable
 from pathlib import Path
 from types import TracebackType
 
-_STAMP = struct.Struct(">Q")
+TLOG_STAMP = struct.Struct(">Q")
+"""A record's timestamp: big-endian unsigned microseconds since the Unix epoch."""
 
 
 class TlogWriter:
@@ -76,7 +77,7 @@ class TlogWriter:
         with self._lock:
             if self._file.closed:
                 return
-            self._buf += _STAMP.pack(usec)
+            self._buf += TLOG_STAMP.pack(usec)
             self._buf += packet
             self.records += 1
             self.bytes += 8 + len(packet)
