@@ -1,4 +1,4 @@
-"""Shadow-mode replay and re-publishing of flight logs (``dualduct replay``, SPEC section 8).
+"""Shadow-mode replay and re-publishing of flight logs (``dualduct replay``, README "Commands").
 
 Shadow mode re-runs the controller offline on a log's state stream and compares what it
 commands with what was logged. Our own autopilot marks every control step (NAMED_VALUE_FLOAT
@@ -31,11 +31,11 @@ from autopilot.control.laws import ControllerConfig, make_controller
 from autopilot.control.model import ControlModel
 from autopilot.flight.metrics import tracking_metrics
 from autopilot.flight.step import FlightLog, control_step
+from autopilot.link.outputs import output_profile
 from autopilot.logs import FlightData, LogError, read_log
 from autopilot.mission.references import Pose, Trajectory, hold
 from autopilot.mission.schema import Acceptance, Mission, load_mission
 from autopilot.types import Reference
-from autopilot.vehicle.actuators import N_CONTROLS, controls_to_pwm, to_actuator_set
 from autopilot.vehicle.airframe import Airframe, load_airframe
 
 REFERENCES = ("auto", "mission", "log", "hold")
@@ -193,18 +193,6 @@ def shadow(log: str | Path | FlightData, mission: str | Path | Mission | None = 
     return ShadowRun(data, flown, reference, notes, index, t0, out_log, q_norm, wall)
 
 
-def wire_values(controls: np.ndarray, profile: str, airframe: Airframe) -> np.ndarray:
-    """Normalised controls (N, 6) as the profile puts them on the wire (float32, or PWM)."""
-    if profile == "ardupilot-rc-override":
-        channels = [ch.channel for ch in airframe.outputs]
-        return np.array([[controls_to_pwm(tuple(c), airframe)[ch] for ch in channels]
-                         for c in controls], dtype=float).reshape(-1, N_CONTROLS)
-    if profile == "px4-actuator-set":
-        controls = np.array([to_actuator_set(tuple(c)) for c in controls]).reshape(-1,
-                                                                                   N_CONTROLS)
-    return np.asarray(controls, dtype=np.float32).astype(float)
-
-
 def compare_commands(run: ShadowRun, tolerance: float = MATCH_TOLERANCE) -> dict[str, Any]:
     """Replayed vs logged commands, step by step, on the wire and normalised."""
     cmds = run.data.commands
@@ -218,7 +206,7 @@ def compare_commands(run: ShadowRun, tolerance: float = MATCH_TOLERANCE) -> dict
     mine = np.array([p[0] for p in pairs])
     theirs = np.array([p[1] for p in pairs])
     replayed = np.asarray(run.log.controls)[mine]
-    wire = wire_values(replayed, cmds.profile, run.mission.airframe)
+    wire = output_profile(cmds.profile, run.mission.airframe).wire_values(replayed)
     d_wire = np.abs(wire - cmds.wire[theirs])
     d_norm = np.abs(np.asarray(replayed, dtype=np.float32).astype(float)
                     - cmds.controls[theirs])
