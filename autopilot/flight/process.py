@@ -26,7 +26,7 @@ from autopilot.flight.failsafe import FailsafeConfig, telemetry_loss_command
 from autopilot.flight.step import FlightLog, control_step
 from autopilot.frames import euler_rates_to_body_rates, euler_to_quaternion
 from autopilot.link.endpoint import MavLink, mavlink
-from autopilot.link.outputs import OutputProfile
+from autopilot.link.outputs import output_profile
 from autopilot.link.state_input import StateAssembler
 from autopilot.mission.schema import Mission
 from autopilot.types import ActuatorCommand, ControlOutput, Reference, VehicleState
@@ -104,8 +104,8 @@ class Flight:
         self.progress = progress
         self.model = ControlModel(mission.airframe)
         self.controller = make_controller(mission.controller, self.model)
-        self.profile = OutputProfile(self.config.output, mission.airframe,
-                                     self.config.target_system, self.config.target_component)
+        self.profile = output_profile(self.config.output, mission.airframe,
+                                      self.config.target_system, self.config.target_component)
         self.assembler = StateAssembler(self.config.target_system, self.config.target_component)
         self.log = FlightLog()
         self.events: list[str] = []

@@ -1,4 +1,9 @@
-"""TODO docstring."""
+"""Re-publishing a tlog to a ground station (``dualduct replay LOG --to ENDPOINT``).
+
+The logged packets go out unchanged (no re-framing, signatures kept) with their recorded
+timing divided by ``speed``, so QGroundControl or MAVProxy sees the flight as it happened.
+Damaged logs are read around as everywhere (:func:`autopilot.logs.read_packets`).
+"""
 
 from __future__ import annotations
 
