@@ -74,3 +74,22 @@ def shared_log(name: str) -> Path:
             pytest.fail(f"{path} absent in CI")
         pytest.skip(f"{path} absent: the shared test logs are not beside the repository")
     return path
+
+
+# the shared real logs every replay and report test goes through
+SHARED_LOG_NAMES = ["uavlogviewer_vtol.tlog", "mavlink_log_tlog_data_0.tlog",
+                    "pyulog_sample_px4_events.ulg", "test.BIN"]
+
+
+def packet_offsets(path: Path) -> list[int]:
+    """Start of every record of an intact tlog (from pymavlink's own reader)."""
+    from autopilot.logs import scan_tlog
+
+    records, damage = scan_tlog(path)
+    assert not damage.damaged
+    offsets, pos = [], 0
+    for _, _, raw in records:
+        offsets.append(pos)
+        pos += 8 + len(raw)
+    assert pos == path.stat().st_size
+    return offsets

@@ -65,6 +65,7 @@ def test_broken_yaml_and_missing_file(tmp_path):
         load_airframe("no_such_frame")
 
 
+@pytest.mark.process
 def test_cli_exits_2_with_one_line(tmp_path):
     p = tmp_path / "frame.yaml"
     p.write_text("name: x\n")

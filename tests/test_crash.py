@@ -15,9 +15,12 @@ import subprocess
 import sys
 import time
 
+import pytest
 from processes import ENV, ROOT, read_tlog, stop
 
 from autopilot.link.endpoint import MavLink, free_udp_port
+
+pytestmark = pytest.mark.process  # real sockets and separate processes
 
 WAIT = 60.0  # s, bound of every wall-clock wait
 MAX_LOST_S = 0.5  # issue 6: at most 0.5 s of log lost to a SIGKILL

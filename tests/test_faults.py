@@ -23,6 +23,8 @@ from processes import ROOT, dualduct, read_tlog
 from autopilot.link.endpoint import LinkError
 from autopilot.tools.proxy import FaultProxy, LinkFaults
 
+pytestmark = pytest.mark.process  # real sockets and separate processes
+
 HELIX = ROOT / "mission_files" / "helix.yaml"
 BASE = HELIX if HELIX.exists() else ROOT / "mission_files" / "pitch_hover_30.yaml"
 

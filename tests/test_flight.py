@@ -21,6 +21,8 @@ from processes import ENV, ROOT, dualduct, stop
 from autopilot.link.endpoint import MavLink, free_udp_port, mavlink
 from autopilot.mission.schema import load_mission
 
+pytestmark = pytest.mark.process  # real sockets and separate processes
+
 M = mavlink
 MISSIONS = sorted((ROOT / "mission_files").glob("*.yaml"))
 WAIT = 60.0  # s, bound of every wall-clock wait

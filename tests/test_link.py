@@ -32,6 +32,7 @@ def _drain(link: MavLink, n: int, timeout: float = 10.0) -> list:
     return out
 
 
+@pytest.mark.process
 def test_mavlink2_and_round_trip_counters() -> None:
     server, client, _ = _pair()
     try:
@@ -50,6 +51,7 @@ def test_mavlink2_and_round_trip_counters() -> None:
         client.close()
 
 
+@pytest.mark.process
 def test_damaged_datagrams_are_counted_and_do_not_eat_the_next_packet() -> None:
     server, client, port = _pair()
     try:
@@ -90,6 +92,7 @@ def test_signing_key_files(tmp_path: Path) -> None:
         load_signing_key(empty)
 
 
+@pytest.mark.process
 def test_signed_link_drops_unsigned_and_wrongly_signed_packets() -> None:
     key = hashlib.sha256(b"dualduct").digest()
     server, plain, port = _pair(signing_key=key)

@@ -7,75 +7,17 @@ inside a packet and garbage spliced in, both inside and between records.
 from __future__ import annotations
 
 import math
-import os
-import subprocess
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
-import yaml
-from processes import ENV, ROOT
+from processes import packet_offsets, shared_log
 from pymavlink import DFReader, mavutil
 
 from autopilot.logs import LogError, read_log, scan_tlog
 
-SHARED_LOGS = ROOT.parent / "shared" / "logs"
 
-
-def short_mission(tmp: Path) -> Path:
-    """pitch_hover_30 shortened to take-off 2 s, 10 deg pitched hold 3 s, land 3 s."""
-    data = yaml.safe_load((ROOT / "mission_files" / "pitch_hover_30.yaml").read_text())
-    data["name"] = "short_hover"
-    data["segments"] = [
-        {"takeoff": {"altitude_m": 1.0, "duration_s": 2.0}},
-        {"hold": {"position_m": [0.0, 0.0, -1.0], "attitude_deg": [0.0, 10.0, 0.0],
-                  "transition_s": 1.5, "duration_s": 1.5}},
-        {"land": {"duration_s": 3.0, "level_s": 1.0}},
-    ]
-    path = tmp / "short_hover.yaml"
-    path.write_text(yaml.safe_dump(data))
-    return path
-
-
-def fly_short(tmp: Path, *extra: str) -> Path:
-    """Fly the short mission with ``dualduct sim`` (a subprocess); returns the run folder."""
-    folder = tmp / "run"
-    r = subprocess.run([sys.executable, "-m", "autopilot", "sim", str(short_mission(tmp)),
-                        "--log", str(folder), "--json", *extra], capture_output=True,
-                       text=True, timeout=120, env=ENV, cwd=ROOT)
-    assert r.returncode in (0, 1), r.stderr[-2000:]
-    return folder
-
-
-@pytest.fixture(scope="module")
-def run_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    return fly_short(tmp_path_factory.mktemp("logs"))
-
-
-def shared(name: str) -> Path:
-    path = SHARED_LOGS / name
-    if not path.exists():
-        if os.environ.get("CI"):  # CI always has shared/ beside the clone: absence is a failure
-            pytest.fail(f"{path} absent in CI")
-        pytest.skip(f"{path} absent: the shared test logs are not beside the repository")
-    return path
-
-
-def packet_offsets(path: Path) -> list[int]:
-    """Start of every record of an intact tlog (from pymavlink's own reader)."""
-    records, damage = scan_tlog(path)
-    assert not damage.damaged
-    offsets, pos = [], 0
-    for _, _, raw in records:
-        offsets.append(pos)
-        pos += 8 + len(raw)
-    assert pos == path.stat().st_size
-    return offsets
-
-
-def test_our_tlog_reads_like_pymavlink_and_pairs_states(run_dir):
-    path = run_dir / "autopilot.tlog"
+def test_our_tlog_reads_like_pymavlink_and_pairs_states(flown_run):
+    path = flown_run / "autopilot.tlog"
     data = read_log(path)
     conn = mavutil.mavlink_connection(str(path), dialect="ardupilotmega")
     types = []
@@ -95,8 +37,8 @@ def test_our_tlog_reads_like_pymavlink_and_pairs_states(run_dir):
     assert math.degrees(data.states.attitude[:, 1].max()) == pytest.approx(10.0, abs=1.0)
 
 
-def test_log_cut_inside_a_packet_keeps_every_whole_record_before_the_cut(run_dir, tmp_path):
-    path = run_dir / "autopilot.tlog"
+def test_log_cut_inside_a_packet_keeps_every_whole_record_before_the_cut(flown_run, tmp_path):
+    path = flown_run / "autopilot.tlog"
     full, _ = scan_tlog(path)
     offsets = packet_offsets(path)
     k = len(offsets) // 2
@@ -110,8 +52,8 @@ def test_log_cut_inside_a_packet_keeps_every_whole_record_before_the_cut(run_dir
     assert 0 < len(data.states) < len(read_log(path).states)
 
 
-def test_garbage_spliced_in_is_skipped_and_counted(run_dir, tmp_path):
-    path = run_dir / "autopilot.tlog"
+def test_garbage_spliced_in_is_skipped_and_counted(flown_run, tmp_path):
+    path = flown_run / "autopilot.tlog"
     blob = path.read_bytes()
     full, _ = scan_tlog(path)
     offsets = packet_offsets(path)
@@ -139,7 +81,7 @@ def test_garbage_spliced_in_is_skipped_and_counted(run_dir, tmp_path):
 
 
 def test_foreign_mavlink1_tlog_gives_interpolated_states():
-    data = read_log(shared("uavlogviewer_vtol.tlog"))
+    data = read_log(shared_log("uavlogviewer_vtol.tlog"))
     assert data.kind == "tlog" and not data.paired
     assert 800 <= len(data.states) <= 888
     assert data.commands is None and data.step_keys is None
@@ -149,11 +91,11 @@ def test_foreign_mavlink1_tlog_gives_interpolated_states():
 
 def test_tlog_without_local_position_names_what_is_missing():
     with pytest.raises(LogError, match="LOCAL_POSITION_NED.*GLOBAL_POSITION_INT 36"):
-        read_log(shared("mavlink_log_tlog_data_0.tlog"))
+        read_log(shared_log("mavlink_log_tlog_data_0.tlog"))
 
 
 def test_ulog_attitude_is_the_quaternion_in_zyx_euler():
-    path = shared("pyulog_sample_px4_events.ulg")
+    path = shared_log("pyulog_sample_px4_events.ulg")
     data = read_log(path)
     assert data.kind == "ulog" and len(data.states) > 300
     from pyulog import ULog
@@ -170,7 +112,7 @@ def test_ulog_attitude_is_the_quaternion_in_zyx_euler():
 
 
 def test_dataflash_att_degrees_become_radians():
-    path = shared("test.BIN")
+    path = shared_log("test.BIN")
     data = read_log(path)
     assert data.kind == "dataflash" and len(data.states) >= 10
     reader = DFReader.DFReader_binary(str(path))
@@ -197,8 +139,8 @@ def test_unreadable_files_raise_one_line_errors(tmp_path, content, match):
     assert "\n" not in str(err.value)
 
 
-def test_too_short_log_says_so(run_dir, tmp_path):
-    path = run_dir / "autopilot.tlog"
+def test_too_short_log_says_so(flown_run, tmp_path):
+    path = flown_run / "autopilot.tlog"
     offsets = packet_offsets(path)
     records, _ = scan_tlog(path)
     fifth = [i for i, (_, m, _) in enumerate(records) if m.get_type() == "ATTITUDE"][5]

@@ -47,6 +47,7 @@ def test_unsupported_and_broken_files_name_the_problem(tmp_path):
         load_mission(tmp_path / "x.plan")
 
 
+@pytest.mark.process
 @pytest.mark.parametrize("name", ["square.plan", "triangle.waypoints"])
 def test_imported_plan_flies_in_sitl(tmp_path, name):
     r = subprocess.run([sys.executable, "-m", "autopilot", "sim",

@@ -22,6 +22,7 @@ import time
 from collections import Counter
 from pathlib import Path
 
+import pytest
 import yaml
 from hypothesis import HealthCheck, given, seed, settings
 from hypothesis import strategies as st
@@ -30,6 +31,8 @@ from pymavlink import mavutil
 
 from autopilot.link.endpoint import free_udp_port, mavlink
 from autopilot.tools.proxy import FaultProxy
+
+pytestmark = pytest.mark.process  # real sockets and separate processes
 
 M = mavlink
 WAIT = 60.0  # s, bound of every wall-clock wait

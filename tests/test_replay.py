@@ -13,13 +13,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
-from processes import ENV, dualduct
+from processes import ENV, ROOT, SHARED_LOG_NAMES, dualduct, fly_short, packet_offsets, shared_log
 from pymavlink import mavutil
-from test_logs import ROOT, fly_short, packet_offsets, shared
 
 from autopilot.analysis.replay import shadow
 from autopilot.link.endpoint import free_udp_port
 from autopilot.logs import scan_tlog
+
+pytestmark = pytest.mark.process  # real sockets and separate processes
 
 
 def replay_json(*args: str) -> dict:
@@ -28,14 +29,9 @@ def replay_json(*args: str) -> dict:
     return json.loads(r.stdout)
 
 
-@pytest.fixture(scope="module")
-def run_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    return fly_short(tmp_path_factory.mktemp("replay"))
-
-
-def test_shadow_replay_reproduces_our_own_run(run_dir):
-    result = replay_json(str(run_dir / "autopilot.tlog"))  # mission found via summary.json
-    summary = json.loads((run_dir / "summary.json").read_text())
+def test_shadow_replay_reproduces_our_own_run(flown_run):
+    result = replay_json(str(flown_run / "autopilot.tlog"))  # mission found via summary.json
+    summary = json.loads((flown_run / "summary.json").read_text())
     c = result["commands"]
     assert result["reference"] == "mission"
     assert c["profile"] == "actuator-target"
@@ -47,30 +43,30 @@ def test_shadow_replay_reproduces_our_own_run(run_dir):
     assert result["timing"]["logged_loop"]["command_latency_median_us"] > 0
 
 
-def test_sitl_side_log_reproduces_the_same_commands(run_dir):
-    c = replay_json(str(run_dir / "sitl.tlog"))["commands"]
+def test_sitl_side_log_reproduces_the_same_commands(flown_run):
+    c = replay_json(str(flown_run / "sitl.tlog"))["commands"]
     assert c["match"] and c["compared"] > 1000
 
 
-def test_a_changed_controller_shows_up_as_differences(run_dir, tmp_path):
-    data = yaml.safe_load(Path(json.loads((run_dir / "summary.json").read_text())
+def test_a_changed_controller_shows_up_as_differences(flown_run, tmp_path):
+    data = yaml.safe_load(Path(json.loads((flown_run / "summary.json").read_text())
                                ["mission_file"]).read_text())
     data["controller"]["L2"] = [x * 1.5 for x in data["controller"]["L2"]]
     changed = tmp_path / "changed.yaml"
     changed.write_text(yaml.safe_dump(data))
-    c = replay_json(str(run_dir / "autopilot.tlog"), "--mission", str(changed))["commands"]
+    c = replay_json(str(flown_run / "autopilot.tlog"), "--mission", str(changed))["commands"]
     assert not c["match"] and c["mismatched_steps"] > 100
     assert c["max_abs_diff_normalised"] > 1e-3
     assert c["first_mismatches"]
 
 
-def test_log_targets_as_reference_track_like_the_mission(run_dir, tmp_path):
+def test_log_targets_as_reference_track_like_the_mission(flown_run, tmp_path):
     """Without summary.json the reference comes from the logged targets (float32 on the wire)."""
     log = tmp_path / "autopilot.tlog"
-    shutil.copy(run_dir / "autopilot.tlog", log)
+    shutil.copy(flown_run / "autopilot.tlog", log)
     result = replay_json(str(log))
     assert result["reference"] == "log"
-    mission = replay_json(str(run_dir / "autopilot.tlog"))
+    mission = replay_json(str(flown_run / "autopilot.tlog"))
     # every replayed step scored, so compare the per-step error instead: same states and
     # references within float32, hence the same worst position error
     assert result["steps"] == mission["steps"]
@@ -85,12 +81,12 @@ def test_other_output_profiles_reproduce_too(tmp_path, output):
     assert c["profile"] == output and c["match"] and c["compared"] > 1000
 
 
-def test_damaged_logs_replay_up_to_and_around_the_damage(run_dir, tmp_path):
-    path = run_dir / "autopilot.tlog"
+def test_damaged_logs_replay_up_to_and_around_the_damage(flown_run, tmp_path):
+    path = flown_run / "autopilot.tlog"
     blob = path.read_bytes()
     offsets = packet_offsets(path)
     rng = np.random.default_rng(11)
-    shutil.copy(run_dir / "summary.json", tmp_path / "summary.json")
+    shutil.copy(flown_run / "summary.json", tmp_path / "summary.json")
     cut = tmp_path / "autopilot.tlog"
     cut.write_bytes(blob[:offsets[len(offsets) * 2 // 3] + 8 + 9])
     r = replay_json(str(cut))
@@ -98,7 +94,7 @@ def test_damaged_logs_replay_up_to_and_around_the_damage(run_dir, tmp_path):
     assert r["commands"]["match"] and r["commands"]["compared"] > 500
     spliced_dir = tmp_path / "spliced"
     spliced_dir.mkdir()
-    shutil.copy(run_dir / "summary.json", spliced_dir / "summary.json")
+    shutil.copy(flown_run / "summary.json", spliced_dir / "summary.json")
     a, b = offsets[len(offsets) // 3] + 8 + 4, offsets[len(offsets) // 2]
     spliced = spliced_dir / "autopilot.tlog"
     spliced.write_bytes(blob[:a] + rng.integers(0, 256, 700, dtype=np.uint8).tobytes()
@@ -112,18 +108,14 @@ def test_damaged_logs_replay_up_to_and_around_the_damage(run_dir, tmp_path):
     cut_before = tmp_path / "before" / "autopilot.tlog"
     cut_before.parent.mkdir()
     cut_before.write_bytes(blob[:a])
-    t_damage = shadow(cut_before, run_dir.parent / "short_hover.yaml").log.t[-1]
+    t_damage = shadow(cut_before, flown_run.parent / "short_hover.yaml").log.t[-1]
     first = r["commands"]["first_mismatches"]
     assert not first or first[0]["t_s"] >= t_damage - 1e-9
 
 
-SHARED = ["uavlogviewer_vtol.tlog", "mavlink_log_tlog_data_0.tlog",
-          "pyulog_sample_px4_events.ulg", "test.BIN"]
-
-
-@pytest.mark.parametrize("name", SHARED)
+@pytest.mark.parametrize("name", SHARED_LOG_NAMES)
 def test_every_shared_log_replays_or_names_what_it_lacks(name):
-    path = shared(name)
+    path = shared_log(name)
     r = dualduct("replay", str(path), "--json")
     assert "Traceback" not in r.stderr
     if name == "mavlink_log_tlog_data_0.tlog":
@@ -138,7 +130,7 @@ def test_every_shared_log_replays_or_names_what_it_lacks(name):
 
 
 def test_republish_at_10x_delivers_the_same_messages_in_order_and_time(tmp_path):
-    log = shared("mavlink_log_tlog_data_0.tlog")  # 11.5 s of real ArduSub traffic
+    log = shared_log("mavlink_log_tlog_data_0.tlog")  # 11.5 s of real ArduSub traffic
     records, _ = scan_tlog(log)
     port = free_udp_port()
     listener = mavutil.mavlink_connection(f"udpin:127.0.0.1:{port}", dialect="ardupilotmega")

@@ -10,8 +10,7 @@ from pathlib import Path
 import matplotlib.image as mpimg
 import numpy as np
 import pytest
-from test_logs import fly_short, packet_offsets, shared
-from test_replay import SHARED, dualduct
+from processes import SHARED_LOG_NAMES, dualduct, packet_offsets, shared_log
 
 from autopilot.analysis.report import PLOTS, write_report
 
@@ -24,11 +23,6 @@ TRACKING_KEYS = ("samples", "rms_position_m", "max_position_m", "rms_attitude_de
 # duct 1 blue, duct 2 green)
 STYLES = {"attitude": "br", "position": "br", "tilts": "bg", "thrust": "bg", "path3d": "br",
           "rho_hat": "b", "saturation": "r", "latency": "b"}
-
-
-@pytest.fixture(scope="module")
-def run_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    return fly_short(tmp_path_factory.mktemp("report"))
 
 
 def colour_share(img: np.ndarray, rgb: tuple[float, float, float], tol: float = 0.25) -> float:
@@ -48,12 +42,13 @@ def check_png(path: Path, lines: tuple[str, ...] = ("b",)) -> None:
         assert colour_share(img, colours[c]) > 1e-4, f"{path.name}: no {c} line"
 
 
-def test_report_numbers_are_the_summary_and_plots_are_real(run_dir, tmp_path):
+@pytest.mark.process
+def test_report_numbers_are_the_summary_and_plots_are_real(flown_run, tmp_path):
     out = tmp_path / "report"
-    r = dualduct("report", str(run_dir / "autopilot.tlog"), "--out", str(out), "--json")
+    r = dualduct("report", str(flown_run / "autopilot.tlog"), "--out", str(out), "--json")
     assert r.returncode == 0, r.stderr
     report = json.loads(r.stdout)
-    summary = json.loads((run_dir / "summary.json").read_text())
+    summary = json.loads((flown_run / "summary.json").read_text())
     for key in TRACKING_KEYS:
         assert report["tracking"][key] == pytest.approx(summary["metrics"][key], rel=1e-12), key
     assert report["reference"] == "mission" and report["shadow"]["match"]
@@ -74,9 +69,9 @@ def test_report_numbers_are_the_summary_and_plots_are_real(run_dir, tmp_path):
         check_png(out / f"{name}.png", STYLES[name])
 
 
-def test_write_report_for_dualduct_sim(run_dir, tmp_path):
+def test_write_report_for_dualduct_sim(flown_run, tmp_path):
     folder = tmp_path / "run"
-    shutil.copytree(run_dir, folder)
+    shutil.copytree(flown_run, folder)
     summary = json.loads((folder / "summary.json").read_text())
     report = write_report(folder / "autopilot.tlog", folder)
     assert report["tracking"]["rms_position_m"] == pytest.approx(
@@ -84,12 +79,13 @@ def test_write_report_for_dualduct_sim(run_dir, tmp_path):
     assert (folder / "report.json").exists() and (folder / "attitude.png").exists()
 
 
-def test_report_of_a_damaged_log_covers_the_rest(run_dir, tmp_path):
-    path = run_dir / "autopilot.tlog"
+@pytest.mark.process
+def test_report_of_a_damaged_log_covers_the_rest(flown_run, tmp_path):
+    path = flown_run / "autopilot.tlog"
     blob = path.read_bytes()
     offsets = packet_offsets(path)
     rng = np.random.default_rng(3)
-    shutil.copy(run_dir / "summary.json", tmp_path / "summary.json")
+    shutil.copy(flown_run / "summary.json", tmp_path / "summary.json")
     a = offsets[len(offsets) // 2] + 8 + 6
     damaged = tmp_path / "autopilot.tlog"
     damaged.write_bytes(blob[:a] + rng.integers(0, 256, 400, dtype=np.uint8).tobytes()
@@ -100,16 +96,17 @@ def test_report_of_a_damaged_log_covers_the_rest(run_dir, tmp_path):
     report = json.loads(r.stdout)
     dmg = report["log"]["damage"]
     assert dmg["skipped_regions"] == 1 and dmg["truncated_bytes"] > 0
-    full = json.loads((run_dir / "summary.json").read_text())["metrics"]
+    full = json.loads((flown_run / "summary.json").read_text())["metrics"]
     assert abs(report["tracking"]["samples"] - full["samples"]) <= 2
     assert report["tracking"]["rms_position_m"] == pytest.approx(full["rms_position_m"],
                                                                  rel=0.05)
     check_png(out / "position.png", ("b", "r"))
 
 
-@pytest.mark.parametrize("name", SHARED)
+@pytest.mark.process
+@pytest.mark.parametrize("name", SHARED_LOG_NAMES)
 def test_every_shared_log_reports_or_names_what_it_lacks(name, tmp_path):
-    path = shared(name)
+    path = shared_log(name)
     out = tmp_path / "out"
     r = dualduct("report", str(path), "--out", str(out), "--json")
     assert "Traceback" not in r.stderr

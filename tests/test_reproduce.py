@@ -39,6 +39,7 @@ def test_adaptive_tracks_the_helix():
     assert m["max_err_last_5s"] < m["max_err_5_10s"]
 
 
+@pytest.mark.process
 def test_cli_json_runs_a_subset(tmp_path):
     r = subprocess.run([sys.executable, "-m", "autopilot", "reproduce", "--missions", "hover60",
                         "--laws", "nominal", "--duration", "10", "--json", "--out", str(tmp_path)],

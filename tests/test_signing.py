@@ -19,10 +19,13 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+import pytest
 import yaml
 from processes import ENV, ROOT, read_tlog, stop
 
 from autopilot.link.endpoint import MavLink, free_udp_port, load_signing_key, mavlink
+
+pytestmark = pytest.mark.process  # real sockets and separate processes
 
 M = mavlink
 WAIT = 20.0  # s, bound of every wall-clock wait

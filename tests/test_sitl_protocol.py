@@ -25,6 +25,8 @@ from autopilot.link.endpoint import MavLink, free_udp_port, mavlink
 from autopilot.link.tlog import TlogWriter
 from autopilot.vehicle.actuators import to_actuator_set
 
+pytestmark = pytest.mark.process  # real sockets and separate processes
+
 M = mavlink
 ROOT = Path(__file__).resolve().parents[1]
 HOVER = 6.5 * 9.8 / 2.0 / 60.0  # normalised trim thrust: m g / 2 of 60 N per duct

@@ -82,6 +82,7 @@ def test_mavutil_reads_messages_and_timestamps(tmp_path: Path) -> None:
     assert msgs[3]._timestamp == pytest.approx(1_700_000_001.5, abs=1e-5)
 
 
+@pytest.mark.process
 def test_mavlogdump_reads_it(tmp_path: Path) -> None:
     path = tmp_path / "c.tlog"
     with TlogWriter(path) as log:
@@ -124,6 +125,7 @@ def _child(script: str) -> subprocess.Popen:
                             stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
 
 
+@pytest.mark.process
 def test_normal_exit_without_close_loses_nothing(tmp_path: Path) -> None:
     path = tmp_path / "f.tlog"
     proc = _child(f"""
@@ -141,6 +143,7 @@ def test_normal_exit_without_close_loses_nothing(tmp_path: Path) -> None:
     assert len(_read_tlog(path)) == 300
 
 
+@pytest.mark.process
 def test_idle_buffer_is_flushed_before_a_kill(tmp_path: Path) -> None:
     """A writer that goes idle gets its buffer to the OS, so SIGKILL then loses nothing."""
     path = tmp_path / "g.tlog"
@@ -170,6 +173,7 @@ def test_idle_buffer_is_flushed_before_a_kill(tmp_path: Path) -> None:
     assert len(_read_tlog(path)) == 40
 
 
+@pytest.mark.process
 def test_link_logs_both_directions_but_never_setup_signing(tmp_path: Path) -> None:
     port = free_udp_port()
     log = TlogWriter(tmp_path / "h.tlog")

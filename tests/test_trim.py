@@ -35,6 +35,7 @@ def test_thesis_table_pitched_hover_is_infeasible_and_says_how_far():
     assert any("T1 needs" in v and "limit 60.0 N" in v for v in trim.violations)
 
 
+@pytest.mark.process
 def test_trim_cli_json():
     r = subprocess.run([sys.executable, "-m", "autopilot", "trim", "--airframe", "thesis_table",
                         "--attitude", "0", "45", "0", "--json"], capture_output=True, text=True,

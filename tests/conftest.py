@@ -1,0 +1,46 @@
+"""What every test module shares: the two markers and the flown run folder.
+
+Markers: a test that opens a socket or starts a process is marked ``process`` (per module with
+``pytestmark``, or per test); every other test is a ``unit`` test, and unit tests are kept
+honest: inside one, creating a socket or a child process fails the test. ``python -m pytest -m
+unit`` runs the fast in-process tests alone.
+"""
+
+from __future__ import annotations
+
+import socket
+import subprocess
+from pathlib import Path
+from typing import Any
+
+import pytest
+from processes import fly_short
+
+
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    for item in items:
+        if "flown_run" in getattr(item, "fixturenames", ()):
+            item.add_marker(pytest.mark.process)  # it reads a flight flown in SITL processes
+        if item.get_closest_marker("process") is None:
+            item.add_marker(pytest.mark.unit)
+
+
+def _forbidden(what: str) -> Any:
+    def refuse(*_args: Any, **_kwargs: Any) -> Any:
+        raise AssertionError(f"a unit test must not create {what}: mark it pytest.mark.process")
+    return refuse
+
+
+@pytest.fixture(autouse=True)
+def _unit_tests_stay_in_process(request: pytest.FixtureRequest,
+                                monkeypatch: pytest.MonkeyPatch) -> None:
+    if request.node.get_closest_marker("process") is None:
+        monkeypatch.setattr(socket, "socket", _forbidden("a socket"))
+        monkeypatch.setattr(subprocess, "Popen", _forbidden("a child process"))
+
+
+@pytest.fixture(scope="session")
+def flown_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """One ``dualduct sim`` run folder of the short mission, shared by the log, replay and
+    report tests of this worker (read it, do not write into it)."""
+    return fly_short(tmp_path_factory.mktemp("flown"))
