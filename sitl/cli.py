@@ -94,7 +94,9 @@ def _first(*values: Any) -> Any:
 def run(args: argparse.Namespace) -> int:
     """Run the SITL with parsed options; return the exit code."""
     from autopilot.config import ConfigError
-    from autopilot.link.endpoint import LinkError, MavLink, key_file_exposed, load_signing_key
+    from autopilot.link.addresses import LinkError
+    from autopilot.link.endpoint import MavLink
+    from autopilot.link.signing import key_file_exposed, load_signing_key
     from autopilot.link.tlog import TlogWriter
     from autopilot.vehicle.airframe import load_airframe
     from sitl.firmware.core import COMPONENT_ID, SYSTEM_ID, FailsafeConfig, FlightController

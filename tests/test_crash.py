@@ -17,7 +17,8 @@ import time
 
 from processes import ENV, ROOT, read_tlog, stop
 
-from autopilot.link.endpoint import MavLink, free_udp_port
+from autopilot.link.addresses import free_udp_port
+from autopilot.link.endpoint import MavLink
 
 WAIT = 60.0  # s, bound of every wall-clock wait
 MAX_LOST_S = 0.5  # issue 6: at most 0.5 s of log lost to a SIGKILL

@@ -20,7 +20,7 @@ import pytest
 import yaml
 from processes import ROOT, dualduct, read_tlog
 
-from autopilot.link.endpoint import LinkError
+from autopilot.link.addresses import LinkError
 from autopilot.tools.proxy import FaultProxy, LinkFaults
 
 HELIX = ROOT / "mission_files" / "helix.yaml"

@@ -18,7 +18,8 @@ import pytest
 import yaml
 from processes import ENV, ROOT, dualduct, stop
 
-from autopilot.link.endpoint import MavLink, free_udp_port, mavlink
+from autopilot.link.addresses import free_udp_port
+from autopilot.link.endpoint import MavLink, mavlink
 from autopilot.mission.schema import load_mission
 
 M = mavlink

@@ -9,7 +9,9 @@ from pathlib import Path
 
 import pytest
 
-from autopilot.link.endpoint import LinkError, MavLink, free_udp_port, load_signing_key, mavlink
+from autopilot.link.addresses import LinkError, free_udp_port
+from autopilot.link.endpoint import MavLink, mavlink
+from autopilot.link.signing import load_signing_key
 
 
 def _pair(**server_kw: object) -> tuple[MavLink, MavLink, int]:

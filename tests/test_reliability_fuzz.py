@@ -28,7 +28,8 @@ from hypothesis import strategies as st
 from processes import ENV, ROOT, stop
 from pymavlink import mavutil
 
-from autopilot.link.endpoint import free_udp_port, mavlink
+from autopilot.link.addresses import free_udp_port
+from autopilot.link.endpoint import mavlink
 from autopilot.tools.proxy import FaultProxy
 
 M = mavlink

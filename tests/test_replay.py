@@ -18,7 +18,7 @@ from pymavlink import mavutil
 from test_logs import ROOT, fly_short, packet_offsets, shared
 
 from autopilot.analysis.replay import shadow
-from autopilot.link.endpoint import free_udp_port
+from autopilot.link.addresses import free_udp_port
 from autopilot.logs import scan_tlog
 
 

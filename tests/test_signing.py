@@ -22,7 +22,9 @@ from typing import Any
 import yaml
 from processes import ENV, ROOT, read_tlog, stop
 
-from autopilot.link.endpoint import MavLink, free_udp_port, load_signing_key, mavlink
+from autopilot.link.addresses import free_udp_port
+from autopilot.link.endpoint import MavLink, mavlink
+from autopilot.link.signing import load_signing_key
 
 M = mavlink
 WAIT = 20.0  # s, bound of every wall-clock wait

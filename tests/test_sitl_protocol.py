@@ -21,7 +21,8 @@ from typing import Any
 
 import pytest
 
-from autopilot.link.endpoint import MavLink, free_udp_port, mavlink
+from autopilot.link.addresses import free_udp_port
+from autopilot.link.endpoint import MavLink, mavlink
 from autopilot.link.tlog import TlogWriter
 from autopilot.vehicle.actuators import to_actuator_set
 

@@ -14,7 +14,8 @@ from pathlib import Path
 
 import pytest
 
-from autopilot.link.endpoint import MavLink, free_udp_port, mavlink
+from autopilot.link.addresses import free_udp_port
+from autopilot.link.endpoint import MavLink, mavlink
 from autopilot.link.tlog import TlogWriter
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -7,13 +7,13 @@ import json
 import sys
 
 from autopilot.cli.console import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_OK, ProgressLine
-from autopilot.flight.process import FlightConfig
+from autopilot.flight.config import FlightConfig
 
 
 def _flight_config(args: argparse.Namespace) -> FlightConfig:
-    from autopilot.flight.failsafe import FailsafeConfig
+    from autopilot.flight.failsafe import TelemetryLossConfig
 
-    return FlightConfig(output=args.output, failsafe=FailsafeConfig(
+    return FlightConfig(output=args.output, failsafe=TelemetryLossConfig(
         telemetry_timeout_s=args.telemetry_timeout))
 
 
@@ -48,7 +48,8 @@ def _print_summary(summary: dict, as_json: bool) -> None:
 
 def _signing_key(args: argparse.Namespace) -> bytes | None:
     """The --signing-key file's key (LinkError when unusable), warning when others can read it."""
-    from autopilot.link.endpoint import LinkError, key_file_exposed, load_signing_key
+    from autopilot.link.addresses import LinkError
+    from autopilot.link.signing import key_file_exposed, load_signing_key
 
     if not args.signing_key:
         if args.require_signed:
@@ -63,7 +64,7 @@ def _signing_key(args: argparse.Namespace) -> bytes | None:
 
 def _sim(args: argparse.Namespace) -> int:
     from autopilot.flight.run import run_folder
-    from autopilot.link.endpoint import LinkError
+    from autopilot.link.addresses import LinkError
     from autopilot.mission.schema import load_mission
     from autopilot.tools.proxy import faults_from_args
     from autopilot.tools.sim import has_scenario, sim
@@ -93,7 +94,7 @@ def _sim(args: argparse.Namespace) -> int:
 
 def _fly(args: argparse.Namespace) -> int:
     from autopilot.flight.run import fly, run_folder
-    from autopilot.link.endpoint import LinkError
+    from autopilot.link.addresses import LinkError
     from autopilot.mission.schema import load_mission
 
     mission = load_mission(args.mission)

@@ -17,7 +17,7 @@ from autopilot.cli.console import (
     print_source,
 )
 from autopilot.config import ConfigError
-from autopilot.link.endpoint import LinkError
+from autopilot.link.addresses import LinkError
 from autopilot.logs import LogError
 from autopilot.tools.republish import republish
 

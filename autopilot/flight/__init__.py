@@ -1,1 +1,22 @@
-"""TODO door."""
+"""Flying a mission: the autopilot process and what it keeps of a flight.
+
+Start at :func:`autopilot.flight.run.fly` (a run folder from a mission and an endpoint) or
+:class:`autopilot.flight.process.Flight` (one mission over an open link).
+
+=========== ==============================================================================
+module      holds
+=========== ==============================================================================
+run         ``fly``: one flight into a run folder (tlog, ``summary.json``, report)
+process     ``Flight``, the I/O loop: heartbeat, routing, answers, watchdogs, failsafe
+phases      ``Phase`` and ``FlightPhases``, the phase machine (connect ... done), no I/O
+config      ``FlightConfig``: output profile, flight controller ids, timeouts, touchdown
+step        ``control_step`` (shared with shadow replay) and ``FlightLog``
+publish     the reference and adaptive-estimate messages of each control step
+failsafe    ``telemetry_loss_command``: level trim, thrust ramped down, while blind
+metrics     tracking metrics and the acceptance verdict
+=========== ==============================================================================
+
+Units: SI, NED position [m] and velocity [m/s], Euler angles [rad]; the state's time [s] is
+the flight controller's (simulation time in lockstep), mission time [s] is 0 at the first
+armed state; timeouts in :class:`~autopilot.flight.config.FlightConfig` are wall-clock [s].
+"""

@@ -1,9 +1,10 @@
-"""The autopilot's telemetry-loss failsafe (SPEC section 5).
+"""The autopilot's telemetry-loss failsafe: what to command while blind.
 
 When the state is older than ``telemetry_timeout_s`` the controller cannot close the loop:
 command the open-loop level-hover trim (thrust to carry the weight, tilts centred) and ramp the
 thrust down slowly, so a vehicle that stays blind descends instead of climbing away or
-dropping. Control resumes as soon as fresh state returns.
+dropping. Control resumes as soon as fresh state returns. (The SITL's own failsafe, for a
+companion that falls silent, is :class:`sitl.firmware.core.FailsafeConfig`.)
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ from autopilot.vehicle.airframe import Airframe
 
 
 @dataclass(frozen=True)
-class FailsafeConfig:
+class TelemetryLossConfig:
     """Telemetry-loss settings."""
 
     telemetry_timeout_s: float = 0.3  # s (wall clock) without a new state before acting
@@ -23,7 +24,7 @@ class FailsafeConfig:
 
 
 def telemetry_loss_command(airframe: Airframe, elapsed: float,
-                           config: FailsafeConfig) -> ActuatorCommand:
+                           config: TelemetryLossConfig) -> ActuatorCommand:
     """Level-hover trim with thrust ramped down over ``ramp_down_s``.
 
     Parameters
@@ -31,7 +32,7 @@ def telemetry_loss_command(airframe: Airframe, elapsed: float,
     airframe : Airframe
     elapsed : float
         Time since the failsafe started [s].
-    config : FailsafeConfig
+    config : TelemetryLossConfig
     """
     scale = max(0.0, 1.0 - max(elapsed, 0.0) / config.ramp_down_s)
     t = 0.5 * airframe.weight * scale

@@ -22,8 +22,10 @@ from typing import Any
 import numpy as np
 
 from autopilot import __version__
+from autopilot.flight.config import FlightConfig
 from autopilot.flight.metrics import acceptance_verdict, tracking_metrics
-from autopilot.flight.process import AUTOPILOT_COMPONENT, Flight, FlightConfig, FlightError
+from autopilot.flight.phases import FlightError
+from autopilot.flight.process import AUTOPILOT_COMPONENT, Flight
 from autopilot.link.endpoint import MavLink
 from autopilot.link.tlog import TlogWriter
 from autopilot.mission.schema import Mission

@@ -38,7 +38,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
-from autopilot.link.endpoint import LinkError, is_loopback, parse_endpoint
+from autopilot.link.addresses import LinkError, is_loopback, parse_endpoint
 
 REORDER_HOLD_S = 0.05  # s, longest a held-back datagram waits for one to overtake it
 _MAX_DATAGRAM = 65535

@@ -18,9 +18,9 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from autopilot.flight.process import FlightConfig
+from autopilot.flight.config import FlightConfig
 from autopilot.flight.run import fly, write_run_report
-from autopilot.link.endpoint import free_udp_port
+from autopilot.link.addresses import free_udp_port
 from autopilot.mission.schema import Mission
 from autopilot.tools.processes import spawn, stop_child
 from autopilot.tools.proxy import LinkFaults, fault_flags
@@ -72,7 +72,7 @@ def sim(mission: Mission, folder: Path, lockstep: bool, gcs: list[str], config: 
     require_signed : bool
         The autopilot drops unsigned packets.
     """
-    from autopilot.link.endpoint import load_signing_key
+    from autopilot.link.signing import load_signing_key
 
     key = load_signing_key(signing_key_file) if signing_key_file else None
     port = free_udp_port()

@@ -1,0 +1,30 @@
+"""The settings of one flight: output, flight controller, watchdogs, touchdown, failsafe.
+
+Link-level settings; the mission file says what to fly, :class:`FlightConfig` how to talk to
+the flight controller while flying it. Wall-clock times bound what the flight controller must
+answer; touchdown is judged in simulation time on the state it sends.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from autopilot.flight.failsafe import TelemetryLossConfig
+
+
+@dataclass(frozen=True)
+class FlightConfig:
+    """Link-level settings of a flight."""
+
+    output: str = "actuator-target"  # output profile (autopilot.link.outputs)
+    target_system: int = 1
+    target_component: int = 1
+    connect_timeout_s: float = 20.0  # s wall to wait for the flight controller
+    command_retry_s: float = 0.5  # s wall between retries of an unacknowledged command
+    command_retries: int = 6
+    landed_speed_m_s: float = 0.15  # touchdown: |v| below this ...
+    landed_height_m: float = 0.08  # ... within this of the start height ...
+    landed_hold_s: float = 0.5  # ... for this long
+    land_timeout_s: float = 15.0  # s after the last segment before a forced disarm
+    link_lost_s: float = 5.0  # s wall with nothing from the FC in flight: abort (FC dead)
+    failsafe: TelemetryLossConfig = field(default_factory=TelemetryLossConfig)

@@ -1,0 +1,53 @@
+"""What the autopilot publishes besides its commands: the reference and the adaptive estimate.
+
+Every control step sends the reference it tracked (POSITION_TARGET_LOCAL_NED and
+ATTITUDE_TARGET, which ground stations plot against the state) and the adaptive law's estimate
+(NAMED_VALUE_FLOAT ``rho_hat``, ``q_norm``), all stamped with the state's time, so a log of the
+flight holds the whole loop. The messages are built here, without a link.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from autopilot.frames import euler_rates_to_body_rates, euler_to_quaternion
+from autopilot.link.endpoint import mavlink
+from autopilot.types import ControlOutput, Reference
+from autopilot.vehicle.airframe import Airframe
+
+
+def reference_messages(t: float, ref: Reference, out: ControlOutput,
+                       airframe: Airframe) -> list[Any]:
+    """The messages that publish one control step's reference and estimate.
+
+    Parameters
+    ----------
+    t : float
+        Time of the state the step answered [s]; sent as ``time_boot_ms``.
+    ref : Reference
+        The reference tracked (NED, Euler angles and their rates).
+    out : ControlOutput
+        The controller's output: its thrust and adaptive estimate.
+    airframe : Airframe
+        Its maximum thrust scales ATTITUDE_TARGET's thrust to 0..1.
+
+    Returns
+    -------
+    list of pymavlink MAVLink_message
+        POSITION_TARGET_LOCAL_NED, ATTITUDE_TARGET, NAMED_VALUE_FLOAT ``rho_hat`` and
+        ``q_norm``, in the order they are sent.
+    """
+    ms = int(round(t * 1000))
+    p, v, a = ref.position, ref.velocity, ref.acceleration
+    rates = euler_rates_to_body_rates(ref.attitude, ref.attitude_rate)
+    thrust = (out.command.thrust[0] + out.command.thrust[1]) / (2.0 * airframe.thrust.maximum)
+    rho = max(out.rho_hat) if out.rho_hat else 0.0
+    return [
+        mavlink.MAVLink_position_target_local_ned_message(
+            ms, mavlink.MAV_FRAME_LOCAL_NED, 0, p[0], p[1], p[2], v[0], v[1], v[2],
+            a[0], a[1], a[2], ref.attitude[2], ref.attitude_rate[2]),
+        mavlink.MAVLink_attitude_target_message(
+            ms, 0, euler_to_quaternion(*ref.attitude), rates[0], rates[1], rates[2], thrust),
+        mavlink.MAVLink_named_value_float_message(ms, b"rho_hat", rho),
+        mavlink.MAVLink_named_value_float_message(ms, b"q_norm", out.q_norm),
+    ]

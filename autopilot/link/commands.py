@@ -1,0 +1,197 @@
+"""Commands to the flight controller: COMMAND_LONG out, COMMAND_ACK back, typed answers.
+
+After MAVSDK-Python's ``action`` plugin: :class:`CommandClient` sends a COMMAND_LONG, sends it
+again every ``retry_s`` until the flight controller answers (``confirmation`` counts the
+retransmissions, as the MAVLink command protocol asks) and keeps the answer as a
+:class:`CommandAnswer`: a :class:`CommandResult` and the firmware's own STATUSTEXT heard while
+the command was pending, which is where PX4 and ArduPilot say *why* they refused. A refusal or a
+command that is never answered becomes a :class:`CommandError` naming both.
+
+A command is known by ``(command, param1)``: SET_MESSAGE_INTERVAL of ATTITUDE and of
+LOCAL_POSITION_NED are two commands, arm and disarm too. COMMAND_ACK carries no param1, so an
+ACK answers the oldest unanswered command of its id (flight controllers answer in order). ACKs
+addressed to another system or component (a ground station's, seen through a router) and
+IN_PROGRESS reports are ignored.
+
+The client does no I/O of its own: it hands messages to a ``send`` callable and reads the wall
+clock from a ``clock`` callable, so it runs and is tested without sockets.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from enum import IntEnum
+from typing import Any
+
+from autopilot.link.endpoint import mavlink
+
+
+class CommandResult(IntEnum):
+    """The outcome of a command: MAV_RESULT, plus what MAV_RESULT cannot say."""
+
+    ACCEPTED = mavlink.MAV_RESULT_ACCEPTED
+    TEMPORARILY_REJECTED = mavlink.MAV_RESULT_TEMPORARILY_REJECTED
+    DENIED = mavlink.MAV_RESULT_DENIED
+    UNSUPPORTED = mavlink.MAV_RESULT_UNSUPPORTED
+    FAILED = mavlink.MAV_RESULT_FAILED
+    IN_PROGRESS = mavlink.MAV_RESULT_IN_PROGRESS
+    CANCELLED = 6  # MAV_RESULT_CANCELLED of MAVLink's common.xml; pymavlink 2.4.50 lacks it
+    COMMAND_LONG_ONLY = mavlink.MAV_RESULT_COMMAND_LONG_ONLY
+    COMMAND_INT_ONLY = mavlink.MAV_RESULT_COMMAND_INT_ONLY
+    NO_ACK = -1  # every try went unanswered
+    UNKNOWN = -2  # an ACK with a result MAVLink does not define
+
+    @classmethod
+    def _missing_(cls, value: object) -> CommandResult:
+        return cls.UNKNOWN
+
+
+class CommandError(RuntimeError):
+    """A command the flight controller refused or never answered.
+
+    The message reads ``"<action>: <RESULT> (FC: <STATUSTEXT>)"``, e.g. ``"arming refused:
+    TEMPORARILY_REJECTED (FC: Arming denied: no offboard actuator stream)"``.
+
+    Parameters
+    ----------
+    result : CommandResult
+    command : int
+        MAV_CMD id.
+    text : str, optional
+        The flight controller's last STATUSTEXT while the command was pending.
+    action : str, optional
+        What failed, in words (default: the command's MAV_CMD name).
+    """
+
+    def __init__(self, result: CommandResult, command: int, text: str | None = None,
+                 action: str | None = None) -> None:
+        self.result = result
+        self.command = command
+        self.text = text
+        reason = f" (FC: {text})" if text else ""
+        super().__init__(f"{action or command_name(command)}: {result.name}{reason}")
+
+
+def command_name(command: int) -> str:
+    """The dialect's name of a MAV_CMD id (``"MAV_CMD_COMPONENT_ARM_DISARM"``)."""
+    entry = mavlink.enums["MAV_CMD"].get(command)
+    return entry.name if entry is not None else f"command {command}"
+
+
+@dataclass(frozen=True)
+class CommandAnswer:
+    """The flight controller's answer to one command."""
+
+    command: int  # MAV_CMD id
+    result: CommandResult
+    text: str | None = None  # the FC's last STATUSTEXT while the command was pending
+
+    @property
+    def accepted(self) -> bool:
+        """True for MAV_RESULT_ACCEPTED."""
+        return self.result == CommandResult.ACCEPTED
+
+    def refusal(self, action: str) -> CommandError:
+        """The error to raise for this answer, ``action`` saying what failed."""
+        return CommandError(self.result, self.command, self.text, action)
+
+
+@dataclass
+class _Pending:
+    """A command sent and not yet answered."""
+
+    msg: Any  # the COMMAND_LONG, re-sent as it is but for ``confirmation``
+    sent: float  # s, clock() of the last transmission
+    tries: int  # transmissions so far
+    text: str | None = None  # the FC's last STATUSTEXT since the first transmission
+
+
+class CommandClient:
+    """COMMAND_LONG with acknowledgement and retries, for one flight controller.
+
+    Parameters
+    ----------
+    send : callable
+        ``send(msg)`` queues a pymavlink message on the link.
+    target_system, target_component : int
+        The flight controller the commands go to.
+    system, component : int
+        Our own identity: ACKs must be addressed to it (or broadcast, 0).
+    retry_s : float
+        Wall time between transmissions of an unanswered command [s].
+    tries : int
+        Transmissions before the command counts as unanswered.
+    clock : callable
+        Wall clock [s], :func:`time.monotonic` by default.
+    """
+
+    def __init__(self, send: Callable[[Any], None], *, target_system: int,
+                 target_component: int, system: int, component: int, retry_s: float = 0.5,
+                 tries: int = 6, clock: Callable[[], float] = time.monotonic) -> None:
+        self._send = send
+        self.target = (target_system, target_component)
+        self.own = (system, component)
+        self.retry_s = retry_s
+        self.tries = tries
+        self._clock = clock
+        self._pending: dict[tuple[int, float], _Pending] = {}  # (command, param1) -> pending
+        self._answers: dict[tuple[int, float], CommandAnswer] = {}
+
+    def send(self, command: int, *params: float) -> None:
+        """Send a COMMAND_LONG (up to seven params, the rest 0); forget its previous answer."""
+        p = list(params) + [0.0] * (7 - len(params))
+        msg = mavlink.MAVLink_command_long_message(*self.target, command, 0, *p)
+        key = (command, float(p[0]))
+        self._pending[key] = _Pending(msg, self._clock(), 1)
+        self._answers.pop(key, None)
+        self._send(msg)
+
+    def answer(self, command: int, param1: float) -> CommandAnswer | None:
+        """The answer to the last such command, None while it is unanswered or never sent."""
+        return self._answers.get((command, float(param1)))
+
+    def waiting(self, command: int) -> bool:
+        """True while a command of this id (any param1) is unanswered."""
+        return any(key[0] == command for key in self._pending)
+
+    def on_ack(self, msg: Any) -> None:
+        """Take a COMMAND_ACK from the flight controller."""
+        if msg.result == CommandResult.IN_PROGRESS:
+            return
+        if msg.target_system not in (0, self.own[0]) or \
+                msg.target_component not in (0, self.own[1]):
+            return  # another component's command (a GCS through a router)
+        for key, pending in self._pending.items():  # ACKs come in order: the oldest such
+            if key[0] == msg.command:
+                del self._pending[key]
+                self._answers[key] = CommandAnswer(key[0], CommandResult(msg.result),
+                                                   pending.text)
+                return
+
+    def on_text(self, text: str) -> None:
+        """Take a STATUSTEXT from the flight controller: the reason of what it answers next."""
+        for pending in self._pending.values():
+            pending.text = text
+
+    def retry(self) -> None:
+        """Send again every command unanswered for ``retry_s``.
+
+        Raises
+        ------
+        CommandError
+            NO_ACK: a command went unanswered ``tries`` times.
+        """
+        now = self._clock()
+        for key, pending in self._pending.items():
+            if now - pending.sent < self.retry_s:
+                continue
+            if pending.tries >= self.tries:
+                raise CommandError(CommandResult.NO_ACK, key[0], pending.text,
+                                   f"no COMMAND_ACK for {command_name(key[0])} after "
+                                   f"{pending.tries} tries")
+            pending.msg.confirmation = pending.tries  # retransmissions so far
+            pending.sent = now
+            pending.tries += 1
+            self._send(pending.msg)

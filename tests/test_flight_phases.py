@@ -1,0 +1,295 @@
+"""autopilot.flight.phases: the flight's phase machine driven by synthetic events.
+
+No sockets and no flight controller: a real :class:`CommandClient` sends into a list, the test
+answers with COMMAND_ACKs built with pymavlink's dialect, feeds HEARTBEATs and states, and moves
+the wall clock by hand.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+
+import pytest
+
+from autopilot.flight.config import FlightConfig
+from autopilot.flight.phases import (
+    PHASE_TIMEOUT_S,
+    SETPOINTS_BEFORE_OFFBOARD,
+    FlightError,
+    FlightPhases,
+    Phase,
+)
+from autopilot.link.commands import CommandClient, CommandError, CommandResult
+from autopilot.link.endpoint import mavlink
+from autopilot.link.protocol import FORCE_ARM_DISARM, PX4_MAIN_OFFBOARD, px4_custom_mode
+from autopilot.mission.schema import Mission, load_mission
+from autopilot.types import VehicleState
+
+pytestmark = pytest.mark.unit
+
+M = mavlink
+ARM, MODE = M.MAV_CMD_COMPONENT_ARM_DISARM, M.MAV_CMD_DO_SET_MODE
+INTERVAL = M.MAV_CMD_SET_MESSAGE_INTERVAL
+CUSTOM = M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
+ACCEPTED = M.MAV_RESULT_ACCEPTED
+DT = 0.004  # s between states (250 Hz)
+MISSION_FILE = Path(__file__).resolve().parents[1] / "mission_files" / "pitch_hover_30.yaml"
+
+
+@pytest.fixture(scope="module")
+def mission() -> Mission:
+    return load_mission(MISSION_FILE)
+
+
+class Rig:
+    """A phase machine with its command client, fed and watched by the test."""
+
+    def __init__(self, mission: Mission, offboard_mode: bool = True) -> None:
+        self.mission = mission
+        self.now = 0.0  # s, wall clock
+        self.t = 0.0  # s, state time
+        self.sent: list = []
+        self.events: list[str] = []
+        self.commands = CommandClient(self.sent.append, target_system=1, target_component=1,
+                                      system=1, component=M.MAV_COMP_ID_ONBOARD_COMPUTER,
+                                      clock=lambda: self.now)
+        self.phases = FlightPhases(mission, FlightConfig(), self.commands,
+                                   offboard_mode=offboard_mode, note=self.events.append,
+                                   clock=lambda: self.now)
+
+    def heartbeat(self, custom_mode: int = 0) -> None:
+        base = M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED if custom_mode else 0
+        self.phases.on_heartbeat(M.MAVLink_heartbeat_message(
+            M.MAV_TYPE_QUADROTOR, M.MAV_AUTOPILOT_PX4, base, custom_mode, M.MAV_STATE_STANDBY,
+            3))
+
+    def state(self, z: float | None = None, vz: float = 0.0) -> None:
+        """The next state, 4 ms after the last; ``z`` None: 2 m above the start."""
+        self.t += DT
+        start = self.mission.initial.position
+        pos = (start[0], start[1], start[2] - 2.0 if z is None else z)
+        self.phases.on_state(VehicleState(self.t, pos, (0.0, 0.0, vz), (0.0, 0.0, 0.0),
+                                          (0.0, 0.0, 0.0)))
+
+    def skip_to(self, mission_time: float) -> None:
+        """Move the state clock so that the next state is at ``mission_time`` [s]."""
+        assert self.phases.t_start is not None, "not armed yet"
+        self.t = self.phases.t_start + mission_time - DT
+
+    def states_while(self, going_on: Callable[[], bool], z: float | None = None,
+                     limit: int = 1000) -> None:
+        """States (all at ``z``) while ``going_on()``; fail after ``limit`` of them."""
+        for _ in range(limit):
+            if not going_on():
+                return
+            self.state(z)
+        raise AssertionError(f"still {self.phases.phase} after {limit} states")
+
+    def ack(self, command: int, result: int = ACCEPTED) -> None:
+        self.commands.on_ack(M.MAVLink_command_ack_message(
+            command, result, 0, 0, 1, M.MAV_COMP_ID_ONBOARD_COMPUTER))
+
+    def sent_commands(self) -> list[tuple[int, float, float]]:
+        """(command, param1, param2) of every COMMAND_LONG sent so far."""
+        return [(m.command, m.param1, m.param2) for m in self.sent]
+
+    def to_offboard(self) -> None:
+        self.heartbeat()
+        self.state()
+        self.ack(INTERVAL)
+        self.ack(INTERVAL)
+        self.state()
+        assert self.phases.phase is Phase.OFFBOARD
+
+    def to_flying(self) -> None:
+        self.to_offboard()
+        self.states_while(lambda: not self.commands.waiting(MODE))
+        self.ack(MODE)
+        self.state()
+        self.ack(ARM)
+        self.state()
+        assert self.phases.phase is Phase.FLYING
+
+    def to_disarming(self) -> None:
+        self.to_flying()
+        self.skip_to(self.mission.duration + DT / 2)
+        self.state()
+        self.state()
+        assert self.phases.phase is Phase.LANDING
+        start_z = self.mission.initial.position[2]
+        self.states_while(lambda: self.phases.phase is Phase.LANDING, z=start_z)
+
+
+def test_a_flight_goes_through_every_phase(mission) -> None:
+    rig = Rig(mission)
+    interval_us = int(round(1e6 / mission.controller.rate_hz))
+    assert rig.phases.phase is Phase.CONNECT
+    rig.state()  # state before the FC's HEARTBEAT: answered, nothing asked
+    assert rig.sent == [] and rig.phases.phase is Phase.CONNECT
+    rig.heartbeat()
+    assert rig.phases.phase is Phase.SETUP and rig.events == ["flight controller found"]
+    rig.state()
+    rig.state()  # still waiting: not asked twice
+    assert rig.sent_commands() == [(INTERVAL, M.MAVLINK_MSG_ID_ATTITUDE, interval_us),
+                                   (INTERVAL, M.MAVLINK_MSG_ID_LOCAL_POSITION_NED, interval_us)]
+    rig.ack(INTERVAL)
+    rig.ack(INTERVAL)
+    rig.state()
+    assert rig.phases.phase is Phase.OFFBOARD and rig.events[-1] == "streams at 250 Hz"
+    while rig.phases.answered < SETPOINTS_BEFORE_OFFBOARD:  # PX4 wants setpoints first
+        rig.state()
+        assert rig.sent_commands()[-1][0] == INTERVAL
+    rig.state()
+    assert rig.sent_commands()[-1] == (MODE, CUSTOM, PX4_MAIN_OFFBOARD)
+    rig.ack(MODE)
+    rig.state()
+    assert rig.phases.phase is Phase.ARMING and rig.sent_commands()[-1] == (ARM, 1, 0)
+    rig.state()
+    assert rig.phases.phase is Phase.ARMING and rig.phases.mission_time(
+        VehicleState(rig.t, (0, 0, 0), (0, 0, 0), (0, 0, 0), (0, 0, 0))) == 0.0
+    rig.ack(ARM)
+    rig.state()
+    armed_at = rig.t
+    assert rig.phases.phase is Phase.FLYING and rig.phases.flying
+    assert rig.phases.t_start == armed_at and rig.events[-1] == "armed: mission starts"
+    rig.t = armed_at + mission.duration - DT
+    rig.state()  # the last segment's last instant
+    assert rig.phases.phase is Phase.FLYING
+    rig.state()
+    assert rig.phases.phase is Phase.LANDING and rig.phases.flying
+    start_z = mission.initial.position[2]
+    rig.state(z=start_z, vz=0.5)  # at the start height but still moving: not landed
+    touchdown = rig.t + DT
+    rig.states_while(lambda: rig.phases.phase is Phase.LANDING, z=start_z)
+    hold = FlightConfig().landed_hold_s
+    assert hold <= rig.t - touchdown < hold + 2 * DT
+    assert rig.events[-1] == "touchdown: disarming" and rig.sent_commands()[-1] == (ARM, 0, 0)
+    rig.ack(ARM)
+    rig.state()
+    assert rig.phases.phase is Phase.DONE and rig.events[-1] == "disarmed"
+    assert not rig.phases.flying and len(rig.sent) == 5
+
+
+def test_a_refused_stream_request_stops_the_flight(mission) -> None:
+    rig = Rig(mission)
+    rig.heartbeat()
+    rig.state()
+    rig.ack(INTERVAL)
+    rig.ack(INTERVAL, M.MAV_RESULT_DENIED)
+    with pytest.raises(CommandError) as err:
+        rig.state()
+    assert err.value.result is CommandResult.DENIED and err.value.command == INTERVAL
+    assert "stream rate request: DENIED" in str(err.value)
+
+
+def test_refused_offboard_mode_stops_the_flight(mission) -> None:
+    rig = Rig(mission)
+    rig.to_offboard()
+    rig.states_while(lambda: not rig.commands.waiting(MODE))
+    rig.ack(MODE, M.MAV_RESULT_TEMPORARILY_REJECTED)
+    with pytest.raises(CommandError, match="^offboard mode refused: TEMPORARILY_REJECTED$"):
+        rig.state()
+
+
+def test_refused_arming_carries_the_flight_controllers_reason(mission) -> None:
+    rig = Rig(mission)
+    rig.to_offboard()
+    rig.states_while(lambda: not rig.commands.waiting(MODE))
+    rig.ack(MODE)
+    rig.state()
+    rig.commands.on_text("Arming denied: no offboard actuator stream")
+    rig.ack(ARM, M.MAV_RESULT_TEMPORARILY_REJECTED)
+    with pytest.raises(CommandError) as err:
+        rig.state()
+    assert err.value.result is CommandResult.TEMPORARILY_REJECTED
+    assert str(err.value) == ("arming refused: TEMPORARILY_REJECTED "
+                              "(FC: Arming denied: no offboard actuator stream)")
+
+
+def test_a_refused_disarm_is_forced_once(mission) -> None:
+    rig = Rig(mission)
+    rig.to_disarming()
+    rig.ack(ARM, M.MAV_RESULT_DENIED)
+    rig.state()
+    assert rig.events[-1] == "disarm refused (DENIED): forcing"
+    assert rig.sent_commands()[-1] == (ARM, 0, FORCE_ARM_DISARM)
+    assert rig.phases.phase is Phase.DISARMING
+    rig.ack(ARM)
+    rig.state()
+    assert rig.phases.phase is Phase.DONE
+
+
+def test_a_disarm_refused_even_when_forced_stops_the_flight(mission) -> None:
+    rig = Rig(mission)
+    rig.to_disarming()
+    rig.ack(ARM, M.MAV_RESULT_DENIED)
+    rig.state()
+    rig.commands.on_text("Disarming denied: not landed")
+    rig.ack(ARM, M.MAV_RESULT_DENIED)
+    with pytest.raises(CommandError, match=r"^disarm refused even when forced: DENIED "
+                                           r"\(FC: Disarming denied: not landed\)$"):
+        rig.state()
+
+
+def test_no_touchdown_within_the_land_timeout_forces_the_disarm(mission) -> None:
+    rig = Rig(mission)
+    rig.to_flying()
+    rig.skip_to(mission.duration + DT / 2)
+    rig.state()  # landing, hovering 2 m up from here on
+    rig.skip_to(mission.duration + FlightConfig().land_timeout_s - DT / 2)
+    rig.state()
+    assert rig.phases.phase is Phase.LANDING
+    rig.state()
+    assert rig.phases.phase is Phase.DISARMING
+    assert rig.events[-1] == "no touchdown detected: forced disarm"
+    assert rig.sent_commands()[-1] == (ARM, 0, FORCE_ARM_DISARM)
+
+
+@pytest.mark.parametrize("phase", [Phase.SETUP, Phase.OFFBOARD, Phase.ARMING])
+def test_a_phase_without_progress_times_out(mission, phase) -> None:
+    rig = Rig(mission)
+    rig.heartbeat()
+    rig.state()
+    if phase is not Phase.SETUP:
+        rig.ack(INTERVAL)
+        rig.ack(INTERVAL)
+        rig.state()
+    if phase is Phase.ARMING:
+        for _ in range(SETPOINTS_BEFORE_OFFBOARD):
+            rig.state()
+        rig.ack(MODE)
+        rig.state()
+    assert rig.phases.phase is phase
+    entered = rig.now
+    rig.now = entered + PHASE_TIMEOUT_S
+    rig.phases.check_progress(rig.now)  # at the limit: still fine
+    rig.now = entered + PHASE_TIMEOUT_S + 0.01
+    with pytest.raises(FlightError, match=f"no progress in phase '{phase.value}' for 15 s"):
+        rig.phases.check_progress(rig.now)
+
+
+def test_connecting_and_flying_have_no_phase_watchdog(mission) -> None:
+    rig = Rig(mission)
+    rig.phases.check_progress(rig.now + 10 * PHASE_TIMEOUT_S)  # connect: its own timeout
+    rig.to_flying()
+    rig.phases.check_progress(rig.now + 10 * PHASE_TIMEOUT_S)
+
+
+def test_the_rc_override_profile_arms_without_a_mode_change(mission) -> None:
+    rig = Rig(mission, offboard_mode=False)
+    rig.to_offboard()
+    rig.states_while(lambda: rig.phases.phase is Phase.OFFBOARD, limit=20)
+    assert rig.phases.answered == SETPOINTS_BEFORE_OFFBOARD + 1
+    assert rig.events[-1] == "RC passthrough: no mode change"
+    assert [c for c, _, _ in rig.sent_commands()] == [INTERVAL, INTERVAL, ARM]
+
+
+def test_a_flight_controller_already_in_offboard_is_not_asked_again(mission) -> None:
+    rig = Rig(mission)
+    rig.to_offboard()
+    rig.heartbeat(px4_custom_mode(PX4_MAIN_OFFBOARD))
+    assert rig.phases.offboard
+    rig.states_while(lambda: rig.phases.phase is Phase.OFFBOARD, limit=20)
+    assert rig.events[-1] == "offboard"
+    assert MODE not in [c for c, _, _ in rig.sent_commands()]
