@@ -93,7 +93,9 @@ def _failsafe_config(args: argparse.Namespace, mission: FailsafeConfig) -> Fails
 def run(args: argparse.Namespace) -> int:
     """Run the SITL with parsed options; return the exit code."""
     from autopilot.config import ConfigError
-    from autopilot.link.endpoint import LinkError, MavLink, key_file_exposed, load_signing_key
+    from autopilot.link.addresses import LinkError
+    from autopilot.link.endpoint import MavLink
+    from autopilot.link.signing import key_file_exposed, load_signing_key
     from autopilot.link.tlog import TlogWriter
     from autopilot.vehicle.airframe import load_airframe
     from sitl.firmware.core import FlightController

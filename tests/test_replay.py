@@ -17,7 +17,7 @@ from processes import ENV, ROOT, SHARED_LOG_NAMES, dualduct, fly_short, packet_o
 from pymavlink import mavutil
 
 from autopilot.analysis.replay import shadow
-from autopilot.link.endpoint import free_udp_port
+from autopilot.link.addresses import free_udp_port
 from autopilot.logs import scan_tlog
 
 pytestmark = pytest.mark.process  # real sockets and separate processes

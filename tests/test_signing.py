@@ -23,7 +23,9 @@ import pytest
 import yaml
 from processes import ENV, ROOT, read_tlog, stop
 
-from autopilot.link.endpoint import MavLink, free_udp_port, load_signing_key, mavlink
+from autopilot.link.addresses import free_udp_port
+from autopilot.link.endpoint import MavLink, mavlink
+from autopilot.link.signing import load_signing_key
 
 pytestmark = pytest.mark.process  # real sockets and separate processes
 

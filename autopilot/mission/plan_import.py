@@ -84,7 +84,8 @@ def load_plan(path: str | Path) -> dict[str, Any]:
     try:
         data = json.loads(Path(path).read_text(encoding="utf-8"))
         mission = data["mission"]
-        home = tuple(float(x) for x in mission["plannedHomePosition"][:3])
+        lat, lon, alt = (float(x) for x in mission["plannedHomePosition"][:3])
+        home = (lat, lon, alt)
         raw_items = mission["items"]
     except (OSError, ValueError, KeyError, TypeError) as exc:
         raise ConfigError(source, "", f"not a QGroundControl plan ({exc})") from None
@@ -122,5 +123,6 @@ def load_waypoints(path: str | Path) -> dict[str, Any]:
             raise ConfigError(source, f"line {n}", "expected 12 tab-separated columns") from None
     if not rows:
         raise ConfigError(source, "line 2", "no home item")
-    home = tuple(rows[0][2][4:7])
+    lat, lon, alt = rows[0][2][4:7]
+    home = (lat, lon, alt)
     return _items_to_mission(source, home, rows[1:], DEFAULT_SPEED_M_S)
