@@ -16,7 +16,8 @@ from typing import Any
 
 import pytest
 
-from autopilot.link.endpoint import MavLink, free_udp_port, mavlink
+from autopilot.link.addresses import free_udp_port
+from autopilot.link.endpoint import MavLink, mavlink
 from autopilot.link.protocol import FORCE_ARM_DISARM, PX4_MAIN_OFFBOARD, px4_main_mode
 from autopilot.vehicle.actuators import to_actuator_set
 from autopilot.vehicle.airframe import load_airframe

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import ast
 import json
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -192,7 +193,7 @@ print("imported", len({names!r}))
 def test_dualduct_fly_flies_with_sitl_absent(tmp_path):
     """The companion side without the simulator: a SITL started as its own program, and
     ``dualduct fly`` in a Python where ``import sitl`` fails."""
-    from autopilot.link.endpoint import free_udp_port
+    from autopilot.link.addresses import free_udp_port
 
     mission = ROOT / "mission_files" / "pitch_hover_30.yaml"
     port = free_udp_port()
@@ -217,3 +218,14 @@ raise SystemExit(main(["fly", {str(mission)!r}, "--connect", "udpin:127.0.0.1:{p
     summary = json.loads((run / "summary.json").read_text())
     assert summary["passed"] and summary["completed"]
     assert summary["metrics"]["rms_position_m"] < 0.02
+
+
+@pytest.mark.unit
+def test_the_readme_layout_table_lists_every_module():
+    readme = (ROOT / "README.md").read_text()
+    table = readme[readme.index("## Layout"):readme.index("## Commands")]
+    listed = set(re.findall(r"`([\w/]+\.py)`", table))
+    wanted = {str(p.relative_to(ROOT / m.split(".")[0])) for m, p in MODULES.items()
+              if p.name not in ("__init__.py", "__main__.py")}
+    assert len(wanted) > 60
+    assert sorted(wanted - listed) == []

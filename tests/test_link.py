@@ -109,9 +109,9 @@ def test_signed_link_drops_unsigned_and_wrongly_signed_packets() -> None:
         assert [(g.get_type(), g.get_srcComponent()) for g in got] == [("HEARTBEAT", 191)]
         assert got[0].get_signed()
         deadline = time.monotonic() + 5
-        while server.rejected_signature < 2 and time.monotonic() < deadline:
+        while server.signing_guard.rejected < 2 and time.monotonic() < deadline:
             server.recv(0.1)
-        assert server.rejected_signature == 2
+        assert server.signing_guard.rejected == 2
     finally:
         for link in (server, plain, signed, wrong):
             link.close()

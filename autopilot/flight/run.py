@@ -82,8 +82,8 @@ def fly(mission: Mission, endpoint: str, folder: Path, config: FlightConfig,
             error = None
         except FlightError as exc:
             result, error = None, str(exc)
-            if require_signed and link.rejected_signature:
-                error += (f"; dropped {link.rejected_signature} unsigned or badly signed "
+            if require_signed and link.signing_guard.rejected:
+                error += (f"; dropped {link.signing_guard.rejected} unsigned or badly signed "
                           "packets (--require-signed: does the FC sign with this key?)")
         finally:
             link.close()

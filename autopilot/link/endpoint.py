@@ -14,13 +14,14 @@ heard from, as pymavlink does, until ``lock_peer`` pins one.
 Signing (:mod:`autopilot.link.signing`): with a key, outgoing packets are signed and incoming
 packets that are unsigned, badly signed or replayed are dropped by pymavlink and counted in
 ``rejected_signature``, split by reason in ``rejected_unsigned``, ``rejected_bad_signature``
-and ``rejected_replay``. SETUP_SIGNING is never written to a tlog.
+and ``rejected_replay`` of :meth:`MavLink.stats` (kept by ``link.signing_guard``).
+SETUP_SIGNING is never written to a tlog.
 
 Peer lock (``udpin`` only): pymavlink's udpin answers every address it ever heard from, so any
 program that sends one datagram to our port receives our stream from then on (and our commands
 reach it too). With ``lock_peer(msg) -> bool`` the first valid message that passes the test
 (e.g. the flight controller's HEARTBEAT) pins the reply address to its sender; datagrams from
-any other address are then dropped unparsed and counted in ``foreign``.
+any other address are then dropped unparsed and counted in ``foreign`` (``link.peer_lock``).
 """
 
 from __future__ import annotations
@@ -124,18 +125,6 @@ class MavLink:
         self.peer_lock = PeerLock(self.conn, lock_peer)
         if signing_key is not None:
             self.signing_guard.setup(signing_key, allow_unsigned)
-
-    # Drops counted where they happen: signatures by the guard, foreign datagrams by the lock.
-    rejected_signature = property(lambda self: self.signing_guard.rejected,
-                                  doc="Packets dropped for their signature, all reasons.")
-    rejected_unsigned = property(lambda self: self.signing_guard.unsigned,
-                                 doc="Unsigned packets dropped (a key is set).")
-    rejected_bad_signature = property(lambda self: self.signing_guard.bad_signature,
-                                      doc="Packets signed with another key (or damaged).")
-    rejected_replay = property(lambda self: self.signing_guard.replay,
-                               doc="Packets not newer than their stream's last timestamp.")
-    foreign = property(lambda self: self.peer_lock.foreign,
-                       doc="udpin datagrams from another address than the locked peer.")
 
     def fileno(self) -> int:
         """Descriptor to wait on with ``select``."""
@@ -298,10 +287,10 @@ class MavLink:
         return {"packets_in": self.packets_in, "packets_out": self.packets_out,
                 "bytes_in": self.bytes_in, "bytes_out": self.bytes_out,
                 "bad_data": self.bad_data, "unknown": self.unknown,
-                "rejected_signature": self.rejected_signature,
-                "rejected_unsigned": self.rejected_unsigned,
-                "rejected_bad_signature": self.rejected_bad_signature,
-                "rejected_replay": self.rejected_replay, "foreign": self.foreign}
+                "rejected_signature": self.signing_guard.rejected,
+                "rejected_unsigned": self.signing_guard.unsigned,
+                "rejected_bad_signature": self.signing_guard.bad_signature,
+                "rejected_replay": self.signing_guard.replay, "foreign": self.peer_lock.foreign}
 
     def close(self) -> None:
         """Close the socket (the tlog belongs to the caller)."""
