@@ -50,8 +50,8 @@ segments:
   - land: {duration_s: 10.0, level_s: 6.0}
 acceptance:                       # over the helix (after the attitude transition)
   scored: [helix]
-  rms_position_m: 0.02            # SPEC section 10 goal
-  rms_attitude_deg: 1.0           # SPEC section 10 goal
+  rms_position_m: 0.02            # the project goal: 2 cm, 1 deg RMS
+  rms_attitude_deg: 1.0           # the project goal: 2 cm, 1 deg RMS
 sim:
   effects: {actuator_dynamics: true, gyroscopic: true, reaction: true, drag: true, wind: true, disturbance: true, ground: true}
   sensors:

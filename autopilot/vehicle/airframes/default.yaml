@@ -1,6 +1,6 @@
 # Default dual-duct airframe: thesis Table 1 mass and inertia, pivots on the lateral axis
-# through the centre of mass (s = h = 0) so a pitched hover needs only a few newtons of trim
-# (SPEC section 3). Values marked ASSUMED are not in the thesis.
+# through the centre of mass (s = h = 0) so a pitched hover needs only a few newtons of trim.
+# Values marked ASSUMED are not in the thesis.
 name: default
 mass_kg: 6.5                 # thesis Table 1
 gravity_m_s2: 9.8            # thesis Table 1
