@@ -86,8 +86,8 @@ class FlightController:
         self.lockstep = Lockstep(clock.rate_hz, config.lockstep_resend_s,
                                  config.lockstep_timeout_s, enabled=lockstep)
         self.reporter = Reporter([p.link for p in self.peers], self.counters)
-        self.commander = self.commander_type(self.status, plant, self.outputs, self.stream, clock,
-                                   self.reporter, config.max_arm_tilt_deg)
+        self.commander = self.commander_type(self.status, plant, self.outputs, self.stream,
+                                             clock, self.reporter, config.max_arm_tilt_deg)
         self.failsafe = Failsafe(config, self.commander, self.stream, self.outputs, plant,
                                  airframe, clock, self.counters)
         telemetry = Telemetry(plant, airframe, clock, self.status, self.outputs, self.counters)
