@@ -1,7 +1,10 @@
 """dualduct SITL: an independent plant of the dual-duct vehicle that plays the flight controller.
 
 * :mod:`sitl.plant`: the Newton-Euler rigid body with its actuators and the loads of thesis
-  (3.32)-(3.49);
+  (3.32)-(3.49), built from :mod:`sitl.plant_state` (the truth state),
+  :mod:`sitl.dynamics` (the right-hand side and RK4 as pure functions),
+  :mod:`sitl.actuator_dynamics` (lag, slew and range limits) and cross-checked by
+  :mod:`sitl.wrench` (loads by effect);
 * :mod:`sitl.sensors`: the noise, bias and latency of what is published;
 * :mod:`sitl.environment`: the wind and the generalized disturbance d(t);
 * :mod:`sitl.scenario`: the ``sim:`` and ``initial:`` blocks of a mission file;
@@ -10,6 +13,7 @@
   commands, actuator intake, the lockstep handshake, failsafe);
 * :mod:`sitl.cli`: ``python -m sitl`` / ``dualduct sitl``, the SITL as a process.
 
-None of them uses :mod:`autopilot.control.model`: the controller is tested against physics it
-did not write.
+None of them uses :mod:`autopilot.control`: the controller is tested against physics it did
+not write. To add a physical effect, see :mod:`sitl.plant`; to add a flight-controller
+personality, see :mod:`sitl.firmware`.
 """

@@ -19,4 +19,7 @@ metrics     tracking metrics and the acceptance verdict
 Units: SI, NED position [m] and velocity [m/s], Euler angles [rad]; the state's time [s] is
 the flight controller's (simulation time in lockstep), mission time [s] is 0 at the first
 armed state; timeouts in :class:`~autopilot.flight.config.FlightConfig` are wall-clock [s].
+
+To change the sequence (a new phase, another arming rule): ``phases`` alone decides what to
+ask the flight controller and when to move on; ``process`` only carries messages.
 """

@@ -21,4 +21,8 @@ tlog        ``TlogWriter``: MAVProxy/QGroundControl-compatible telemetry logs
 
 Units: as MAVLink sends them (``time_boot_ms`` [ms], NED [m, m/s], attitude [rad]); the
 link's own times are wall-clock seconds (``time.monotonic``).
+
+To add an output profile: a subclass of ``outputs.OutputProfile`` (encode, decode from a log,
+wire values) registered in ``outputs.PROFILE_CLASSES``; the CLI offers it from there, and the
+SITL's acceptance of its message goes in :mod:`sitl.firmware.intake`.
 """
