@@ -107,7 +107,8 @@ def simulate(case: Case, airframe: Airframe | None = None, rate_hz: float = 1000
     model = ControlModel(airframe)
     traj = thesis_trajectory(case.mission, case.duration)
     cfg = config or thesis_controller_config(case.law, model, traj, disturbance)
-    controller = make_controller(replace(cfg, limits=False), model)
+    # the thesis law as written: ideal actuators, no filter
+    controller = make_controller(replace(cfg, limits=False, accel_filter_hz=(0.0,) * 6), model)
     amp = disturbance if case.disturbed else 0.0
     dt = 1.0 / rate_hz
     n = int(round(case.duration * rate_hz)) + 1

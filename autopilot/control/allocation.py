@@ -7,6 +7,11 @@ When the wanted wrench is infeasible the allocation degrades predictably instead
 each output: first the force's deviation from the hover force (gravity compensation) is scaled
 down, keeping the full attitude torque; if even the hover force with full torque is infeasible
 the torque is scaled down; only a vehicle that cannot carry its own weight ends in plain clipping.
+
+Feasible means inside an :class:`ActuatorBox`: the actuator ranges, and with the previous
+command and the control period also what each actuator can reach in one period at its slew
+rate (rate-aware allocation), so a command never asks more of a servo than it can do and the
+rate limit is met with the same priorities as the range limits.
 """
 
 from __future__ import annotations
@@ -43,26 +48,94 @@ def split(u: Vec6) -> ActuatorCommand:
     )
 
 
+@dataclass(frozen=True)
+class ActuatorBox:
+    """Where each set-point may lie this step: (low, high) per actuator, in the order
+    T1, T2, alpha1, alpha2, beta1, beta2 [N, N, rad, rad, rad, rad]."""
+
+    low: tuple[float, ...]
+    high: tuple[float, ...]
+    origin: tuple[float, ...] | None = None  # N, a virtual input inside the box (the last
+    # command), from which the allocation can always step toward the wanted one
+
+    @classmethod
+    def ranges(cls, airframe: Airframe) -> ActuatorBox:
+        """The actuator ranges alone."""
+        t, a, b = airframe.thrust, airframe.alpha, airframe.beta
+        return cls((t.minimum, t.minimum, a.minimum, a.minimum, b.minimum, b.minimum),
+                   (t.maximum, t.maximum, a.maximum, a.maximum, b.maximum, b.maximum))
+
+    @classmethod
+    def reachable(cls, airframe: Airframe, previous: ActuatorCommand, dt: float) -> ActuatorBox:
+        """The ranges intersected with what each actuator reaches from ``previous`` in ``dt``
+        [s] at its slew rate (an infinite rate leaves the range)."""
+        rng = cls.ranges(airframe)
+        rates = (airframe.thrust.rate,) * 2 + (airframe.alpha.rate,) * 2 + (airframe.beta.rate,) * 2
+        prev = (*previous.thrust, *previous.alpha, *previous.beta)
+        low, high = [], []
+        for lo, hi, rate, x in zip(rng.low, rng.high, rates, prev, strict=True):
+            x = min(hi, max(lo, x))  # a previous set-point outside the range comes back first
+            step = rate * dt
+            low.append(max(lo, x - step))
+            high.append(min(hi, x + step))
+        origin = rng.clip(previous)
+        return cls(tuple(low), tuple(high), tuple(join(origin)))
+
+    def contains(self, cmd: ActuatorCommand) -> bool:
+        """True when every set-point lies inside the box."""
+        lo, hi = self.low, self.high
+        t, a, b = cmd.thrust, cmd.alpha, cmd.beta
+        return (lo[0] <= t[0] <= hi[0] and lo[1] <= t[1] <= hi[1]
+                and lo[2] <= a[0] <= hi[2] and lo[3] <= a[1] <= hi[3]
+                and lo[4] <= b[0] <= hi[4] and lo[5] <= b[1] <= hi[5])
+
+    def clip(self, cmd: ActuatorCommand) -> ActuatorCommand:
+        """Clamp each set-point into the box (the last resort)."""
+        x = [min(h, max(lo, v)) for v, lo, h in
+             zip((*cmd.thrust, *cmd.alpha, *cmd.beta), self.low, self.high, strict=True)]
+        return ActuatorCommand((x[0], x[1]), (x[2], x[3]), (x[4], x[5]))
+
+
+class SlewLimit:
+    """The last commanded set-points and their time, for rate-aware allocation.
+
+    Parameters
+    ----------
+    airframe : Airframe
+        Ranges and slew rates.
+    enabled : bool
+        False: :meth:`box` is always the ranges alone.
+    """
+
+    def __init__(self, airframe: Airframe, enabled: bool = True) -> None:
+        self.airframe = airframe
+        self.enabled = enabled
+        self._ranges = ActuatorBox.ranges(airframe)
+        self._last: tuple[float, ActuatorCommand] | None = None
+
+    def reset(self) -> None:
+        """Forget the last command (the next step may go anywhere in the ranges)."""
+        self._last = None
+
+    def box(self, t: float) -> ActuatorBox:
+        """Where the set-points may lie at time ``t`` [s]."""
+        if not self.enabled or self._last is None or t <= self._last[0]:
+            return self._ranges
+        return ActuatorBox.reachable(self.airframe, self._last[1], t - self._last[0])
+
+    def record(self, t: float, cmd: ActuatorCommand) -> None:
+        """The command sent at time ``t`` [s]."""
+        self._last = (t, cmd)
+
+
 def feasible(cmd: ActuatorCommand, airframe: Airframe) -> bool:
     """True when every set-point lies inside the airframe's actuator ranges."""
-    t, a, b = airframe.thrust, airframe.alpha, airframe.beta
-    return (cmd.thrust[0] <= t.maximum and cmd.thrust[1] <= t.maximum
-            and a.minimum <= cmd.alpha[0] <= a.maximum and a.minimum <= cmd.alpha[1] <= a.maximum
-            and b.minimum <= cmd.beta[0] <= b.maximum and b.minimum <= cmd.beta[1] <= b.maximum)
+    return ActuatorBox.ranges(airframe).contains(cmd)
 
 
 def clip(cmd: ActuatorCommand, airframe: Airframe) -> ActuatorCommand:
-    """Clamp each set-point to its range (the last resort)."""
-    t, a, b = airframe.thrust, airframe.alpha, airframe.beta
-
-    def c(x: float, lo: float, hi: float) -> float:
-        return lo if x < lo else hi if x > hi else x
-
-    return ActuatorCommand(
-        thrust=(c(cmd.thrust[0], t.minimum, t.maximum), c(cmd.thrust[1], t.minimum, t.maximum)),
-        alpha=(c(cmd.alpha[0], a.minimum, a.maximum), c(cmd.alpha[1], a.minimum, a.maximum)),
-        beta=(c(cmd.beta[0], b.minimum, b.maximum), c(cmd.beta[1], b.minimum, b.maximum)),
-    )
+    """Clamp each set-point to its range."""
+    return ActuatorBox.ranges(airframe).clip(cmd)
 
 
 def join(cmd: ActuatorCommand) -> Vec6:
@@ -84,13 +157,13 @@ def hover_force(model: ControlModel, attitude: tuple[float, float, float]) -> Ve
     return [r[0][2] * w, r[1][2] * w, r[2][2] * w]
 
 
-def _largest_feasible(u0: Vec6, u1: Vec6, airframe: Airframe) -> float:
-    """Largest k in [0, 1] with u0 + k (u1 - u0) feasible, given u0 feasible (bisection)."""
+def _largest_feasible(u0: Vec6, u1: Vec6, box: ActuatorBox) -> float:
+    """Largest k in [0, 1] with u0 + k (u1 - u0) in the box, given u0 in it (bisection)."""
     lo, hi = 0.0, 1.0
     du = [b - a for a, b in zip(u0, u1, strict=True)]
     for _ in range(_BISECTION_STEPS):
         mid = 0.5 * (lo + hi)
-        if feasible(split([a + mid * d for a, d in zip(u0, du, strict=True)]), airframe):
+        if box.contains(split([a + mid * d for a, d in zip(u0, du, strict=True)])):
             lo = mid
         else:
             hi = mid
@@ -98,7 +171,7 @@ def _largest_feasible(u0: Vec6, u1: Vec6, airframe: Airframe) -> float:
 
 
 def allocate(u: Vec6, model: ControlModel, attitude: tuple[float, float, float] | None = None,
-             limits: bool = True) -> Allocation:
+             limits: bool = True, box: ActuatorBox | None = None) -> Allocation:
     """Map a wanted virtual input to actuator set-points, degrading it when infeasible.
 
     Parameters
@@ -112,26 +185,37 @@ def allocate(u: Vec6, model: ControlModel, attitude: tuple[float, float, float] 
         kept when the wanted force must be scaled. Defaults to level.
     limits : bool
         False for ideal actuators (thesis reproduction): the inverse map only.
+    box : ActuatorBox, optional
+        Where the set-points may lie (e.g. :meth:`ActuatorBox.reachable` for rate-aware
+        allocation); default: the actuator ranges.
 
     Returns
     -------
     Allocation
     """
-    airframe = model.airframe
     cmd = split(u)
-    if not limits or feasible(cmd, airframe):
+    if not limits:
+        return Allocation(cmd, tuple(u), False, 1.0, 1.0)
+    box = box or ActuatorBox.ranges(model.airframe)
+    if box.contains(cmd):
         return Allocation(cmd, tuple(u), False, 1.0, 1.0)
     w = model.input_to_wrench(u)
     f0 = hover_force(model, attitude or (0.0, 0.0, 0.0))
     hover_torque = model.wrench_to_input([w[0], w[1], w[2], f0[0], f0[1], f0[2]])
-    if feasible(split(hover_torque), airframe):
-        k = _largest_feasible(hover_torque, u, airframe)
+    if box.contains(split(hover_torque)):
+        k = _largest_feasible(hover_torque, u, box)
         ub = [a + k * (b - a) for a, b in zip(hover_torque, u, strict=True)]
         return Allocation(split(ub), tuple(ub), True, 1.0, k)
+    if box.origin is not None and box.contains(split(list(box.origin))):
+        # slew-limited: step from the last command toward full torque as far as the rates
+        # allow; dropping to the zero-torque hover here would throw the attitude away
+        k = _largest_feasible(list(box.origin), hover_torque, box)
+        ub = [a + k * (b - a) for a, b in zip(box.origin, hover_torque, strict=True)]
+        return Allocation(split(ub), tuple(ub), True, k, 0.0)
     hover = model.wrench_to_input([0.0, 0.0, 0.0, f0[0], f0[1], f0[2]])
-    if feasible(split(hover), airframe):
-        k = _largest_feasible(hover, hover_torque, airframe)
+    if box.contains(split(hover)):
+        k = _largest_feasible(hover, hover_torque, box)
         ub = [a + k * (b - a) for a, b in zip(hover, hover_torque, strict=True)]
         return Allocation(split(ub), tuple(ub), True, k, 0.0)
-    clipped = clip(split(hover), airframe)
+    clipped = box.clip(split(hover))
     return Allocation(clipped, tuple(join(clipped)), True, 0.0, 0.0)

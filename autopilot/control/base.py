@@ -11,7 +11,8 @@ from __future__ import annotations
 
 from typing import Protocol
 
-from autopilot.control.allocation import allocate
+from autopilot.control.allocation import SlewLimit, allocate
+from autopilot.control.filters import LowPass
 from autopilot.control.model import ControlModel
 from autopilot.frames import reference_to_thesis, state_to_thesis, wrap_angle
 from autopilot.types import ControlOutput, Reference, Vec6, VehicleState
@@ -75,19 +76,29 @@ class TrackingController:
         Computes u2 (4.18: zero; 4.31: robust; 4.51: adaptive).
     limits : bool
         Allocate within the airframe's actuator limits (False: ideal actuators).
+    accel_filter_hz : sequence of 6 float, optional
+        Low-pass cutoffs [Hz] on nu per channel (:mod:`autopilot.control.filters`); 0 or
+        omitted: the thesis law as written.
+    rate_limits : bool
+        Rate-aware allocation: no set-point moves faster than its actuator's slew rate.
     """
 
     def __init__(self, name: str, model: ControlModel, l1: Vec6, l2: Vec6,
-                 term: RejectionTerm, limits: bool = True) -> None:
+                 term: RejectionTerm, limits: bool = True,
+                 accel_filter_hz: Vec6 | None = None, rate_limits: bool = False) -> None:
         self.name = name
         self.model = model
         self.l1 = [float(x) for x in l1]
         self.l2 = [float(x) for x in l2]
         self.term = term
         self.limits = limits
+        self.accel_filter = LowPass(accel_filter_hz or [0.0] * 6)
+        self.slew = SlewLimit(model.airframe, limits and rate_limits)
 
     def reset(self) -> None:
         self.term.reset()
+        self.accel_filter.reset()
+        self.slew.reset()
 
     def update(self, t: float, state: VehicleState, reference: Reference) -> ControlOutput:
         q, qdot = state_to_thesis(state)
@@ -96,8 +107,10 @@ class TrackingController:
         u2 = self.term.u2(t, big_q, q, reference.segment)
         l1, l2 = self.l1, self.l2
         nu = [qd_ddot[i] - l1[i] * edot[i] - l2[i] * big_q[i] + u2[i] for i in range(6)]
+        nu = self.accel_filter.update(t, nu)
         u = self.model.virtual_input(q, qdot, nu)
-        alloc = allocate(u, self.model, (q[0], q[1], q[2]), self.limits)
+        alloc = allocate(u, self.model, (q[0], q[1], q[2]), self.limits, self.slew.box(t))
+        self.slew.record(t, alloc.command)
         self.term.adapt(t, big_q, q, alloc.saturated)
         q_norm = sum(x * x for x in big_q) ** 0.5
         return ControlOutput(alloc.command, alloc.u, tuple(e), q_norm, self.term.estimate(),

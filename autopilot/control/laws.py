@@ -40,6 +40,10 @@ class ControllerConfig:
     adaptive: AdaptiveOptions = field(default_factory=AdaptiveOptions)
     pid: PidGains = field(default_factory=PidGains)
     limits: bool = True  # allocate within actuator limits
+    # Hz, low-pass of nu per channel (0: off): measured noise out of the servos, above the
+    # closed-loop bandwidth (README, "Commands the servos can follow")
+    accel_filter_hz: tuple[float, ...] = (10.0, 10.0, 10.0, 5.0, 5.0, 5.0)
+    rate_limits: bool = True  # rate-aware allocation (slew rates as well as ranges)
 
 
 def controller_config(sec: Section) -> ControllerConfig:
@@ -51,6 +55,11 @@ def controller_config(sec: Section) -> ControllerConfig:
     :mod:`autopilot.control.adaptive`: ``q_filter_rad_s`` (low-pass cutoff on Q per channel,
     0 = off) and ``max_gain_per_s`` (cap on rho_j^2 / delta_j per channel; one number with
     the scalar form). Omitted, both keep the thesis law.
+
+    Actuator feasibility (:mod:`autopilot.control.filters`, :mod:`autopilot.control.allocation`):
+    ``accel_filter_hz`` (six low-pass cutoffs on nu [Hz], 0 = off, at most half the control
+    rate) and ``rate_limits`` (rate-aware allocation); on by default, ``accel_filter_hz: 0``
+    and ``rate_limits: false`` fly the thesis law as written.
     """
     law = sec.string("law", "adaptive", choices=LAWS)
     rate = sec.number("rate_hz", 250.0, minimum=10.0, maximum=2000.0)
@@ -95,8 +104,14 @@ def controller_config(sec: Section) -> ControllerConfig:
             pid_kwargs[f.name] = pid_sec.number(f.name, default, positive=True)
     pid_sec.done()
     limits = sec.boolean("actuator_limits", True)
+    nyquist = rate / 2.0
+    d = ControllerConfig()
+    accel_filter = sec.vector("accel_filter_hz", 6, list(d.accel_filter_hz), minimum=0.0,
+                              maximum=nyquist)
+    rate_limits = sec.boolean("rate_limits", d.rate_limits)
     sec.done()
-    return ControllerConfig(law, rate, l1, l2, rho, bound, adaptive, PidGains(**pid_kwargs), limits)
+    return ControllerConfig(law, rate, l1, l2, rho, bound, adaptive, PidGains(**pid_kwargs), limits,
+                            accel_filter, rate_limits)
 
 
 def make_controller(config: ControllerConfig, model: ControlModel) -> Controller:
@@ -111,4 +126,4 @@ def make_controller(config: ControllerConfig, model: ControlModel) -> Controller
     else:
         term = AdaptiveTerm(model, config.adaptive)
     return TrackingController(config.law, model, list(config.l1), list(config.l2), term,
-                              config.limits)
+                              config.limits, list(config.accel_filter_hz), config.rate_limits)

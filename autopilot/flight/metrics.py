@@ -2,6 +2,11 @@
 
 The same functions score a live flight (``summary.json``), a shadow replay and a report, so
 the three agree to the last digit.
+
+Besides the tracking errors the verdict checks what the commands ask of the tilt servos: the
+rate of each commanded tilt between control steps, whose 99th percentile must stay within the
+servo's slew rate and whose RMS within a quarter of it by default, so a mission cannot pass
+on a servo that buzzes and relies on its own rate limit as a filter.
 """
 
 from __future__ import annotations
@@ -12,6 +17,52 @@ import numpy as np
 
 from autopilot.flight.step import FlightLog
 from autopilot.mission.schema import Mission
+from autopilot.vehicle.actuators import denormalize
+from autopilot.vehicle.airframe import Airframe
+
+TILTS = ("alpha1", "alpha2", "beta1", "beta2")
+
+
+def tilt_rates(controls: np.ndarray, t: np.ndarray, airframe: Airframe) -> np.ndarray:
+    """Commanded tilt rates [deg/s] between consecutive steps, (N-1, 4) in :data:`TILTS` order.
+
+    Parameters
+    ----------
+    controls : (N, 6) array
+        Normalised commands as sent.
+    t : (N,) array
+        Their times [s]; steps of zero or negative length give NaN.
+    airframe : Airframe
+        The tilt ranges the commands are normalised to.
+    """
+    tilts = np.array([[*c.alpha, *c.beta] for c in
+                      (denormalize(tuple(row), airframe) for row in controls)]).reshape(-1, 4)
+    dt = np.diff(t)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        rates = np.degrees(np.diff(tilts, axis=0) / dt[:, None])
+    rates[dt <= 0] = np.nan
+    return rates
+
+
+def _tilt_rate_metrics(mission: Mission, log: FlightLog, t: np.ndarray,
+                       sel: np.ndarray) -> dict[str, Any]:
+    """p99 and RMS of each commanded tilt rate over steps whose both ends are scored."""
+    controls = np.asarray(log.controls, dtype=float).reshape(-1, 6)
+    rates = tilt_rates(controls, t, mission.airframe)
+    both = sel[1:] & sel[:-1] & np.all(np.isfinite(rates), axis=1)
+    if not both.any():
+        return {}
+    r = np.abs(rates[both])
+    af = mission.airframe
+    slew = np.degrees([af.alpha.rate, af.alpha.rate, af.beta.rate, af.beta.rate])
+    p99 = np.percentile(r, 99, axis=0)
+    rms = np.sqrt(np.mean(r ** 2, axis=0))
+    return {
+        "tilt_rate_p99_deg_s": dict(zip(TILTS, (float(x) for x in p99), strict=True)),
+        "tilt_rate_rms_deg_s": dict(zip(TILTS, (float(x) for x in rms), strict=True)),
+        "tilt_rate_p99_share": float(np.max(p99 / slew)),  # of the slew rate, worst tilt
+        "tilt_rate_rms_share": float(np.max(rms / slew)),
+    }
 
 
 def tracking_metrics(mission: Mission, log: FlightLog) -> dict[str, Any]:
@@ -36,8 +87,10 @@ def tracking_metrics(mission: Mission, log: FlightLog) -> dict[str, Any]:
         "rms_attitude_axes_deg": [float(x) for x in
                                   np.degrees(np.sqrt(np.mean(e[sel, :3] ** 2, axis=0)))],
         "saturation_share": float(np.mean(np.asarray(log.saturated)[sel])),
-        "final_rho_hat": float(log.rho_hat[-1]),
+        # the estimate where it is scored, not after touchdown
+        "final_rho_hat": float(np.asarray(log.rho_hat)[sel][-1]),
         "controller_step_median_us": float(np.median(log.step_time_us)),
+        **_tilt_rate_metrics(mission, log, t, sel),
     }
 
 
@@ -49,7 +102,9 @@ def acceptance_verdict(mission: Mission, metrics: dict) -> tuple[bool, list[str]
     failures = []
     for key, limit in (("rms_position_m", acc.rms_position_m),
                        ("rms_attitude_deg", acc.rms_attitude_deg),
-                       ("max_position_m", acc.max_position_m)):
-        if metrics[key] > limit:
+                       ("max_position_m", acc.max_position_m),
+                       ("tilt_rate_p99_share", acc.tilt_rate_p99_share),
+                       ("tilt_rate_rms_share", acc.tilt_rate_rms_share)):
+        if metrics.get(key, 0.0) > limit:
             failures.append(f"{key} {metrics[key]:.4g} > {limit:g}")
     return not failures, failures

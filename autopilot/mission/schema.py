@@ -42,6 +42,9 @@ class Acceptance:
     rms_position_m: float = math.inf  # RMS of the position error norm [m]
     rms_attitude_deg: float = math.inf  # RMS of the attitude error norm [deg]
     max_position_m: float = math.inf  # largest position error norm [m]
+    # commanded tilt rates, worst tilt, as a share of its servo slew rate
+    tilt_rate_p99_share: float = 1.0  # 99th percentile
+    tilt_rate_rms_share: float = 0.25  # RMS
     scored: tuple[str, ...] = ("hold", "waypoints", "helix")  # segment kinds scored
     skip_transition: bool = True  # score a segment only after its transition
 
@@ -177,6 +180,10 @@ def _acceptance(top: Section) -> Acceptance:
         rms_position_m=s.number("rms_position_m", math.inf, positive=True),
         rms_attitude_deg=s.number("rms_attitude_deg", math.inf, positive=True),
         max_position_m=s.number("max_position_m", math.inf, positive=True),
+        tilt_rate_p99_share=s.number("tilt_rate_p99_share", d.tilt_rate_p99_share,
+                                     positive=True),
+        tilt_rate_rms_share=s.number("tilt_rate_rms_share", d.tilt_rate_rms_share,
+                                     positive=True),
         scored=tuple(scored),
         skip_transition=s.boolean("skip_transition", True),
     )
