@@ -21,7 +21,8 @@ TRACKING_KEYS = ("samples", "rms_position_m", "max_position_m", "rms_attitude_de
 
 # line colours each plot must show (thesis style: vehicle blue, reference red dashed,
 # duct 1 blue, duct 2 green)
-STYLES = {"attitude": "br", "position": "br", "tilts": "bg", "thrust": "bg", "path3d": "br",
+STYLES = {"attitude": "br", "position": "br", "tilts": "bg", "tilt_rates": "brg",
+          "thrust": "bg", "path3d": "br",
           "rho_hat": "b", "saturation": "r", "latency": "b"}
 
 
@@ -55,7 +56,7 @@ def test_report_numbers_are_the_summary_and_plots_are_real(flown_run, tmp_path):
     assert json.loads((out / "report.json").read_text())["tracking"] == report["tracking"]
     # logged rho_hat (float32 on the wire) agrees with the replayed estimate
     assert report["rho_hat"]["logged_final"] == pytest.approx(
-        summary["metrics"]["final_rho_hat"], rel=1e-6)
+        report["rho_hat"]["replayed_final"], rel=1e-6)
     t = report["timing"]
     assert t["state_rate_hz"] == pytest.approx(summary["rate_hz"], rel=1e-6)
     assert 0 < t["command_latency_median_us"] <= t["command_latency_p95_us"] \

@@ -35,15 +35,16 @@ from autopilot.analysis.replay import (
     shadow,
 )
 from autopilot.analysis.results import json_safe
-from autopilot.flight.metrics import tracking_metrics
+from autopilot.flight.metrics import TILTS, tilt_rates, tracking_metrics
 from autopilot.mission.schema import Mission
 from autopilot.vehicle.actuators import N_CONTROLS, denormalize
+from autopilot.vehicle.airframe import Airframe
 
 SETTLE_POSITION_M = 0.02  # m, settling band of the position error norm (the 2 cm acceptance)
 SETTLE_ATTITUDE_DEG = 1.0  # deg, settling band of the attitude error norm
 _LIMIT_EPS = 1e-6  # normalised distance from a range end that counts as "at the limit"
-PLOTS = ("attitude", "position", "tilts", "thrust", "path3d", "rho_hat", "saturation",
-         "latency")
+PLOTS = ("attitude", "position", "tilts", "tilt_rates", "thrust", "path3d", "rho_hat",
+         "saturation", "latency")
 
 
 def _errors_deg_m(run: ShadowRun) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -139,7 +140,28 @@ def actuator_metrics(run: ShadowRun) -> dict[str, Any]:
             rate = np.degrees(np.diff(data, axis=0)[ok] / dt[ok, None])
             out[f"rms_{name}_rate_deg_s"] = float(np.sqrt(np.mean(rate ** 2))) if len(rate) \
                 else 0.0
+        out.update(_rate_saturation(controls, t, airframe))
     return out
+
+
+def _rate_saturation(controls: np.ndarray, t: np.ndarray, airframe: Airframe) -> dict[str, Any]:
+    """What the commanded tilts ask of their servos, airborne: the 99th percentile of each
+    commanded rate and the share of steps in which some tilt is asked to move faster than its
+    slew rate (the servo then lags its command: rate saturation, next to range saturation)."""
+    airborne = ~((controls[:, 0] <= _LIMIT_EPS) & (controls[:, 1] <= _LIMIT_EPS))
+    rates = np.abs(tilt_rates(controls, t, airframe))
+    keep = airborne[1:] & airborne[:-1] & np.all(np.isfinite(rates), axis=1)
+    if not keep.any():
+        return {}
+    slew = np.degrees([airframe.alpha.rate, airframe.alpha.rate, airframe.beta.rate,
+                       airframe.beta.rate])
+    r = rates[keep]
+    over = r > slew * (1.0 + _LIMIT_EPS)
+    return {"tilt_rate_p99_deg_s": dict(zip(TILTS, (float(x) for x in
+                                                    np.percentile(r, 99, axis=0)), strict=True)),
+            "rate_limited_share": float(over.any(axis=1).mean()),
+            "rate_limited_share_per_tilt": dict(zip(TILTS, (float(x) for x in over.mean(axis=0)),
+                                                    strict=True))}
 
 
 def rho_hat_metrics(run: ShadowRun) -> dict[str, Any]:
@@ -199,6 +221,7 @@ def write_plots(run: ShadowRun, out_dir: Path) -> list[str]:
             ((np.degrees(airframe.alpha.minimum), np.degrees(airframe.alpha.maximum)),
              (np.degrees(airframe.beta.minimum), np.degrees(airframe.beta.maximum))),
             f"duct tilts ({source}), {name}"),
+        "tilt_rates": _tilt_rate_figure(t, controls, airframe, f"{source}, {name}"),
         "thrust": plots.thrust_figure(t, thrust, airframe.thrust.maximum,
                                       f"thrusts ({source}), {name}"),
         "path3d": plots.path_figure(pos, ref_pos, f"path, {name}"),
@@ -225,6 +248,21 @@ def write_plots(run: ShadowRun, out_dir: Path) -> list[str]:
         plots.save(fig, out_dir / f"{key}.png")
         written.append(f"{key}.png")
     return written
+
+
+def _tilt_rate_figure(t: np.ndarray, controls: np.ndarray, airframe: Airframe,
+                      title: str) -> Any:
+    """The fastest commanded tilt rate of each step against the servos' slew rate."""
+    from autopilot.analysis import plots
+
+    rates = np.abs(tilt_rates(controls, t, airframe))
+    mid = 0.5 * (t[1:] + t[:-1]) if len(t) > 1 else t
+    slew = np.degrees(min(airframe.alpha.rate, airframe.beta.rate))
+    return plots.series_figure(
+        mid, {"beta (max of both)": np.nanmax(rates[:, 2:], axis=1, initial=0.0),
+              "slew rate": np.full(len(mid), slew),
+              "alpha (max of both)": np.nanmax(rates[:, :2], axis=1, initial=0.0)},
+        "commanded rate [deg/s]", f"tilt rates ({title})")
 
 
 def build_report(log_path: str | Path, out_dir: str | Path | None = None,

@@ -108,6 +108,10 @@ def _print_report(r: dict[str, Any], out_dir: str | None) -> None:
     print(f"  actuators ({a['source']}): at a limit {a['at_limit_share']:.1%} of steps, mean "
           f"thrust {a['mean_thrust_n'][0]:.2f} / {a['mean_thrust_n'][1]:.2f} N, peak "
           f"{a['peak_thrust_n']:.2f} N")
+    if "rate_limited_share" in a:
+        print(f"  tilt servos: asked beyond their slew rate in {a['rate_limited_share']:.1%} of "
+              f"airborne steps; commanded rate p99 up to "
+              f"{max(a['tilt_rate_p99_deg_s'].values()):.0f} deg/s")
     rho = r["rho_hat"]
     if rho.get("replayed_final") is not None:
         logged = f", logged final {rho['logged_final']:.3g}" if "logged_final" in rho else ""
