@@ -40,6 +40,7 @@ class Reference:
     attitude_rate: Vec3 = ZERO3  # rad/s, Euler-angle rates
     attitude_acc: Vec3 = ZERO3  # rad/s^2, Euler-angle accelerations
     segment: int = 0  # index of the mission segment that produced it
+    near_ground: bool = False  # it stands the vehicle on (or just above) the ground: no adapting
 
 
 @dataclass(frozen=True)

@@ -12,7 +12,22 @@ so it stays within the actuators where the scalar law saturates them.
 Practical additions, each switchable: a floor on delta (a boundary layer against chattering
 once delta has decayed), projection of rho_hat into [0, rho_max], adaptation frozen while the
 allocation saturates (anti-windup), a dead zone on |Q_j|, and delta restarted at each new
-mission segment (the thesis's remedy for chattering when the disturbance changes).
+mission segment (the thesis's remedy for chattering when the disturbance changes). Adaptation
+always holds while the reference stands the vehicle on the ground: ground contact is no
+disturbance to learn.
+
+Leakage (``leakage``), so the estimate can fall again once a disturbance is gone ((4.49) only
+grows, and noise alone pumps it to its bound):
+
+* ``sigma``, the sigma-modification of Ioannou and Kokotovic (1983):
+  rho_j' = gamma (|Q_j| - sigma (rho_j - rho0)); rho_j settles where the mean |Q_j| equals
+  sigma (rho_j - rho0) and decays at the rate gamma sigma without error;
+* ``e``, the e-modification of Narendra and Annaswamy (1987):
+  rho_j' = gamma |Q_j| (1 - nu (rho_j - rho0)); the leakage scales with the error, so the
+  estimate stays where it is at zero error and is held below rho0 + 1/nu.
+
+``leakage_gain`` is sigma [unit of Q] or nu [1/unit of rho]; the scalar form applies the same
+to ||Q|| ||M^-1||.
 
 Two further practical additions against sensor noise, both off by default (thesis behaviour):
 
@@ -39,6 +54,7 @@ from autopilot.control.model import ControlModel
 from autopilot.types import Vec6
 
 _MAX_DT = 0.1  # s, longest step integrated at once (a stalled loop must not jump rho_hat)
+LEAKAGE = ("none", "sigma", "e")
 
 
 @dataclass(frozen=True)
@@ -57,6 +73,8 @@ class AdaptiveOptions:
     reset_delta_on_segment: bool = False  # restart delta(t) at each new mission segment
     q_filter: tuple[float, ...] = (0.0,) * 6  # low-pass cutoff on Q per channel [rad/s], 0: off
     max_gain: tuple[float, ...] = (math.inf,) * 6  # cap on rho_j^2 / delta_j per channel [1/s]
+    leakage: str = "none"  # one of LEAKAGE: none (thesis), sigma, e
+    leakage_gain: float = 0.0  # sigma [unit of Q] or nu [1/unit of rho]
 
 
 class AdaptiveTerm:
@@ -133,24 +151,34 @@ class AdaptiveTerm:
         k = k2 / (rho * qn * minv + max(delta, k2 / o.max_gain[0]))
         return [-k * x for x in q_err]
 
-    def adapt(self, t: float, q_err: Vec6, q: Vec6, saturated: bool) -> None:
+    def adapt(self, t: float, q_err: Vec6, q: Vec6, saturated: bool,
+              on_ground: bool = False) -> None:
         o = self.options
         dt = 0.0 if self._t_prev is None else min(max(t - self._t_prev, 0.0), _MAX_DT)
         self._t_prev = t
-        if dt == 0.0 or (saturated and o.freeze_on_saturation):
+        if dt == 0.0 or on_ground or (saturated and o.freeze_on_saturation):
             return
         if self._q_f is not None:
             q_err = self._q_f  # the Q_f that u2 used this step
         if o.per_channel:
             for j in range(6):
-                x = abs(q_err[j])
-                if x > o.dead_zone:
-                    self.rho_hat[j] = min(self.rho_hat[j] + o.gamma * x * dt, o.rho_max[j])
+                self.rho_hat[j] = self._step(self.rho_hat[j], abs(q_err[j]), o.rho_max[j], dt)
             return
         qn = math.sqrt(sum(x * x for x in q_err))
-        if qn > o.dead_zone:
-            rate = o.gamma * qn * self._minv_norm  # (4.49)
-            self.rho_hat[0] = min(self.rho_hat[0] + rate * dt, o.rho_max[0])
+        self.rho_hat[0] = self._step(self.rho_hat[0], qn * self._minv_norm, o.rho_max[0], dt)
+
+    def _step(self, rho: float, x: float, rho_max: float, dt: float) -> float:
+        """One Euler step of (4.49) with the leakage, projected into [0, rho_max]; ``x`` is
+        |Q_j| (per channel) or ||Q|| ||M^-1|| (scalar)."""
+        o = self.options
+        grow = x if x > o.dead_zone else 0.0
+        if o.leakage == "sigma":
+            rate = o.gamma * (grow - o.leakage_gain * (rho - o.rho0))
+        elif o.leakage == "e":
+            rate = o.gamma * grow * (1.0 - o.leakage_gain * (rho - o.rho0))
+        else:
+            rate = o.gamma * grow  # (4.49)
+        return min(max(rho + rate * dt, 0.0), rho_max)
 
     def estimate(self) -> tuple[float, ...]:
         return tuple(self.rho_hat)

@@ -39,8 +39,10 @@ class RejectionTerm(Protocol):
         """u2 for the current composite error Q (thesis order)."""
         ...
 
-    def adapt(self, t: float, q_err: Vec6, q: Vec6, saturated: bool) -> None:
-        """Advance any adaptive state after the step's allocation is known."""
+    def adapt(self, t: float, q_err: Vec6, q: Vec6, saturated: bool,
+              on_ground: bool = False) -> None:
+        """Advance any adaptive state after the step's allocation is known; ``on_ground``:
+        the reference stands the vehicle on the ground, where no disturbance is learnt."""
         ...
 
     def estimate(self) -> tuple[float, ...]:
@@ -111,7 +113,7 @@ class TrackingController:
         u = self.model.virtual_input(q, qdot, nu)
         alloc = allocate(u, self.model, (q[0], q[1], q[2]), self.limits, self.slew.box(t))
         self.slew.record(t, alloc.command)
-        self.term.adapt(t, big_q, q, alloc.saturated)
+        self.term.adapt(t, big_q, q, alloc.saturated, reference.near_ground)
         q_norm = sum(x * x for x in big_q) ** 0.5
         return ControlOutput(alloc.command, alloc.u, tuple(e), q_norm, self.term.estimate(),
                              alloc.saturated, (alloc.torque_scale, alloc.force_scale))

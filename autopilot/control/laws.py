@@ -15,7 +15,7 @@ from dataclasses import dataclass, field, fields
 from typing import Any
 
 from autopilot.config import Section
-from autopilot.control.adaptive import AdaptiveOptions, AdaptiveTerm
+from autopilot.control.adaptive import LEAKAGE, AdaptiveOptions, AdaptiveTerm
 from autopilot.control.base import Controller, RejectionTerm, TrackingController
 from autopilot.control.model import ControlModel
 from autopilot.control.nominal import NominalTerm
@@ -54,7 +54,8 @@ def controller_config(sec: Section) -> ControllerConfig:
     ``freeze_on_saturation``, ``reset_delta_on_segment``, and the noise additions of
     :mod:`autopilot.control.adaptive`: ``q_filter_rad_s`` (low-pass cutoff on Q per channel,
     0 = off) and ``max_gain_per_s`` (cap on rho_j^2 / delta_j per channel; one number with
-    the scalar form). Omitted, both keep the thesis law.
+    the scalar form), ``leakage`` (none | sigma | e) and ``leakage_gain``. Omitted, they
+    keep the thesis law.
 
     Actuator feasibility (:mod:`autopilot.control.filters`, :mod:`autopilot.control.allocation`):
     ``accel_filter_hz`` (six low-pass cutoffs on nu [Hz], 0 = off, at most half the control
@@ -90,6 +91,8 @@ def controller_config(sec: Section) -> ControllerConfig:
         q_filter=ad.vector("q_filter_rad_s", 6, 0.0, minimum=0.0),
         max_gain=(math.inf,) * n if max_gain is None
         else ad.vector("max_gain_per_s", n, positive=True),
+        leakage=ad.string("leakage", "none", choices=LEAKAGE),
+        leakage_gain=ad.number("leakage_gain", 0.0, minimum=0.0),
     )
     if adaptive.delta0 == 0.0 and adaptive.delta_floor == 0.0:
         raise ad.error("delta_floor", "delta0 and delta_floor cannot both be 0 (division by 0)")

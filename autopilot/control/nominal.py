@@ -10,7 +10,8 @@ _ZERO6 = [0.0] * 6
 class StaticTerm:
     """A rejection term without adaptive state (the shared no-op half of the interface)."""
 
-    def adapt(self, t: float, q_err: Vec6, q: Vec6, saturated: bool) -> None:
+    def adapt(self, t: float, q_err: Vec6, q: Vec6, saturated: bool,
+              on_ground: bool = False) -> None:
         return None
 
     def estimate(self) -> tuple[float, ...]:

@@ -16,6 +16,7 @@ from typing import Protocol
 from autopilot.frames import wrap_angle
 from autopilot.types import ZERO3, Reference, Vec3
 
+GROUND_CLEARANCE_M = 0.05  # m: a reference this close to the ground means ground contact
 
 @dataclass(frozen=True)
 class Pose:
@@ -186,9 +187,13 @@ class Trajectory:
     segments : list of Segment
     t0 : float
         Time at which the first segment starts [s].
+    ground_down_m : float, optional
+        NED down of the ground under the start [m]; references within ``GROUND_CLEARANCE_M``
+        of it are marked ``near_ground`` (take-off and touchdown: ground contact).
     """
 
-    def __init__(self, segments: list[Segment], t0: float = 0.0) -> None:
+    def __init__(self, segments: list[Segment], t0: float = 0.0,
+                 ground_down_m: float | None = None) -> None:
         if not segments:
             raise ValueError("a trajectory needs at least one segment")
         self.segments = segments
@@ -199,6 +204,7 @@ class Trajectory:
             t += seg.duration
         self.t0 = t0
         self.t_end = t
+        self.ground_down_m = ground_down_m
 
     @property
     def duration(self) -> float:
@@ -214,8 +220,10 @@ class Trajectory:
         i = self.segment_index(t)
         tau = min(max(t - self.starts[i], 0.0), self.segments[i].duration)
         ref = self.segments[i].at(tau)
+        near = self.ground_down_m is not None and \
+            ref.position[2] > self.ground_down_m - GROUND_CLEARANCE_M
         return Reference(ref.position, ref.velocity, ref.acceleration, ref.attitude,
-                         ref.attitude_rate, ref.attitude_acc, segment=i)
+                         ref.attitude_rate, ref.attitude_acc, segment=i, near_ground=near)
 
 
 def hold(pose: Pose, duration: float) -> Transition:

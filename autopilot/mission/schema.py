@@ -31,8 +31,8 @@ from autopilot.mission.references import Helix, Pose, Segment, Trajectory, Trans
 from autopilot.vehicle.airframe import Airframe, load_airframe
 
 SEGMENT_KINDS = ("takeoff", "hold", "waypoints", "helix", "land")
-_DEG = math.pi / 180.0
 LAND_OVERSHOOT_M = 0.1  # m below the start height that a landing aims for
+_DEG = math.pi / 180.0
 
 
 @dataclass(frozen=True)
@@ -157,7 +157,9 @@ def _segments(top: Section, airframe: Airframe, start: Pose) -> tuple[list[Segme
             level_time = s.number("level_s", 5.0, positive=True)
             if tilt > 0.0:  # level out first: pitch is the weak channel (README, Hover trim)
                 new.append((Transition(current, level, level_time), kind, level_time))
-            # aim a little below the start height so the vehicle settles on the ground
+            # aim a little below the start height so the vehicle settles on the ground with
+            # thrust below its weight (the flight controller's touchdown test); estimators
+            # hold in ground contact (Reference.near_ground), so this error is not learnt
             goal = Pose((current.position[0], current.position[1],
                          start.position[2] + LAND_OVERSHOOT_M), level.attitude)
             new.append((Transition(level, goal, dur), kind, dur))
@@ -213,7 +215,7 @@ def mission_from_dict(data: Any, source: str) -> Mission:
     acceptance = _acceptance(top)
     top.raw("sim", None)  # validated by the SITL's scenario parser
     top.done()
-    trajectory = Trajectory(segs)
+    trajectory = Trajectory(segs, ground_down_m=initial.position[2])
     windows = []
     for i, kind in enumerate(kinds):
         if kind in acceptance.scored:
