@@ -35,7 +35,9 @@ def main() -> None:
               for k, n in enumerate(noise)]
     ref = Reference(position=(0.0, 0.0, -2.0), attitude=(0.0, math.radians(30), 0.0))
     flight = load_yaml(ROOT / "mission_files" / "pitch_hover_30.yaml")["controller"]
+    bare = {**flight, "accel_filter_hz": 0, "rate_limits": False}
     for law, block in (("adaptive", flight),  # the flight configuration, per channel
+                       ("adaptive-unfiltered", bare),  # the same without filter and slew box
                        ("adaptive-scalar", {"law": "adaptive", "adaptive": {"form": "scalar"}}),
                        ("nominal", {"law": "nominal"}), ("pid", {"law": "pid"})):
         cfg = controller_config(Section(block, "bench"))

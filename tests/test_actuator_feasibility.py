@@ -53,10 +53,11 @@ def _slew_steps(cmd: ActuatorCommand, prev: ActuatorCommand) -> list[float]:
        st.lists(st.floats(-1.0, 1.0), min_size=3, max_size=3))
 def test_rate_aware_allocation_never_asks_more_than_the_slew_rate(force, torque):
     """From a hover command, any wanted wrench moves each tilt by at most rate x dt."""
-    hover = split(MODEL.wrench_to_input([0.0, 0.0, 0.0, 0.0, 0.0, AIRFRAME.weight]))
+    u_hover = MODEL.wrench_to_input([0.0, 0.0, 0.0, 0.0, 0.0, AIRFRAME.weight])
+    hover = split(u_hover)
     wanted = MODEL.wrench_to_input([*torque, force[0], force[1], AIRFRAME.weight + force[2]])
     slew = SlewLimit(AIRFRAME)
-    slew.record(0.0, hover)
+    slew.record(0.0, hover, tuple(u_hover))
     a = allocate(wanted, MODEL, None, True, slew.box(DT))
     steps = _slew_steps(a.command, hover)
     limits = [AIRFRAME.alpha.rate * DT] * 2 + [AIRFRAME.beta.rate * DT] * 2
@@ -84,7 +85,7 @@ def test_a_slew_limited_step_heads_for_the_torque_instead_of_dropping_it():
 def test_without_a_previous_command_the_box_is_the_ranges():
     slew = SlewLimit(AIRFRAME)
     assert slew.box(1.0) == ActuatorBox.ranges(AIRFRAME)
-    slew.record(1.0, ActuatorCommand((30.0, 30.0), (0.0, 0.0), (0.0, 0.0)))
+    slew.record(1.0, ActuatorCommand((30.0, 30.0), (0.0, 0.0), (0.0, 0.0)), (0.0,) * 6)
     assert slew.box(1.0) == ActuatorBox.ranges(AIRFRAME)  # no time has passed: no limit
     assert slew.box(1.004) != ActuatorBox.ranges(AIRFRAME)
     assert SlewLimit(AIRFRAME, enabled=False).box(2.0) == ActuatorBox.ranges(AIRFRAME)

@@ -111,21 +111,31 @@ class SlewLimit:
         self.airframe = airframe
         self.enabled = enabled
         self._ranges = ActuatorBox.ranges(airframe)
-        self._last: tuple[float, ActuatorCommand] | None = None
+        a, b = airframe.alpha.rate, airframe.beta.rate
+        self._rates = (airframe.thrust.rate, airframe.thrust.rate, a, a, b, b)  # N/s, rad/s
+        self._last: tuple[float, tuple[float, ...], tuple[float, ...]] | None = None
 
     def reset(self) -> None:
         """Forget the last command (the next step may go anywhere in the ranges)."""
         self._last = None
 
     def box(self, t: float) -> ActuatorBox:
-        """Where the set-points may lie at time ``t`` [s]."""
-        if not self.enabled or self._last is None or t <= self._last[0]:
+        """Where the set-points may lie at time ``t`` [s]: :meth:`ActuatorBox.reachable` from
+        the last command (which the allocation kept inside the ranges), computed inline on
+        the control path."""
+        last = self._last
+        if not self.enabled or last is None or t <= last[0]:
             return self._ranges
-        return ActuatorBox.reachable(self.airframe, self._last[1], t - self._last[0])
+        dt = t - last[0]
+        rng, prev, rates = self._ranges, last[1], self._rates
+        return ActuatorBox(
+            tuple([max(lo, x - r * dt) for lo, x, r in zip(rng.low, prev, rates, strict=True)]),
+            tuple([min(hi, x + r * dt) for hi, x, r in zip(rng.high, prev, rates, strict=True)]),
+            last[2])
 
-    def record(self, t: float, cmd: ActuatorCommand) -> None:
-        """The command sent at time ``t`` [s]."""
-        self._last = (t, cmd)
+    def record(self, t: float, cmd: ActuatorCommand, u: tuple[float, ...]) -> None:
+        """The command sent at time ``t`` [s] and the virtual input ``u`` [N] it realises."""
+        self._last = (t, (*cmd.thrust, *cmd.alpha, *cmd.beta), u)
 
 
 def feasible(cmd: ActuatorCommand, airframe: Airframe) -> bool:

@@ -112,7 +112,7 @@ class TrackingController:
         nu = self.accel_filter.update(t, nu)
         u = self.model.virtual_input(q, qdot, nu)
         alloc = allocate(u, self.model, (q[0], q[1], q[2]), self.limits, self.slew.box(t))
-        self.slew.record(t, alloc.command)
+        self.slew.record(t, alloc.command, alloc.u)
         self.term.adapt(t, big_q, q, alloc.saturated, reference.near_ground)
         q_norm = sum(x * x for x in big_q) ** 0.5
         return ControlOutput(alloc.command, alloc.u, tuple(e), q_norm, self.term.estimate(),

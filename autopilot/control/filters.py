@@ -29,6 +29,7 @@ class LowPass:
         self.active = any(w > 0.0 for w in self.omega)
         self._y: list[float] | None = None
         self._t = 0.0
+        self._gains: tuple[float, list[float]] = (0.0, [])  # (dt, 1 - e^(-w dt)): fixed rate
 
     def reset(self) -> None:
         """Forget the state: the next input passes unchanged."""
@@ -49,6 +50,9 @@ class LowPass:
         dt = t - self._t
         if dt > 0.0:
             self._t = t
-            for i, w in enumerate(self.omega):
-                y[i] = x[i] if w == 0.0 else y[i] + (1.0 - math.exp(-w * dt)) * (x[i] - y[i])
+            if dt != self._gains[0]:
+                self._gains = (dt, [1.0 if w == 0.0 else 1.0 - math.exp(-w * dt)
+                                    for w in self.omega])
+            for i, k in enumerate(self._gains[1]):
+                y[i] = x[i] if k == 1.0 else y[i] + k * (x[i] - y[i])
         return list(y)
