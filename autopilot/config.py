@@ -1,13 +1,16 @@
 """Validated reading of YAML configuration (airframes, missions, gains).
 
 Every error names the file, the dotted field and what is allowed, so a user can fix a file
-from the message alone.
+from the message alone. A key given twice in one mapping is an error (PyYAML would keep the
+last one silently), and a file larger than :data:`MAX_FILE_BYTES` is refused before it is
+parsed. :func:`flag_number` checks command-line numbers with the same rules, for argparse.
 """
 
 from __future__ import annotations
 
+import argparse
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -16,6 +19,7 @@ import yaml
 from autopilot.types import Vec3
 
 _MISSING = object()
+MAX_FILE_BYTES = 1_000_000  # bytes: the largest shipped mission is 2 kB; 1 MB parses in ~1 s
 
 
 class ConfigError(ValueError):
@@ -29,22 +33,60 @@ class ConfigError(ValueError):
         super().__init__(f"{where}: {message}")
 
 
-def load_yaml(path: str | Path) -> Any:
-    """Read a YAML file, turning I/O and syntax errors into :class:`ConfigError`."""
+class _UniqueKeyLoader(yaml.SafeLoader):
+    """PyYAML's safe loader refusing a key that a mapping already holds."""
+
+
+def _unique_mapping(loader: _UniqueKeyLoader, node: yaml.MappingNode) -> dict:
+    first_line: dict[Any, int] = {}
+    for key_node, _ in node.value:
+        key = loader.construct_object(key_node)
+        try:
+            line = first_line.get(key)
+        except TypeError:  # an unhashable key: construct_mapping reports it
+            continue
+        if line is not None:
+            raise yaml.constructor.ConstructorError(
+                None, None, f"duplicate key {key!r} (first on line {line + 1})",
+                key_node.start_mark)
+        first_line[key] = key_node.start_mark.line
+    return loader.construct_mapping(node)
+
+
+_UniqueKeyLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _unique_mapping)
+
+
+def read_capped(path: str | Path, limit: int = MAX_FILE_BYTES) -> bytes:
+    """A file's bytes, refused with :class:`ConfigError` when unreadable or over ``limit``."""
     path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8")
+        with open(path, "rb") as f:
+            data = f.read(limit + 1)
     except OSError as exc:
         raise ConfigError(str(path), "", f"cannot read file ({exc.strerror})") from None
+    if len(data) > limit:
+        raise ConfigError(str(path), "", f"file larger than {limit} bytes (a mission or "
+                                         "airframe is a few kB)")
+    return data
+
+
+def load_yaml(path: str | Path) -> Any:
+    """Read a YAML file, turning I/O, size, syntax and duplicate-key errors into
+    :class:`ConfigError`."""
+    path = Path(path)
+    try:
+        text = read_capped(path).decode("utf-8")
     except UnicodeDecodeError as exc:
         raise ConfigError(str(path), "", f"not a UTF-8 text file (byte {exc.start})") from None
     try:
-        return yaml.safe_load(text)
+        return yaml.load(text, Loader=_UniqueKeyLoader)  # noqa: S506 - a SafeLoader subclass
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f"line {mark.line + 1}" if mark is not None else "YAML"
         problem = getattr(exc, "problem", None) or "invalid YAML"
         raise ConfigError(str(path), where, f"invalid YAML: {problem}") from None
+    except RecursionError:  # deeply nested flow collections
+        raise ConfigError(str(path), "", "invalid YAML: nested too deeply") from None
 
 
 class Section:
@@ -184,3 +226,29 @@ def check_number(
     if maximum is not None and value > maximum:
         raise sec.error(key, f"must be <= {maximum}, got {value!r}")
     return int(value) if integer else float(value)
+
+
+def flag_number(minimum: float, maximum: float, *, integer: bool = False,
+                exclusive_minimum: bool = False) -> Callable[[str], float]:
+    """An argparse ``type=`` for a finite number within ``[minimum, maximum]``.
+
+    argparse turns the error into ``argument --flag: ...`` and exit 2, so the message names
+    the flag. ``exclusive_minimum`` makes the lower bound strict (a timeout of 0 is no
+    timeout).
+    """
+    low = "> " if exclusive_minimum else ">= "
+
+    def parse(text: str) -> float:
+        try:
+            value = int(text) if integer else float(text)
+        except ValueError:
+            kind = "an integer" if integer else "a number"
+            raise argparse.ArgumentTypeError(f"must be {kind}, got {text!r}") from None
+        if not math.isfinite(value):
+            raise argparse.ArgumentTypeError(f"must be finite, got {text!r}")
+        if value < minimum or (exclusive_minimum and value == minimum) or value > maximum:
+            raise argparse.ArgumentTypeError(f"must be {low}{minimum:g} and <= {maximum:g}, "
+                                             f"got {text!r}")
+        return value
+
+    return parse

@@ -13,6 +13,11 @@ first one. The reference is, in this order of preference:
   without attitude accelerations, so commands agree only approximately);
 * ``hold``: hold the first logged pose (foreign logs without targets).
 
+The choice and its reason are stated (:attr:`ShadowRun.reason`). A mission whose reference
+differs from the log's own targets (by more than :data:`SAME_REFERENCE_M` or
+:data:`SAME_REFERENCE_DEG` at a replayed step) was not the one flown: it is refused with
+:class:`~autopilot.logs.LogError` unless ``force``, and then noted.
+
 Re-publishing a log to a ground station is :mod:`autopilot.tools.republish`.
 """
 
@@ -40,6 +45,8 @@ from autopilot.vehicle.airframe import Airframe, load_airframe
 REFERENCES = ("auto", "mission", "log", "hold")
 MATCH_TOLERANCE = 1e-9  # largest |replayed - logged| wire value counted as a match
 CONTROL_NAMES = ("T1", "T2", "alpha1", "alpha2", "beta1", "beta2")
+SAME_REFERENCE_M = 1e-3  # m: float32 targets round to ~1e-6 m; a different mission differs more
+SAME_REFERENCE_DEG = 0.01  # deg
 
 
 @dataclass
@@ -49,12 +56,13 @@ class ShadowRun:
     data: FlightData
     mission: Mission  # the mission flown, or a synthetic one (hold / log reference)
     reference: str  # "mission", "log" or "hold"
-    notes: list[str]  # why a reference was chosen, what was not found
+    notes: list[str]  # what was not found, what was forced
     index: np.ndarray  # indices of the replayed states in data.states
     t0: float  # s, vehicle time of mission time 0
     log: FlightLog  # per replayed step, as the flight records it
     q_norm: np.ndarray  # ||Q|| per step
     wall_s: float  # s, wall time of the controller re-run
+    reason: str = ""  # why this reference
 
     @property
     def keys(self) -> np.ndarray:
@@ -110,6 +118,35 @@ def replay_steps(data: FlightData) -> tuple[np.ndarray, float]:
     return np.arange(len(s)), float(s.t[0])
 
 
+def reference_mismatch(data: FlightData, index: np.ndarray, t0: float,
+                       mission: Mission) -> str | None:
+    """How ``mission``'s reference differs from the log's targets at the replayed states, or
+    None when they agree (or the log holds no targets to compare with)."""
+    tg = data.targets
+    if tg is None or not len(tg):
+        return None
+    same_state = {int(k): j for j, k in enumerate(tg.key)}  # targets published for a state
+    states = data.states
+    worst_m = worst_deg = 0.0
+    at = 0.0
+    for i in index:
+        j = same_state.get(int(states.key[i]))
+        if j is None:
+            continue
+        ours = mission.trajectory.update(float(states.t[i]) - t0)
+        theirs = tg.reference(j)
+        d_m = float(np.linalg.norm(np.subtract(ours.position, theirs.position)))
+        d_att = (np.subtract(ours.attitude, theirs.attitude) + np.pi) % (2 * np.pi) - np.pi
+        d_deg = float(np.degrees(np.max(np.abs(d_att))))
+        if d_m > worst_m or d_deg > worst_deg:
+            at = float(states.t[i]) - t0
+        worst_m, worst_deg = max(worst_m, d_m), max(worst_deg, d_deg)
+    if worst_m <= SAME_REFERENCE_M and worst_deg <= SAME_REFERENCE_DEG:
+        return None
+    return (f"the log's own reference differs from mission {mission.name!r} by up to "
+            f"{worst_m:.3g} m / {worst_deg:.3g} deg (t = {at:.2f} s)")
+
+
 def _log_reference(data: FlightData, index: np.ndarray) -> list[Reference]:
     """The logged target at each replayed state (same time_boot_ms, else the latest before)."""
     tg = data.targets
@@ -128,7 +165,7 @@ def _log_reference(data: FlightData, index: np.ndarray) -> list[Reference]:
 # -- the shadow run ------------------------------------------------------------------------------
 
 def shadow(log: str | Path | FlightData, mission: str | Path | Mission | None = None,
-           reference: str = "auto") -> ShadowRun:
+           reference: str = "auto", force: bool = False) -> ShadowRun:
     """Re-run the controller on a log's state stream.
 
     Parameters
@@ -140,6 +177,8 @@ def shadow(log: str | Path | FlightData, mission: str | Path | Mission | None = 
         log, if any.
     reference : {"auto", "mission", "log", "hold"}
         Where the reference comes from; ``auto`` prefers mission, then log targets, then hold.
+    force : bool
+        Replay against a mission whose reference differs from the log's targets.
 
     Returns
     -------
@@ -148,7 +187,8 @@ def shadow(log: str | Path | FlightData, mission: str | Path | Mission | None = 
     Raises
     ------
     LogError
-        Unreadable log, or the reference asked for is not available.
+        Unreadable log, the reference asked for is not available, or the mission is not the
+        one the log flew (without ``force``).
     ConfigError
         Invalid mission file.
     """
@@ -156,11 +196,13 @@ def shadow(log: str | Path | FlightData, mission: str | Path | Mission | None = 
         raise ValueError(f"reference must be one of {', '.join(REFERENCES)}")
     notes: list[str] = []
     path = log.path if isinstance(log, FlightData) else Path(log)
+    origin = "given (--mission)" if mission is not None else ""
     if mission is None and reference in ("auto", "mission"):
         found, note = find_mission(path)
         if note:
             notes.append(note)
         mission = found
+        origin = f"named by {path.parent / 'summary.json'}" if found is not None else ""
     if isinstance(mission, (str, Path)):
         mission = load_mission(mission)
     data = log if isinstance(log, FlightData) else read_log(
@@ -169,6 +211,7 @@ def shadow(log: str | Path | FlightData, mission: str | Path | Mission | None = 
         raise LogError(f"{path}: no mission: pass --mission FILE (no summary.json names one)")
     if reference == "log" and data.targets is None:
         raise LogError(f"{path}: lacks reference targets: no POSITION_TARGET_LOCAL_NED")
+    asked = reference
     if reference == "auto":
         reference = "mission" if mission is not None else "log" if data.targets is not None \
             else "hold"
@@ -178,6 +221,14 @@ def shadow(log: str | Path | FlightData, mission: str | Path | Mission | None = 
         flown = hold_mission(data, mission.airframe if mission else None,
                              mission.controller if mission else None)
     index, t0 = replay_steps(data)
+    reason = _reason(asked, reference, origin, mission is not None)
+    if reference == "mission":
+        differs = reference_mismatch(data, index, t0, flown)
+        if differs and not force:
+            raise LogError(f"{path}: {differs}: not the mission this log flew (--force "
+                           "replays against it anyway)")
+        if differs:
+            notes.append(f"forced: {differs}")
     refs = _log_reference(data, index) if reference == "log" else None
     airframe = flown.airframe
     controller = make_controller(flown.controller, ControlModel(airframe))
@@ -192,7 +243,20 @@ def shadow(log: str | Path | FlightData, mission: str | Path | Mission | None = 
         _, out, _ = control_step(controller, airframe, tm, state, ref, out_log)
         q_norm[n] = out.q_norm
     wall = time.perf_counter() - w_start
-    return ShadowRun(data, flown, reference, notes, index, t0, out_log, q_norm, wall)
+    return ShadowRun(data, flown, reference, notes, index, t0, out_log, q_norm, wall, reason)
+
+
+def _reason(asked: str, chosen: str, origin: str, have_mission: bool) -> str:
+    """Why the reference is what it is, in words."""
+    if asked != "auto":
+        return f"--reference {asked}"
+    if chosen == "mission":
+        return f"the mission {origin}" if origin else "the mission given"
+    lack = "no mission given and no summary.json beside the log names one"
+    if chosen == "log":
+        return f"the log's own targets: {lack} (--mission FILE uses one)"
+    return (f"hold the first logged pose: {lack}, and the log holds no targets" if not
+            have_mission else "hold the first logged pose: the log holds no targets")
 
 
 def compare_commands(run: ShadowRun, tolerance: float = MATCH_TOLERANCE) -> dict[str, Any]:
@@ -279,7 +343,7 @@ def replay_result(run: ShadowRun) -> dict[str, Any]:
     span = float(run.log.t[-1] - run.log.t[0]) if steps > 1 else 0.0
     return {
         "log": run.data.summary(),
-        "reference": run.reference,
+        "reference": run.reference, "reference_reason": run.reason,
         "mission": run.mission.name, "mission_file": run.mission.source,
         "law": run.mission.controller.law, "notes": run.notes,
         "steps": steps, "commands": compare_commands(run),

@@ -158,7 +158,8 @@ def report_metrics(run: ShadowRun) -> dict[str, Any]:
     """Every report number of a shadow run, JSON-ready."""
     return {
         "log": run.data.summary(),
-        "reference": run.reference, "mission": run.mission.name,
+        "reference": run.reference, "reference_reason": run.reason,
+        "mission": run.mission.name,
         "mission_file": run.mission.source, "law": run.mission.controller.law,
         "notes": run.notes,
         "tracking": tracking_metrics(run.mission, run.log),

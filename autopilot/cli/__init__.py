@@ -3,7 +3,8 @@
 Each sub-command lives with its kind: :mod:`autopilot.cli.flights` (sim, fly, sitl, proxy),
 :mod:`autopilot.cli.logs` (replay, report), :mod:`autopilot.cli.thesis` (trim, reproduce),
 :mod:`autopilot.cli.bench`; :mod:`autopilot.cli.console` holds the exit codes and what the
-commands print in common. Exit codes: 0 ok, 1 a mission failed its acceptance, 2 bad input.
+commands print in common. Exit codes: 0 ok, 1 a mission failed its acceptance, 2 bad input,
+3 a loss-of-control abort (``sim``, ``fly``).
 """
 
 from __future__ import annotations

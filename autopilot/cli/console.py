@@ -1,15 +1,31 @@
 """What the ``dualduct`` commands print: exit codes, live progress lines, shared headers.
 
-Exit codes: 0 ok, 1 a mission failed its acceptance, 2 bad input.
+Exit codes: 0 ok, 1 a mission failed its acceptance, 2 bad input, 3 a flight ended in a
+loss-of-control abort.
 """
 
 from __future__ import annotations
 
 import sys
 import time
+from pathlib import Path
 from typing import Any
 
-EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
+from autopilot.config import ConfigError
+
+EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_ABORTED = 0, 1, 2, 3
+
+
+def output_folder(path: str, flag: str) -> Path:
+    """The folder a ``--out`` flag names, created; ConfigError naming the flag when it cannot
+    be (a file of that name, no permission)."""
+    folder = Path(path)
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ConfigError(flag, "", f"{folder}: cannot create the folder ({exc.strerror})") \
+            from None
+    return folder
 
 
 class StatusLine:
@@ -75,6 +91,7 @@ def print_source(verb: str, r: dict[str, Any]) -> None:
                     if dmg["truncated_bytes"] else "", *dmg["notes"]) if x)
     print(f"{verb} {lg['path']} ({lg['format']}, {lg['duration_s']:.1f} s, {lg['states']} "
           f"states, {state})")
-    print(f"reference: {r['reference']} ({r['mission']}), controller {r['law']}")
+    why = f": {r['reference_reason']}" if r.get("reference_reason") else ""
+    print(f"reference: {r['reference']} ({r['mission']}){why}; controller {r['law']}")
     for note in r["notes"]:
         print(f"  note: {note}")

@@ -1,4 +1,9 @@
-"""``dualduct sim``, ``fly``, ``sitl`` and ``proxy``: fly missions and run the simulators."""
+"""``dualduct sim``, ``fly``, ``sitl`` and ``proxy``: fly missions and run the simulators.
+
+Exit codes of ``sim`` and ``fly``: 0 the mission passed, 1 it failed its acceptance (or the
+flight could not go on), 2 bad input (a flag, the mission, ``--log``, a SITL that would not
+start), 3 a loss-of-control abort (:mod:`autopilot.flight.abort`).
+"""
 
 from __future__ import annotations
 
@@ -6,9 +11,17 @@ import argparse
 import json
 import sys
 
-from autopilot.cli.console import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_OK, ProgressLine
+from autopilot.cli.console import (
+    EXIT_ABORTED,
+    EXIT_BAD_INPUT,
+    EXIT_FAILED,
+    EXIT_OK,
+    ProgressLine,
+)
+from autopilot.config import flag_number
 from autopilot.flight.config import FlightConfig
 
+TELEMETRY_TIMEOUT_S = (0.05, 10.0)  # s: above a few control periods, below a crash
 
 def _flight_config(args: argparse.Namespace) -> FlightConfig:
     from autopilot.flight.failsafe import TelemetryLossConfig
@@ -32,6 +45,9 @@ def _print_summary(summary: dict, as_json: bool) -> None:
         print()
     for f in summary.get("failures", []):
         print(f"  {f}")
+    if not summary.get("completed"):
+        for text in (summary.get("statustext") or [])[-5:]:
+            print(f"  FC STATUSTEXT {text}")
     if "realtime_factor" in summary:
         print(f"  sim time {summary['sim_time_s']:.1f} s in {summary['wall_time_s']:.1f} s "
               f"({summary['realtime_factor']:.1f}x real time)")
@@ -94,7 +110,7 @@ def _sim(args: argparse.Namespace) -> int:
     finally:
         progress.close()
     _print_summary(summary, args.json)
-    return EXIT_OK if summary["passed"] else EXIT_FAILED
+    return _exit_code(summary)
 
 
 def _fly(args: argparse.Namespace) -> int:
@@ -124,6 +140,12 @@ def _fly(args: argparse.Namespace) -> int:
     finally:
         progress.close()
     _print_summary(summary, args.json)
+    return _exit_code(summary)
+
+
+def _exit_code(summary: dict) -> int:
+    if summary.get("abort"):
+        return EXIT_ABORTED
     return EXIT_OK if summary["passed"] else EXIT_FAILED
 
 
@@ -134,8 +156,10 @@ def _flight_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--output", choices=PROFILES, default="actuator-target",
                    help="actuator message profile (default: actuator-target)")
     p.add_argument("--log", metavar="DIR", help="run folder (default runs/<mission>-<time>)")
-    p.add_argument("--telemetry-timeout", metavar="S", type=float, default=0.3,
-                   help="state age that triggers the telemetry-loss failsafe (default 0.3)")
+    low, high = TELEMETRY_TIMEOUT_S
+    p.add_argument("--telemetry-timeout", metavar="S", type=flag_number(low, high), default=0.3,
+                   help="state age that triggers the telemetry-loss failsafe (default 0.3, "
+                        f"{low:g}..{high:g}; it cannot be switched off)")
     p.add_argument("--signing-key", metavar="FILE",
                    help="MAVLink 2 signing key: 32 raw bytes or a passphrase (SHA-256, as "
                         "MAVProxy); signs what we send")
@@ -175,7 +199,7 @@ def add_fly(sub: argparse._SubParsersAction) -> None:
                    help="flight controller link (default udpin:127.0.0.1:14540)")
     p.add_argument("--allow-remote", action="store_true",
                    help="permit a non-loopback network endpoint")
-    p.add_argument("--system-id", type=int, default=1, metavar="N",
+    p.add_argument("--system-id", type=flag_number(1, 255, integer=True), default=1, metavar="N",
                    help="our MAVLink system id (ArduPilot takes RC overrides from SYSID_MYGCS)")
     p.set_defaults(func=_fly)
 

@@ -14,9 +14,10 @@ from autopilot.cli.console import (
     EXIT_BAD_INPUT,
     EXIT_OK,
     RepublishProgress,
+    output_folder,
     print_source,
 )
-from autopilot.config import ConfigError
+from autopilot.config import ConfigError, flag_number
 from autopilot.link.addresses import LinkError
 from autopilot.logs import LogError
 from autopilot.tools.republish import republish
@@ -76,7 +77,7 @@ def replay_command(args: Any) -> int:
                 print(f"sent {result['sent']} packets ({result['log_span_s']:.1f} s of log) to "
                       f"{args.to} in {result['wall_s']:.1f} s")
             return EXIT_OK
-        run = shadow(args.log, args.mission, args.reference)
+        run = shadow(args.log, args.mission, args.reference, args.force)
     except (LogError, LinkError) as exc:
         print(f"dualduct: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
@@ -130,8 +131,9 @@ def _print_report(r: dict[str, Any], out_dir: str | None) -> None:
 
 def report_command(args: Any) -> int:
     """``dualduct report``."""
+    out = output_folder(args.out, "--out") if args.out else None
     try:
-        report = build_report(args.log, args.out, args.mission)
+        report = build_report(args.log, out, args.mission)
     except LogError as exc:
         print(f"dualduct: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
@@ -154,7 +156,10 @@ def add_replay(sub: argparse._SubParsersAction) -> None:
                    help="reference: mission, the log's targets, or hold the first pose")
     p.add_argument("--to", metavar="ENDPOINT",
                    help="re-publish the log's packets instead, e.g. udpout:127.0.0.1:14550")
-    p.add_argument("--speed", type=float, default=1.0, help="time scale with --to (default 1)")
+    p.add_argument("--speed", type=flag_number(0.01, 1000.0), default=1.0,
+                   help="time scale with --to (default 1, 0.01..1000)")
+    p.add_argument("--force", action="store_true",
+                   help="replay against --mission even when the log's own reference differs")
     p.add_argument("--allow-remote", action="store_true",
                    help="permit a non-loopback --to endpoint")
     p.add_argument("--json", action="store_true", help="print JSON")

@@ -1,4 +1,8 @@
-"""``dualduct trim`` and ``dualduct reproduce``: the thesis model without MAVLink."""
+"""``dualduct trim`` and ``dualduct reproduce``: the thesis model without MAVLink.
+
+``trim`` exits 0 when the airframe can hover at the attitude, 1 when it cannot, 2 for bad
+numbers (roll and yaw within +-180 deg, pitch within +-90 deg: ZYX Euler angles).
+"""
 
 from __future__ import annotations
 
@@ -6,21 +10,26 @@ import argparse
 import json
 import math
 import sys
-from pathlib import Path
 
-from autopilot.cli.console import EXIT_BAD_INPUT, EXIT_OK
+from autopilot.cli.console import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_OK, output_folder
+from autopilot.config import flag_number
 
 
 def _trim(args: argparse.Namespace) -> int:
     from autopilot.control.trim import hover_trim
     from autopilot.vehicle.airframe import load_airframe
 
+    if abs(args.attitude[1]) > 90.0:
+        print(f"dualduct: argument --attitude: pitch must lie within -90..90 deg (ZYX Euler "
+              f"angles), got {args.attitude[1]:g}", file=sys.stderr)
+        return EXIT_BAD_INPUT
     airframe = load_airframe(args.airframe)
     roll, pitch, yaw = (math.radians(a) for a in args.attitude)
     trim = hover_trim(airframe, roll, pitch, yaw)
+    verdict = EXIT_OK if trim.feasible else EXIT_FAILED
     if args.json:
         print(json.dumps(trim.as_dict(), indent=2))
-        return EXIT_OK
+        return verdict
     c = trim.command
     print(f"hover trim on {airframe.name} at roll {args.attitude[0]:g}, pitch "
           f"{args.attitude[1]:g}, yaw {args.attitude[2]:g} deg")
@@ -40,25 +49,19 @@ def _trim(args: argparse.Namespace) -> int:
         print("  feasible: NO")
         for v in trim.violations:
             print(f"    {v}")
-    return EXIT_OK
+    return verdict
 
 
 def _reproduce(args: argparse.Namespace) -> int:
     from autopilot.analysis.reproduce import LAWS, MISSIONS, Case, simulate, write_plots
     from autopilot.vehicle.airframe import load_airframe
 
-    if args.duration < 10.0:
-        print("dualduct: --duration must be at least 10 s (metrics use 5 s windows)",
-              file=sys.stderr)
-        return EXIT_BAD_INPUT
     airframe = load_airframe(args.airframe)
     missions = args.missions or list(MISSIONS)
     laws = args.laws or list(LAWS)
     cases = [Case(m, law, dist, args.duration) for m in missions for dist in (False, True)
              for law in laws]
-    out_dir = Path(args.out) if args.out else None
-    if out_dir:
-        out_dir.mkdir(parents=True, exist_ok=True)
+    out_dir = output_folder(args.out, "--out") if args.out else None
     rows = []
     if not args.json:
         print(f"{'mission':8} {'law':9} {'d(t)':8} {'max|e| 0-5s':>12} {'max|e| 5-10s':>13} "
@@ -91,7 +94,8 @@ def _json_default(x: object) -> object:
 def add_trim(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("trim", help="hover trim and feasibility at an attitude")
     p.add_argument("--airframe", default="default", help="packaged name or YAML path")
-    p.add_argument("--attitude", nargs=3, type=float, default=[0.0, 0.0, 0.0],
+    p.add_argument("--attitude", nargs=3, type=flag_number(-180.0, 180.0),
+                   default=[0.0, 0.0, 0.0],
                    metavar=("ROLL", "PITCH", "YAW"), help="degrees, FRD (pitch + nose up)")
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(func=_trim)
@@ -104,7 +108,8 @@ def add_reproduce(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--airframe", default="thesis_table", help="default: thesis Table 1")
     p.add_argument("--missions", nargs="+", choices=MISSIONS, help="default: all")
     p.add_argument("--laws", nargs="+", choices=LAWS, help="default: all")
-    p.add_argument("--duration", type=float, default=30.0, help="seconds per run (>= 10)")
+    p.add_argument("--duration", type=flag_number(10.0, 3600.0), default=30.0,
+                   help="seconds per run (10..3600; metrics use 5 s windows)")
     p.add_argument("--out", help="write thesis-style PNG plots to this folder")
     p.add_argument("--json", action="store_true", help="print a JSON list")
     p.set_defaults(func=_reproduce)

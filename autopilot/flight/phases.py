@@ -16,6 +16,11 @@ The sequence (README, "Real flight controllers")::
     LANDING    -> DISARMING  touchdown held, or no touchdown within the land timeout (forced)
     DISARMING  -> DONE       disarm accepted (a refused disarm is forced once)
 
+    FLYING or LANDING -> ABORTING    loss of control (:mod:`autopilot.flight.abort`), action
+                                     hold-trim or land; action disarm goes to DISARMING, forced
+    ABORTING   -> DISARMING  touchdown held, or none within the land timeout (forced)
+    ABORTING   -> DONE       the flight controller disarmed itself (its AUTO.LAND)
+
 A refusal raises :class:`~autopilot.link.commands.CommandError` with the result and the
 firmware's own STATUSTEXT; a phase that makes no progress raises :class:`FlightError`.
 """
@@ -31,7 +36,13 @@ from typing import Any
 from autopilot.flight.config import FlightConfig
 from autopilot.link.commands import CommandClient
 from autopilot.link.endpoint import mavlink
-from autopilot.link.protocol import FORCE_ARM_DISARM, PX4_MAIN_OFFBOARD, px4_main_mode
+from autopilot.link.protocol import (
+    FORCE_ARM_DISARM,
+    PX4_AUTO_LAND,
+    PX4_MAIN_AUTO,
+    PX4_MAIN_OFFBOARD,
+    px4_main_mode,
+)
 from autopilot.mission.schema import Mission
 from autopilot.types import VehicleState
 
@@ -55,6 +66,7 @@ class Phase(StrEnum):
     FLYING = "flying"  # the mission's trajectory
     LANDING = "landing"  # after the last segment, until touchdown
     DISARMING = "disarming"
+    ABORTING = "aborting"  # loss of control: hold-trim descent or the FC's own landing
     DONE = "done"
 
 
@@ -91,6 +103,9 @@ class FlightPhases:
         self._clock = clock
         self.phase = Phase.CONNECT
         self.offboard = False  # the FC's HEARTBEAT reports PX4 offboard mode
+        self.armed = False  # the FC's HEARTBEAT reports armed
+        self.abort_action: str | None = None  # set once a loss-of-control abort is declared
+        self._abort_t: float | None = None  # s, state time of the abort
         self.answered = 0  # states answered so far
         self.t_start: float | None = None  # s, state time of mission time 0
         self._landed_since: float | None = None  # s, state time touchdown was first seen
@@ -100,7 +115,8 @@ class FlightPhases:
         self._steps: dict[Phase, Callable[[VehicleState], None]] = {
             Phase.SETUP: self._setup, Phase.OFFBOARD: self._offboard,
             Phase.ARMING: self._arming, Phase.FLYING: self._flying,
-            Phase.LANDING: self._landing, Phase.DISARMING: self._disarming}
+            Phase.LANDING: self._landing, Phase.DISARMING: self._disarming,
+            Phase.ABORTING: self._aborting}
 
     @property
     def flying(self) -> bool:
@@ -117,6 +133,9 @@ class FlightPhases:
         """Take the flight controller's HEARTBEAT: its mode, and that it is there."""
         self.offboard = bool(msg.base_mode & M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED) and \
             px4_main_mode(msg.custom_mode) == PX4_MAIN_OFFBOARD
+        was_armed, self.armed = self.armed, bool(msg.base_mode & M.MAV_MODE_FLAG_SAFETY_ARMED)
+        if self.phase is Phase.ABORTING and was_armed and not self.armed:
+            self._enter(Phase.DONE, "disarmed by the flight controller")
         if self.phase is Phase.CONNECT:
             self._enter(Phase.SETUP, "flight controller found")
 
@@ -192,7 +211,30 @@ class FlightPhases:
         if self.mission_time(state) > self.mission.duration:
             self._enter(Phase.LANDING)
 
+    def abort(self, state: VehicleState, action: str) -> None:
+        """Declare a loss-of-control abort at ``state`` with an action of
+        :data:`autopilot.flight.abort.ABORT_ACTIONS`."""
+        self.abort_action = action
+        self._abort_t = state.t
+        self._landed_since = None
+        if action == "disarm":
+            self._disarm(forced=True, event="abort: forced disarm")
+            return
+        self._enter(Phase.ABORTING, f"abort: {action}")
+        if action == "land":
+            self.commands.send(M.MAV_CMD_DO_SET_MODE, M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED,
+                               PX4_MAIN_AUTO, PX4_AUTO_LAND)
+
     def _landing(self, state: VehicleState) -> None:
+        self._end_on_touchdown(state, self.mission.duration)
+
+    def _aborting(self, state: VehicleState) -> None:
+        assert self._abort_t is not None
+        self._end_on_touchdown(state, self._abort_t - (self.t_start or 0.0))
+
+    def _end_on_touchdown(self, state: VehicleState, since: float) -> None:
+        """Disarm after touchdown held, or forced ``land_timeout_s`` after mission time
+        ``since``."""
         cfg = self.config
         speed = math.sqrt(sum(v * v for v in state.velocity))
         near = abs(state.position[2] - self.mission.initial.position[2]) < cfg.landed_height_m
@@ -201,15 +243,17 @@ class FlightPhases:
                 self._landed_since = state.t
         else:
             self._landed_since = None
-        timed_out = self.mission_time(state) > self.mission.duration + cfg.land_timeout_s
+        timed_out = self.mission_time(state) > since + cfg.land_timeout_s
         held = self._landed_since is not None and \
             state.t - self._landed_since >= cfg.landed_hold_s
         if held or timed_out:
-            self._forced_disarm = timed_out
-            self._enter(Phase.DISARMING, "no touchdown detected: forced disarm" if timed_out
-                        else "touchdown: disarming")
-            self.commands.send(M.MAV_CMD_COMPONENT_ARM_DISARM, 0,
-                               FORCE_ARM_DISARM if timed_out else 0)
+            self._disarm(timed_out, "no touchdown detected: forced disarm" if timed_out
+                         else "touchdown: disarming")
+
+    def _disarm(self, forced: bool, event: str) -> None:
+        self._forced_disarm = forced
+        self._enter(Phase.DISARMING, event)
+        self.commands.send(M.MAV_CMD_COMPONENT_ARM_DISARM, 0, FORCE_ARM_DISARM if forced else 0)
 
     def _disarming(self, state: VehicleState) -> None:
         arm = M.MAV_CMD_COMPONENT_ARM_DISARM

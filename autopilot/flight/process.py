@@ -9,7 +9,10 @@ the SITL's lockstep clock) and, while flying, publishes the reference and the ad
 (:mod:`autopilot.flight.publish`). It re-sends its last answer when lockstep re-sends a state,
 and watches three clocks: the connect timeout, the phase watchdog and the link-lost abort. State
 older than the telemetry timeout triggers the telemetry-loss failsafe
-(:mod:`autopilot.flight.failsafe`) until fresh state returns.
+(:mod:`autopilot.flight.failsafe`) until fresh state returns. Each control step goes through
+the loss-of-control watch (:mod:`autopilot.flight.abort`); an abort is an event, a STATUSTEXT
+to the flight controller and :attr:`FlightResult.abort`. Every STATUSTEXT of the flight
+controller is kept (:attr:`FlightResult.statustext`).
 """
 
 from __future__ import annotations
@@ -22,6 +25,7 @@ from typing import Any
 
 from autopilot.control.laws import make_controller
 from autopilot.control.model import ControlModel
+from autopilot.flight.abort import LossOfControl
 from autopilot.flight.config import FlightConfig
 from autopilot.flight.failsafe import telemetry_loss_command
 from autopilot.flight.phases import FlightError, FlightPhases, Phase
@@ -54,6 +58,8 @@ class FlightResult:
     link_stats: dict[str, int]  # MavLink.stats()
     wall_time_s: float  # s
     sim_time_s: float  # s, time of the last state
+    abort: dict[str, Any] | None = None  # the loss-of-control abort: t_s, reason, action
+    statustext: list[str] | None = None  # every STATUSTEXT of the FC, "t=... [severity] text"
 
 
 class Flight:
@@ -89,6 +95,9 @@ class Flight:
                                    note=self._event)
         self.log = FlightLog()
         self.events: list[str] = []
+        self.statustext: list[str] = []  # every STATUSTEXT of the flight controller
+        self.loss_of_control = LossOfControl(mission.abort)
+        self.abort: dict[str, Any] | None = None
         self._last_state_wall = 0.0  # s wall of the last new state
         self._last_state: VehicleState | None = None
         self._failsafe_since: float | None = None  # s wall
@@ -155,9 +164,12 @@ class Flight:
             reason = "interrupted"
         finally:
             self.link.flush()
+        if self.abort is not None and reason == "completed":
+            reason = f"aborted: {self.abort['reason']}"
         return FlightResult(reason == "completed", reason, self.log, self.events,
                             dict(self.assembler.rejected), self._failsafe_entries,
-                            self.link.stats(), time.monotonic() - self._wall0, self._sim_t)
+                            self.link.stats(), time.monotonic() - self._wall0, self._sim_t,
+                            self.abort, self.statustext)
 
     # -- messages --------------------------------------------------------------------------
 
@@ -181,6 +193,7 @@ class Flight:
             self.commands.on_ack(msg)
         elif mtype == "STATUSTEXT":
             self._event(f"FC: {msg.text}")
+            self.statustext.append(f"t={self._sim_t:7.3f} [{msg.severity}] {msg.text}")
             self.commands.on_text(msg.text)
         return None
 
@@ -213,6 +226,11 @@ class Flight:
 
     def _control(self, state: VehicleState) -> tuple[float, ...]:
         """One control step; returns the normalised controls to send."""
+        if self.phase is Phase.ABORTING:  # hold-trim, also while the FC takes over a landing
+            assert self.abort is not None
+            cmd = telemetry_loss_command(self.mission.airframe, state.t - self.abort["t_s"],
+                                         self.config.failsafe)
+            return normalize(cmd, self.mission.airframe)
         if not self.phases.flying:
             return _CUT_CONTROLS
         tm = self.phases.mission_time(state)
@@ -221,6 +239,10 @@ class Flight:
                                             ref, self.log)
         if not valid:
             self._event("controller produced an invalid command: level trim sent")
+        lost = self.loss_of_control.update(state.t, self.log.error[-1], out.saturated)
+        if lost is not None:
+            self._abort(state, lost)
+            return self._control(state)
         for msg in reference_messages(state.t, ref, out, self.mission.airframe):
             self.link.queue(msg)
         return controls
@@ -250,6 +272,16 @@ class Flight:
         cmd = telemetry_loss_command(self.mission.airframe, now - self._failsafe_since,
                                      self.config.failsafe)
         self._send_controls(normalize(cmd, self.mission.airframe), self._sim_t)
+
+    def _abort(self, state: VehicleState, reason: str) -> None:
+        """Loss of control: stop the mission, tell the FC, hand over to the abort action."""
+        action = self.mission.abort.action
+        self.abort = {"t_s": state.t, "mission_time_s": self.phases.mission_time(state),
+                      "reason": reason, "action": action}
+        self._event(f"{reason}: abort ({action})")
+        self.link.queue(self.link.mav.statustext_encode(
+            M.MAV_SEVERITY_EMERGENCY, f"Companion: loss of control, abort {action}".encode()))
+        self.phases.abort(state, action)
 
     def _report_progress(self, state: VehicleState, now: float) -> None:
         if self.progress is None or now < self._next_progress:

@@ -4,16 +4,18 @@
 :func:`autopilot.tools.sim.sim`), flies the mission with :class:`~autopilot.flight.process.Flight`
 and writes the run folder (default ``runs/<mission>-<timestamp>/``): ``autopilot.tlog``,
 ``summary.json`` (metrics, acceptance verdict, versions, seed), a copy of the mission flown and,
-unless disabled, ``report.json`` and the plots. On a ``udpin`` endpoint the autopilot pins its
-peer to the first flight-controller HEARTBEAT, so another program that sends to its port
-neither receives its stream nor redirects its commands.
+unless disabled, ``report.json`` and the plots. Run folders are created atomically
+(``runs/<mission>-<timestamp>-2`` when two runs start in the same second); a ``--log`` folder
+that already holds a run is refused. ``summary.json`` keeps every STATUSTEXT of the flight
+controller and, after a loss-of-control abort, ``abort``. On a ``udpin`` endpoint the
+autopilot pins its peer to the first flight-controller HEARTBEAT, so another program that sends
+to its port neither receives its stream nor redirects its commands.
 """
 
 from __future__ import annotations
 
 import json
 import platform
-import shutil
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -22,6 +24,7 @@ from typing import Any
 import numpy as np
 
 from autopilot import __version__
+from autopilot.config import MAX_FILE_BYTES, ConfigError
 from autopilot.flight.config import FlightConfig
 from autopilot.flight.metrics import acceptance_verdict, tracking_metrics
 from autopilot.flight.phases import FlightError
@@ -31,12 +34,56 @@ from autopilot.link.tlog import TlogWriter
 from autopilot.mission.schema import Mission
 
 
-def run_folder(mission: Mission, log_dir: str | None) -> Path:
-    """The run folder: ``log_dir`` or ``runs/<mission>-<timestamp>``."""
-    path = Path(log_dir) if log_dir else Path("runs") / (
-        f"{mission.name}-{time.strftime('%Y%m%d-%H%M%S')}")
-    path.mkdir(parents=True, exist_ok=True)
-    return path
+def run_folder(mission: Mission, log_dir: str | None, runs: Path = Path("runs")) -> Path:
+    """The run folder: ``log_dir``, or a new ``runs/<mission>-<timestamp>[-N]``.
+
+    Raises
+    ------
+    ConfigError
+        ``log_dir`` is a file, cannot be created, or already holds a run (``summary.json``).
+    """
+    if log_dir:
+        path = Path(log_dir)
+        try:
+            path.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise ConfigError("--log", "", f"{path}: cannot create the run folder "
+                                           f"({exc.strerror})") from None
+        if (path / "summary.json").exists():
+            raise ConfigError("--log", "", f"{path} already holds a run (summary.json): "
+                                           "give a new folder")
+        return path
+    stem = f"{mission.name}-{time.strftime('%Y%m%d-%H%M%S')}"
+    try:
+        runs.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ConfigError(str(runs), "", f"cannot create ({exc.strerror})") from None
+    for n in range(1, 1000):
+        path = runs / (stem if n == 1 else f"{stem}-{n}")
+        try:
+            path.mkdir()  # atomic: of two runs started together exactly one gets each name
+            return path
+        except FileExistsError:
+            continue
+    raise ConfigError(str(runs), "", f"999 runs named {stem}: clean up the folder")
+
+
+def copy_mission(mission: Mission, folder: Path) -> str | None:
+    """Copy the mission file into the run folder (at most ``MAX_FILE_BYTES``, as loading
+    allows); returns the copy's name, None when the file is gone or grew past the cap."""
+    copy = folder / f"mission{Path(mission.source).suffix}"
+    source = Path(mission.source)
+    if source.resolve() == copy.resolve():
+        return copy.name
+    try:
+        with open(source, "rb") as f:
+            data = f.read(MAX_FILE_BYTES + 1)
+    except OSError:
+        return None
+    if len(data) > MAX_FILE_BYTES:
+        return None
+    copy.write_bytes(data)
+    return copy.name
 
 
 def versions() -> dict[str, str]:
@@ -65,9 +112,8 @@ def fly(mission: Mission, endpoint: str, folder: Path, config: FlightConfig,
     report : bool
         Write ``report.json`` and the plots into the run folder after the flight.
     """
-    copy = folder / f"mission{Path(mission.source).suffix}"
-    if Path(mission.source).resolve() != copy.resolve():
-        shutil.copyfile(mission.source, copy)
+    copy = copy_mission(mission, folder)
+
     def from_fc(msg: Any) -> bool:
         return (msg.get_type() == "HEARTBEAT" and msg.get_srcSystem() == config.target_system
                 and msg.get_srcComponent() == config.target_component)
@@ -77,8 +123,9 @@ def fly(mission: Mission, endpoint: str, folder: Path, config: FlightConfig,
                        allow_remote=allow_remote, name="autopilot", signing_key=signing_key,
                        allow_unsigned=None if require_signed else (lambda _msg_id: True),
                        lock_peer=from_fc)
+        flight = Flight(link, mission, config, progress)
         try:
-            result = Flight(link, mission, config, progress).run()
+            result = flight.run()
             error = None
         except FlightError as exc:
             result, error = None, str(exc)
@@ -91,23 +138,28 @@ def fly(mission: Mission, endpoint: str, folder: Path, config: FlightConfig,
         "mission": mission.name, "mission_file": mission.source, "airframe": mission.airframe.name,
         "law": mission.controller.law, "rate_hz": mission.controller.rate_hz,
         "output": config.output, "endpoint": endpoint, "seed": mission.seed,
-        "mission_copy": copy.name,
+        "mission_copy": copy,
         "signing": signing_key is not None, "require_signed": require_signed,
         "versions": versions(), "run_folder": str(folder), **(extra or {}),
     }
     if result is None:
-        summary.update(completed=False, reason=error, passed=False, failures=[error])
+        summary.update(completed=False, reason=error, passed=False, failures=[error],
+                       events=flight.events, statustext=flight.statustext)
     else:
         metrics = tracking_metrics(mission, result.log)
         passed, failures = acceptance_verdict(mission, metrics)
         passed = passed and result.completed
         if not result.completed:
             failures.append(f"flight not completed: {result.reason}")
+        if result.abort is not None:
+            summary["abort"] = result.abort
+        if not mission.abort.enabled:
+            summary["abort_disabled"] = True  # the mission's abort: {enabled: false}
         summary.update(
             completed=result.completed, reason=result.reason, passed=passed, failures=failures,
             metrics=metrics, acceptance={k: v for k, v in vars(mission.acceptance).items()
                                          if not isinstance(v, float) or np.isfinite(v)},
-            events=result.events, rejected_state=result.rejected,
+            events=result.events, statustext=result.statustext, rejected_state=result.rejected,
             telemetry_failsafes=result.failsafe_entries, link=result.link_stats,
             sim_time_s=result.sim_time_s, wall_time_s=result.wall_time_s,
             realtime_factor=result.sim_time_s / result.wall_time_s if result.wall_time_s else 0)
@@ -130,15 +182,3 @@ def write_run_report(folder: Path, mission: Mission) -> dict[str, Any]:
     return {"file": "report.json", "plots": sorted(p.name for p in folder.glob("*.png")),
             "shadow": {k: r["shadow"][k] for k in ("compared", "max_abs_diff_wire", "match")
                        if k in r.get("shadow", {})}}
-
-
-
-
-
-
-
-
-
-
-
-

@@ -14,6 +14,8 @@ FORCE_ARM_DISARM = 21196
 # PX4 packs its mode into HEARTBEAT.custom_mode: main mode in bits 16-23, sub mode in bits
 # 24-31 (px4_custom_mode.h, union px4_custom_mode).
 PX4_MAIN_OFFBOARD = 6
+PX4_MAIN_AUTO = 4
+PX4_AUTO_LAND = 6  # sub mode of PX4_MAIN_AUTO (AUTO.LAND)
 
 
 def px4_custom_mode(main_mode: int, sub_mode: int = 0) -> int:

@@ -14,6 +14,27 @@ Angles in degrees, NED/FRD. Segment kinds:
   transition_s}``: starts where the vehicle is, after an attitude transition if needed;
 * ``land: {duration_s, level_s}``: level out (over ``level_s``), descend to the start height;
   the autopilot then disarms.
+
+``abort:`` sets the loss-of-control abort (:func:`autopilot.flight.abort.abort_config`).
+
+Limits, each refused naming the field (the reason in brackets):
+
+* pitch within :data:`SINGULARITY_MARGIN_DEG` of +-90 deg, at the start pose, at every pose
+  and along every transition [the control model's ZYX Euler angles are singular at pitch
+  +-90 deg: R_f and the rate map (3.18) lose rank and the law commands unbounded torque];
+* an attitude the airframe cannot hover at (thrust limit, tilt ranges), at every pose and at
+  :data:`TRANSITION_CHECKS` points inside every attitude transition [a transition between two
+  feasible attitudes can pass through an infeasible one];
+* ``L1 * dt`` or ``L2 * dt`` above :data:`MAX_GAIN_STEP`, dt = 1 / ``rate_hz`` [the error
+  dynamics of (4.18), e' = -L1 e + Q and Q' = -L2 Q, have poles -L1 and -L2; the loop closes
+  them once per period with a period of delay, which is stable only for L dt < 2 and rings
+  above 1];
+* a segment longer than :data:`MAX_SEGMENT_S`, or a mission longer than
+  :data:`MAX_MISSION_S` [a flight is minutes; the autopilot log grows ~1 MB per 10 s];
+* more than :data:`MAX_POSES` segments and waypoints together [each is a Python object built
+  and searched every control step];
+* a file over :data:`autopilot.config.MAX_FILE_BYTES` bytes, or a key given twice in one
+  mapping (:func:`autopilot.config.load_yaml`).
 """
 
 from __future__ import annotations
@@ -23,9 +44,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from autopilot.config import ConfigError, Section, load_yaml
+from autopilot.config import MAX_FILE_BYTES, ConfigError, Section, load_yaml
 from autopilot.control.laws import ControllerConfig, controller_config
 from autopilot.control.trim import hover_trim
+from autopilot.flight.abort import AbortConfig, abort_config
 from autopilot.mission.plan_import import load_plan, load_waypoints
 from autopilot.mission.references import Helix, Pose, Segment, Trajectory, Transition, hold
 from autopilot.vehicle.airframe import Airframe, load_airframe
@@ -33,6 +55,12 @@ from autopilot.vehicle.airframe import Airframe, load_airframe
 SEGMENT_KINDS = ("takeoff", "hold", "waypoints", "helix", "land")
 _DEG = math.pi / 180.0
 LAND_OVERSHOOT_M = 0.1  # m below the start height that a landing aims for
+SINGULARITY_MARGIN_DEG = 10.0  # deg: |pitch| <= 90 - this everywhere on the reference
+TRANSITION_CHECKS = 7  # interior points of an attitude transition checked for hover trim
+MAX_GAIN_STEP = 1.0  # largest L1 * dt and L2 * dt (the loop's discrete stability margin)
+MAX_SEGMENT_S = 3600.0  # s, longest segment, transition or dwell
+MAX_MISSION_S = 7200.0  # s, longest mission
+MAX_POSES = 1000  # segments plus waypoints in one mission
 
 
 @dataclass(frozen=True)
@@ -62,6 +90,7 @@ class Mission:
     score_windows: tuple[tuple[float, float], ...]  # mission-time windows scored [s]
     acceptance: Acceptance
     raw: dict = field(repr=False)  # the file's mapping (the SITL reads `sim` and `initial`)
+    abort: AbortConfig = AbortConfig()  # the loss-of-control abort
 
     @property
     def duration(self) -> float:
@@ -75,13 +104,28 @@ def _pose(sec: Section, previous: Pose) -> Pose:
     return Pose(pos, att)
 
 
-def _check_attitude(sec: Section, key: str, pose: Pose, airframe: Airframe) -> None:
-    """Reject attitudes the airframe cannot hover at (tilt range, thrust)."""
-    trim = hover_trim(airframe, *pose.attitude)
-    if not trim.feasible:
-        raise sec.error(key, f"cannot hover at roll/pitch {math.degrees(pose.attitude[0]):g}/"
-                             f"{math.degrees(pose.attitude[1]):g} deg on airframe "
-                             f"{airframe.name}: {trim.violations[0]}")
+def _check_attitude(sec: Section, key: str, pose: Pose, airframe: Airframe,
+                    start: Pose | None = None) -> None:
+    """Reject an attitude near the Euler singularity or that the airframe cannot hover at
+    (tilt range, thrust): ``pose``, and with ``start`` the attitudes on the way there (the
+    start itself was checked as the pose before)."""
+    limit = 90.0 - SINGULARITY_MARGIN_DEG
+    pitch = math.degrees(pose.attitude[1])
+    if abs(pitch) > limit + 1e-9:  # pitch moves linearly between poses: the poses bound it
+        raise sec.error(key, f"pitch {pitch:g} deg is within {SINGULARITY_MARGIN_DEG:g} deg of "
+                             f"the Euler singularity at +-90 deg (|pitch| <= {limit:g})")
+    attitudes = [pose.attitude]
+    if start is not None and start.attitude[:2] != pose.attitude[:2]:
+        (r0, p0, _), (r1, p1, yaw) = start.attitude, pose.attitude
+        n = TRANSITION_CHECKS + 1
+        attitudes += [(r0 + (r1 - r0) * k / n, p0 + (p1 - p0) * k / n, yaw) for k in range(1, n)]
+    for att in attitudes:
+        trim = hover_trim(airframe, *att)
+        if not trim.feasible:
+            way = "" if att is pose.attitude else " on the way there"
+            raise sec.error(key, f"cannot hover at roll/pitch {math.degrees(att[0]):g}/"
+                                 f"{math.degrees(att[1]):g} deg{way} on airframe "
+                                 f"{airframe.name}: {trim.violations[0]}")
 
 
 def _segments(top: Section, airframe: Airframe, start: Pose) -> tuple[list[Segment], list[str],
@@ -91,6 +135,8 @@ def _segments(top: Section, airframe: Airframe, start: Pose) -> tuple[list[Segme
     items = top.sequence("segments")
     if not items:
         raise top.error("segments", "must list at least one segment")
+    if len(items) > MAX_POSES:
+        raise top.error("segments", f"{len(items)} segments, at most {MAX_POSES}")
     segs: list[Segment] = []
     kinds: list[str] = []
     transitions: list[float] = []
@@ -107,51 +153,56 @@ def _segments(top: Section, airframe: Airframe, start: Pose) -> tuple[list[Segme
         s = Section(body, top.source, f"{where}.{kind}")
         if kind == "takeoff":
             alt = s.number("altitude_m", positive=True, maximum=1000.0)
-            dur = s.number("duration_s", positive=True)
+            dur = s.number("duration_s", positive=True, maximum=MAX_SEGMENT_S)
             goal = Pose((current.position[0], current.position[1], start.position[2] - alt),
                         (0.0, 0.0, current.attitude[2]))
             new = [(Transition(current, goal, dur), kind, dur)]
         elif kind == "hold":
             goal = _pose(s, current)
-            _check_attitude(s, "attitude_deg", goal, airframe)
-            trans = s.number("transition_s", 5.0, minimum=0.0)
-            new = [(Transition(current, goal, trans, s.number("duration_s", minimum=0.0)), kind,
+            _check_attitude(s, "attitude_deg", goal, airframe, current)
+            trans = s.number("transition_s", 5.0, minimum=0.0, maximum=MAX_SEGMENT_S)
+            new = [(Transition(current, goal, trans, s.number("duration_s", minimum=0.0,
+                                                               maximum=MAX_SEGMENT_S)), kind,
                     trans)]
         elif kind == "waypoints":
-            trans = s.number("transition_s", 5.0, minimum=0.0)
-            dwell = s.number("dwell_s", 2.0, minimum=0.0)
+            trans = s.number("transition_s", 5.0, minimum=0.0, maximum=MAX_SEGMENT_S)
+            dwell = s.number("dwell_s", 2.0, minimum=0.0, maximum=MAX_SEGMENT_S)
             points = s.sequence("points")
             if not points:
                 raise s.error("points", "must list at least one waypoint")
+            if len(points) + len(segs) > MAX_POSES:
+                raise s.error("points", f"{len(points)} waypoints after {len(segs)} segments, "
+                                        f"at most {MAX_POSES} together")
             new = []
             for j, p in enumerate(points):
                 ps = Section(p, top.source, f"{where}.{kind}.points[{j}]")
                 goal = _pose(ps, current)
-                _check_attitude(ps, "attitude_deg", goal, airframe)
+                _check_attitude(ps, "attitude_deg", goal, airframe, current)
                 ps.done()
                 new.append((Transition(current, goal, trans, dwell), kind, trans))
                 current = new[-1][0].end
         elif kind == "helix":
             att = s.vector3("attitude_deg", [math.degrees(a) for a in current.attitude],
-                            scale=_DEG)
-            trans = s.number("transition_s", 5.0, minimum=0.0)
+                            minimum=-180.0, maximum=180.0, scale=_DEG)
+            trans = s.number("transition_s", 5.0, minimum=0.0, maximum=MAX_SEGMENT_S)
             goal = Pose(current.position, att)
-            _check_attitude(s, "attitude_deg", goal, airframe)
+            _check_attitude(s, "attitude_deg", goal, airframe, current)
             radius = s.number("radius_m", positive=True, maximum=1000.0)
             direction = s.string("direction", "ccw", choices=("ccw", "cw"))
             helix = Helix((current.position[0] - radius, current.position[1], current.position[2]),
                           radius, s.number("rate_rad_s", positive=True, maximum=10.0),
                           s.number("climb_m_s", 0.0, minimum=-10.0, maximum=10.0), att,
-                          s.number("duration_s", positive=True), direction == "ccw",
-                          s.number("ramp_s", 0.0, minimum=0.0))
+                          s.number("duration_s", positive=True, maximum=MAX_SEGMENT_S),
+                          direction == "ccw",
+                          s.number("ramp_s", 0.0, minimum=0.0, maximum=MAX_SEGMENT_S))
             new = [(Transition(current, goal, trans), "helix-transition", trans)] if trans else []
             new.append((helix, kind, 0.0))
         else:  # land
-            dur = s.number("duration_s", positive=True)
+            dur = s.number("duration_s", positive=True, maximum=MAX_SEGMENT_S)
             level = Pose(current.position, (0.0, 0.0, current.attitude[2]))
             tilt = max(abs(current.attitude[0]), abs(current.attitude[1]))
             new = []
-            level_time = s.number("level_s", 5.0, positive=True)
+            level_time = s.number("level_s", 5.0, positive=True, maximum=MAX_SEGMENT_S)
             if tilt > 0.0:  # level out first: pitch is the weak channel (README, Hover trim)
                 new.append((Transition(current, level, level_time), kind, level_time))
             # aim a little below the start height so the vehicle settles on the ground
@@ -184,6 +235,19 @@ def _acceptance(top: Section) -> Acceptance:
     return out
 
 
+def _checked_gains(top: Section, config: ControllerConfig) -> ControllerConfig:
+    """Refuse L1 and L2 the loop cannot run at its rate (module docstring, Limits)."""
+    dt = 1.0 / config.rate_hz
+    for key, gains in (("L1", config.l1), ("L2", config.l2)):
+        worst = max(gains)
+        if worst * dt > MAX_GAIN_STEP:
+            raise ConfigError(top.source, f"controller.{key}",
+                              f"{worst:g} times the period {dt:g} s is {worst * dt:.3g}, above "
+                              f"{MAX_GAIN_STEP:g} (at most {MAX_GAIN_STEP / dt:g} at "
+                              f"{config.rate_hz:g} Hz)")
+    return config
+
+
 def mission_from_dict(data: Any, source: str) -> Mission:
     """Validate a mission mapping; errors name the file and field."""
     top = Section(data, source)
@@ -192,7 +256,7 @@ def mission_from_dict(data: Any, source: str) -> Mission:
     airframe = load_airframe(top.string("airframe", "default"))
     seed = int(top.number("seed", 0, integer=True, minimum=0))
     ini = top.section("initial", {})
-    pos = ini.vector3("position_m", [0.0, 0.0, 0.0])
+    pos = ini.vector3("position_m", [0.0, 0.0, 0.0], minimum=-1e4, maximum=1e4)
     att = ini.vector3("attitude_deg", [0.0, 0.0, 0.0], minimum=-180.0, maximum=180.0,
                       scale=_DEG)
     ini.raw("velocity_m_s", None)  # read by the SITL
@@ -201,12 +265,17 @@ def mission_from_dict(data: Any, source: str) -> Mission:
     if pos[2] > 0.0:
         raise ini.error("position_m", "down must be <= 0: the ground is at z = 0 (NED)")
     initial = Pose(pos, att)
-    controller = controller_config(top.section("controller", {}))
+    _check_attitude(ini, "attitude_deg", initial, airframe)
+    controller = _checked_gains(top, controller_config(top.section("controller", {})))
     segs, kinds, transitions = _segments(top, airframe, initial)
     acceptance = _acceptance(top)
+    abort = abort_config(top.section("abort", {}))
     top.raw("sim", None)  # validated by the SITL's scenario parser
     top.done()
     trajectory = Trajectory(segs)
+    if trajectory.duration > MAX_MISSION_S:
+        raise top.error("segments", f"the mission lasts {trajectory.duration:g} s, at most "
+                                    f"{MAX_MISSION_S:g} s")
     windows = []
     for i, kind in enumerate(kinds):
         if kind in acceptance.scored:
@@ -215,7 +284,7 @@ def mission_from_dict(data: Any, source: str) -> Mission:
             if end > start:
                 windows.append((start, end))
     return Mission(name, description, source, airframe, seed, initial, controller, trajectory,
-                   tuple(kinds), tuple(windows), acceptance, data)
+                   tuple(kinds), tuple(windows), acceptance, data, abort)
 
 
 def load_mission(path: str | Path) -> Mission:
@@ -226,6 +295,9 @@ def load_mission(path: str | Path) -> Mission:
     path = Path(path)
     if not path.exists():
         raise ConfigError(str(path), "", "no such mission file")
+    if path.is_file() and path.stat().st_size > MAX_FILE_BYTES:
+        raise ConfigError(str(path), "", f"file larger than {MAX_FILE_BYTES} bytes (a mission "
+                                         "is a few kB)")
     if path.suffix == ".plan":
         return mission_from_dict(load_plan(path), str(path))
     if path.suffix == ".waypoints":
