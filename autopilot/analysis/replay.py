@@ -299,6 +299,8 @@ def loop_timing(data: FlightData) -> dict[str, Any]:
 
     Latency is the log-record time of a command minus that of the state it answers (in the
     autopilot's log: receive -> send inside the autopilot; in the SITL's: the round trip).
+    Record times that cannot be true are NaN (:mod:`autopilot.logs.tlog_records`) and left
+    out; ``impossible_timestamps`` counts them.
     """
     s = data.states
     out: dict[str, Any] = {}
@@ -313,6 +315,8 @@ def loop_timing(data: FlightData) -> dict[str, Any]:
         out.update(arrival_interval_ms=float(np.mean(gaps) * 1e3),
                    arrival_jitter_ms=float(np.std(gaps) * 1e3),
                    arrival_max_gap_ms=float(gaps.max() * 1e3))
+    if data.damage.impossible_timestamps:
+        out["impossible_timestamps"] = data.damage.impossible_timestamps
     lat_us = latencies_us(data)
     if len(lat_us):
         out.update(command_latency_median_us=float(np.median(lat_us)),
@@ -321,8 +325,9 @@ def loop_timing(data: FlightData) -> dict[str, Any]:
                    command_latency_jitter_us=float(np.std(lat_us)),
                    latency_samples=len(lat_us))
     cmds = data.commands
-    if cmds is not None and len(cmds) > 2:
-        out["command_interval_jitter_ms"] = float(np.std(np.diff(cmds.sent)) * 1e3)
+    sent = cmds.sent[np.isfinite(cmds.sent)] if cmds is not None else np.zeros(0)
+    if len(sent) > 2:
+        out["command_interval_jitter_ms"] = float(np.std(np.diff(sent)) * 1e3)
     return out
 
 

@@ -83,7 +83,7 @@ def _sim(args: argparse.Namespace) -> int:
     from autopilot.link.addresses import LinkError
     from autopilot.mission.schema import load_mission
     from autopilot.tools.proxy import faults_from_args
-    from autopilot.tools.sim import has_scenario, sim
+    from autopilot.tools.sim import StartError, has_scenario, sim
 
     try:  # the simulator is a separate package: a companion computer may not have it
         from sitl.scenario import SimConfig
@@ -107,8 +107,13 @@ def _sim(args: argparse.Namespace) -> int:
                       progress, faults=faults, fault_seed=args.fault_seed,
                       signing_key_file=args.signing_key, require_signed=args.require_signed,
                       report=not args.no_report)
+    except StartError as exc:
+        summary = {"start_error": str(exc)}
     finally:
         progress.close()
+    if "start_error" in summary:
+        print(f"dualduct: {summary['start_error']}", file=sys.stderr)
+        return EXIT_BAD_INPUT
     _print_summary(summary, args.json)
     return _exit_code(summary)
 

@@ -74,14 +74,20 @@ class Flight:
     progress : callable, optional
         ``progress(t, phase, pos_err, att_err_deg, rho_hat, realtime_factor)``, called a few
         times a second.
+    peer_gone : callable, optional
+        ``peer_gone()`` returns why the flight controller cannot come (a SITL child that
+        exited), or None; asked while connecting, so the flight fails at once, not after the
+        connect timeout.
     """
 
     def __init__(self, link: MavLink, mission: Mission, config: FlightConfig | None = None,
-                 progress: Callable[..., None] | None = None) -> None:
+                 progress: Callable[..., None] | None = None,
+                 peer_gone: Callable[[], str | None] | None = None) -> None:
         self.link = link
         self.mission = mission
         self.config = cfg = config or FlightConfig()
         self.progress = progress
+        self.peer_gone = peer_gone
         self.controller = make_controller(mission.controller, ControlModel(mission.airframe))
         self.profile = output_profile(cfg.output, mission.airframe, cfg.target_system,
                                       cfg.target_component)
@@ -146,6 +152,9 @@ class Flight:
                     if state is not None:
                         self._on_state(state, now)
                 flying = self.phases.flying
+                if self.phase is Phase.CONNECT and self.peer_gone is not None and \
+                        (gone := self.peer_gone()) is not None:
+                    raise FlightError(gone)
                 if self.phase is Phase.CONNECT and now > deadline:
                     raise FlightError(f"no flight controller on {self.link.endpoint} within "
                                       f"{self.config.connect_timeout_s:g} s")

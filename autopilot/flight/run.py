@@ -98,7 +98,8 @@ def versions() -> dict[str, str]:
 def fly(mission: Mission, endpoint: str, folder: Path, config: FlightConfig,
         progress: Callable[..., None] | None = None, extra: dict[str, Any] | None = None,
         allow_remote: bool = False, system_id: int = 1, signing_key: bytes | None = None,
-        require_signed: bool = False, report: bool = True) -> dict[str, Any]:
+        require_signed: bool = False, report: bool = True,
+        peer_gone: Callable[[], str | None] | None = None) -> dict[str, Any]:
     """Fly ``mission`` over ``endpoint``; write ``autopilot.tlog``, ``summary.json``, a copy
     of the mission (so a shadow replay uses exactly what was flown) and the report.
 
@@ -111,6 +112,8 @@ def fly(mission: Mission, endpoint: str, folder: Path, config: FlightConfig,
         unsigned packets are accepted.
     report : bool
         Write ``report.json`` and the plots into the run folder after the flight.
+    peer_gone : callable, optional
+        Why the flight controller cannot come, or None (see :class:`Flight`).
     """
     copy = copy_mission(mission, folder)
 
@@ -123,7 +126,7 @@ def fly(mission: Mission, endpoint: str, folder: Path, config: FlightConfig,
                        allow_remote=allow_remote, name="autopilot", signing_key=signing_key,
                        allow_unsigned=None if require_signed else (lambda _msg_id: True),
                        lock_peer=from_fc)
-        flight = Flight(link, mission, config, progress)
+        flight = Flight(link, mission, config, progress, peer_gone)
         try:
             result = flight.run()
             error = None

@@ -3,7 +3,9 @@
 Attitude from ATT (degrees), position and velocity from the first EKF core (XKF1, or NKF1 on
 older firmware: PN, PE, PD, VN, VE, VD) or else from POS (latitude, longitude, altitude, made
 local NED about the first fix), body rates from the first IMU. DFReader skips broken messages
-itself and says so on stdout; those lines are counted into the damage.
+itself and says so, one line per bad byte, on stdout and stderr (its Cython indexer writes
+straight to file descriptor 2); those lines are caught and counted into the damage, so a file
+of garbage gives one line with a count, not one per byte.
 """
 
 from __future__ import annotations
@@ -11,7 +13,11 @@ from __future__ import annotations
 import contextlib
 import io
 import math
+import os
+import sys
+import tempfile
 from collections import Counter
+from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
@@ -82,7 +88,8 @@ def _scan(path: Path) -> tuple[dict[str, list[tuple]], Counter[str], Damage]:
     counts: Counter[str] = Counter()
     streams: dict[str, list[tuple]] = {"ATT": [], "IMU": [], "EKF": [], "POS": []}
     consumed = 0
-    with contextlib.redirect_stdout(sink), contextlib.redirect_stderr(sink):
+    with _native_output_to(sink), contextlib.redirect_stdout(sink), \
+            contextlib.redirect_stderr(sink):
         try:
             reader = DFReader.DFReader_binary(str(path), zero_time_base=False)
         except Exception as exc:  # noqa: BLE001 - DFReader raises anything on a broken header
@@ -112,10 +119,33 @@ def _scan(path: Path) -> tuple[dict[str, list[tuple]], Counter[str], Damage]:
         end = reader.offset
         size = reader.data_len
     skipped = max(0, min(end, size) - consumed)
+    lines = sink.getvalue().splitlines()
     if skipped:
         damage.skipped_bytes = skipped
-        damage.skipped_regions = sum(1 for line in sink.getvalue().splitlines()
-                                     if line.startswith("Skipped")) or 1
+        damage.skipped_regions = sum(1 for line in lines if line.startswith("Skipped")) or 1
+    bad = sum(1 for line in lines if line.startswith(("bad header", "unknown msg type")))
+    if bad:
+        damage.notes.append(f"DFReader: {bad} bad headers or unknown message types")
     if size - end > 0:
         damage.truncated_bytes = size - end
     return streams, counts, damage
+
+
+@contextlib.contextmanager
+def _native_output_to(sink: io.StringIO) -> Iterator[None]:
+    """File descriptors 1 and 2 go to ``sink`` meanwhile (what compiled code prints there)."""
+    sys.stdout.flush()
+    sys.stderr.flush()
+    saved = (os.dup(1), os.dup(2))
+    with tempfile.TemporaryFile() as tmp:
+        try:
+            os.dup2(tmp.fileno(), 1)
+            os.dup2(tmp.fileno(), 2)
+            yield
+        finally:
+            os.dup2(saved[0], 1)
+            os.dup2(saved[1], 2)
+            os.close(saved[0])
+            os.close(saved[1])
+            tmp.seek(0)
+            sink.write(tmp.read().decode(errors="replace"))

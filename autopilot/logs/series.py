@@ -31,18 +31,20 @@ class Damage:
     skipped_bytes: int = 0  # garbage or broken records between good records
     skipped_regions: int = 0  # places where bytes were skipped
     truncated_bytes: int = 0  # incomplete record at the end of the file
+    impossible_timestamps: int = 0  # record times that cannot be true, dropped from timing
     notes: list[str] = field(default_factory=list)  # reader messages (DFReader, pyulog)
 
     @property
     def damaged(self) -> bool:
         """True when anything was skipped, cut off or reported by the reader."""
-        return bool(self.skipped_bytes or self.truncated_bytes or self.notes)
+        return bool(self.skipped_bytes or self.truncated_bytes or self.notes
+                    or self.impossible_timestamps)
 
     def as_dict(self) -> dict[str, Any]:
         """The counts and the first notes, for JSON output."""
         return {"damaged": self.damaged, "skipped_bytes": self.skipped_bytes,
                 "skipped_regions": self.skipped_regions, "truncated_bytes": self.truncated_bytes,
-                "notes": self.notes[:5]}
+                "impossible_timestamps": self.impossible_timestamps, "notes": self.notes[:5]}
 
     def describe(self) -> str:
         """One line for humans ('' for an intact log)."""
@@ -52,6 +54,9 @@ class Damage:
                          f"place{'s' if self.skipped_regions != 1 else ''}")
         if self.truncated_bytes:
             parts.append(f"{self.truncated_bytes} bytes of an incomplete record at the end")
+        if self.impossible_timestamps:
+            parts.append(f"{self.impossible_timestamps} impossible record times dropped from "
+                         "timing")
         parts += self.notes[:2]
         return "; ".join(parts)
 

@@ -79,11 +79,11 @@ class _Streams:
         for p in profiles:
             self.decoders.setdefault(p.message, []).append(p)
 
-    def add(self, stamp: int, msg: Any) -> None:
-        """Take one record (log time ``stamp`` [us])."""
+    def add(self, msg: Any) -> None:
+        """Take one record (its log time is ``msg._timestamp`` [s], NaN when impossible)."""
         mtype = msg.get_type()
         if mtype in ("ATTITUDE", "LOCAL_POSITION_NED"):
-            self._state(stamp, msg, mtype)
+            self._state(msg, mtype)
         elif mtype == "POSITION_TARGET_LOCAL_NED":
             self.pt.setdefault(msg.time_boot_ms, msg)
         elif mtype == "ATTITUDE_TARGET":
@@ -94,9 +94,9 @@ class _Streams:
             if name == "q_norm":
                 self.last_step[(msg.get_srcSystem(), msg.get_srcComponent())] = msg.time_boot_ms
         elif mtype in self.decoders:
-            self._command(stamp, msg, mtype)
+            self._command(msg, mtype)
 
-    def _state(self, stamp: int, msg: Any, mtype: str) -> None:
+    def _state(self, msg: Any, mtype: str) -> None:
         if (msg.get_srcSystem(), msg.get_srcComponent()) == self.source:
             if mtype == "ATTITUDE":
                 self.att_rows.append((msg.time_boot_ms, msg.roll, msg.pitch, msg.yaw,
@@ -106,10 +106,10 @@ class _Streams:
                                       msg.vz))
         state = self.assembler.add(msg)
         if state is not None:
-            self.paired.append((state, stamp * 1e-6, self.assembler.last_time_ms))
+            self.paired.append((state, msg._timestamp, self.assembler.last_time_ms))
             self.last_state_ms = self.assembler.last_time_ms
 
-    def _command(self, stamp: int, msg: Any, mtype: str) -> None:
+    def _command(self, msg: Any, mtype: str) -> None:
         decoded = self._decode(msg, mtype)
         if decoded is None:
             return
@@ -119,7 +119,7 @@ class _Streams:
         else:  # no time on the wire: the step its sender announced last, else latest state
             key = self.last_step.pop(src, self.last_state_ms)
         if key >= 0 and key not in self.cmds:
-            self.cmds[key] = (*decoded, stamp * 1e-6)
+            self.cmds[key] = (*decoded, msg._timestamp)
 
     def _decode(self, msg: Any, mtype: str) -> tuple[tuple, tuple, str] | None:
         """(wire values, normalised controls, profile name) of a command message, or None."""
@@ -197,8 +197,8 @@ def read_tlog(path: Path, airframe: Airframe | None) -> FlightData:
     if airframe is None:
         airframe = load_airframe("default")
     streams = _Streams(*_state_source(records), airframe)
-    for stamp, msg, _ in records:
-        streams.add(stamp, msg)
+    for _, msg, _ in records:
+        streams.add(msg)
     states, is_paired = streams.states()
     if len(states) == 0:
         raise LogError(f"{path}: lacks states: ATTITUDE and LOCAL_POSITION_NED never overlap "

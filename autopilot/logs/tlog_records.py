@@ -6,10 +6,18 @@ ArduPilot's own messages are CRC-checked too). A record cut at the end of the fi
 as truncated; garbage between records is skipped up to the next record that decodes (CRC
 checked by pymavlink, timestamp within a day of its predecessor) and counted in
 :class:`~autopilot.logs.series.Damage`.
+
+The timestamp is outside the packet's CRC, so a flipped byte there goes unnoticed by the
+decoder: a record (not the first or last) whose timestamp is more than :data:`IMPOSSIBLE_STEP_US`
+away from both neighbours while they agree with each other cannot be true. Its message is kept, its
+timestamp is replaced by its predecessor's (re-publishing keeps the log's pace), its
+``_timestamp`` becomes NaN (timing statistics drop it) and it is counted
+(``Damage.impossible_timestamps``).
 """
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import Any
 
@@ -21,6 +29,7 @@ _MAGIC_V1, _MAGIC_V2 = mavlink.PROTOCOL_MARKER_V1, mavlink.PROTOCOL_MARKER_V2
 MAGIC_BYTES = (_MAGIC_V1, _MAGIC_V2)  # first byte of a MAVLink 1 or 2 packet
 _MAGIC_NEEDLES = tuple(bytes((m,)) for m in MAGIC_BYTES)
 _MAX_STAMP_STEP_US = 86_400 * 10**6  # neighbouring tlog records lie within a day of each other
+IMPOSSIBLE_STEP_US = 10**6  # us: records are written as packets come, several per 4 ms period
 
 
 def _parser() -> Any:
@@ -132,4 +141,21 @@ def scan_tlog(path: str | Path) -> tuple[list[tuple[int, Any, bytes]], Damage]:
         out.append((stamp, msg, data[pos + 8:pos + length]))
         prev = stamp
         pos += length
+    damage.impossible_timestamps = _drop_impossible_stamps(out)
     return out, damage
+
+
+def _drop_impossible_stamps(records: list[tuple[int, Any, bytes]]) -> int:
+    """Replace the timestamps that cannot be true (module docstring); returns how many."""
+    def far(a: int, b: int) -> bool:
+        return abs(a - b) > IMPOSSIBLE_STEP_US
+
+    bad = 0
+    for i in range(1, len(records) - 1):
+        stamp, msg, raw = records[i]
+        before, after = records[i - 1][0], records[i + 1][0]
+        if far(stamp, before) and far(stamp, after) and not far(before, after):
+            bad += 1
+            msg._timestamp = math.nan
+            records[i] = (before, msg, raw)
+    return bad

@@ -7,6 +7,9 @@ line to the summary. The SITL is a separate program: nothing here imports :mod:`
 Link faults: with any fault set, a ``dualduct proxy`` child (:mod:`autopilot.tools.proxy`)
 sits between the two and its counters go into the summary (``link_faults``). Signing: one key
 file signs both sides.
+
+A child that exits before the flight controller answers (a bad ``--gcs`` endpoint, a busy
+port) ends the wait at once: :class:`StartError` carries the child's own last message.
 """
 
 from __future__ import annotations
@@ -24,6 +27,29 @@ from autopilot.link.addresses import free_udp_port
 from autopilot.mission.schema import Mission
 from autopilot.tools.processes import spawn, stop_child
 from autopilot.tools.proxy import LinkFaults, fault_flags
+
+
+class StartError(RuntimeError):
+    """A child (SITL or proxy) exited during start-up; the message is its own."""
+
+
+def start_failure(children: dict[str, subprocess.Popen], folder: Path) -> str | None:
+    """Why a child exited before the flight began (its exit code and last line), or None."""
+    for name, child in children.items():
+        code = child.poll()
+        if code is not None:
+            out = last_line(folder / f"{name}.out")
+            return f"{name} exited during start-up (code {code}): {out}"
+    return None
+
+
+def last_line(out: Path) -> str:
+    """The last non-empty line a child wrote ('' when none)."""
+    try:
+        lines = out.read_text(errors="replace").strip().splitlines()
+    except OSError:
+        return ""
+    return lines[-1] if lines else ""
 
 
 def has_scenario(mission: Mission) -> bool:
@@ -71,6 +97,12 @@ def sim(mission: Mission, folder: Path, lockstep: bool, gcs: list[str], config: 
         Key file for both sides (MAVLink 2 signing).
     require_signed : bool
         The autopilot drops unsigned packets.
+
+    Raises
+    ------
+    StartError
+        The SITL or the proxy exited before the flight controller answered (the summary is
+        written first).
     """
     from autopilot.link.signing import load_signing_key
 
@@ -86,20 +118,30 @@ def sim(mission: Mission, folder: Path, lockstep: bool, gcs: list[str], config: 
     if signing_key_file:
         args += ["--signing-key", signing_key_file]
     child = start_sitl(mission, sitl_port, folder, lockstep, gcs, args)
+    children = {"sitl": child, **({"proxy": proxy} if proxy is not None else {})}
+    failed: list[str] = []
+
+    def gone() -> str | None:
+        why = start_failure(children, folder)
+        if why is not None:
+            failed.append(why)
+        return why
+
     try:
         summary = fly(mission, f"udpin:127.0.0.1:{port}", folder, config, progress,
-                            extra, signing_key=key, require_signed=require_signed,
-                            report=False)
+                      extra, signing_key=key, require_signed=require_signed,
+                      report=False, peer_gone=gone)
     finally:
         stop_child(child)
         if proxy is not None:
             stop_child(proxy)
     if proxy is not None and (folder / "proxy.json").exists():
         summary["link_faults"] = json.loads((folder / "proxy.json").read_text())
-    sitl_out = (folder / "sitl.out").read_text(errors="replace").strip().splitlines()
-    summary["sitl"] = sitl_out[-1] if sitl_out else ""
+    summary["sitl"] = last_line(folder / "sitl.out")
     summary["sitl_exit_code"] = child.returncode
     if report and summary.get("metrics"):
         summary["report"] = write_run_report(folder, mission)
     (folder / "summary.json").write_text(json.dumps(summary, indent=2, default=str) + "\n")
+    if failed:
+        raise StartError(failed[0])
     return summary
