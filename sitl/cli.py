@@ -2,7 +2,8 @@
 
 Mount it on another parser with :func:`build_parser` and :func:`run`, or call :func:`main`.
 Exit codes: 0 after a clean stop (duration reached, Ctrl-C, SIGTERM), 2 for bad input (mission,
-airframe, endpoint, option), with a one-line message and no traceback.
+airframe, endpoint, a busy port, an option out of range), with a one-line message on stderr
+and no traceback; ``dualduct sim`` shows that line as the reason the SITL did not start.
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from autopilot.config import flag_number
 from autopilot.tools.processes import die_with_parent
 from sitl.firmware.failsafe import FAILSAFE_ACTIONS, FailsafeConfig
 
@@ -41,24 +43,28 @@ def build_parser(parser: argparse.ArgumentParser | None = None) -> argparse.Argu
     clock.add_argument("--realtime", dest="lockstep", action="store_false",
                        help="physics paced by the wall clock (default)")
     parser.add_argument("--log", metavar="DIR", help="write sitl.tlog (and sitl-gcsN.tlog) here")
-    parser.add_argument("--duration", metavar="S", type=float,
+    parser.add_argument("--duration", metavar="S",
+                        type=flag_number(0.0, 1e6, exclusive_minimum=True),
                         help="stop after S seconds of simulation time")
-    parser.add_argument("--seed", metavar="N", type=int,
+    parser.add_argument("--seed", metavar="N", type=flag_number(0, 2**32 - 1, integer=True),
                         help="random seed (default: the mission's sim.seed, else 0)")
     parser.add_argument("--bind-remote", action="store_true",
                         help="allow non-loopback addresses in endpoints (anyone on that "
                              "network can then command the vehicle unless signing is on)")
-    parser.add_argument("--offboard-loss-timeout", metavar="S", type=float,
+    parser.add_argument("--offboard-loss-timeout", metavar="S",
+                        type=flag_number(0.0, 10.0, exclusive_minimum=True),
                         help="offboard-loss failsafe delay, sim time (default: the mission's "
                              f"sim.failsafe, else {d.offboard_loss_timeout_s})")
     parser.add_argument("--failsafe-action", choices=FAILSAFE_ACTIONS,
                         help="offboard-loss action (default: the mission's sim.failsafe, else "
                              f"{d.action})")
-    parser.add_argument("--lockstep-timeout", metavar="S", type=float,
+    parser.add_argument("--lockstep-timeout", metavar="S",
+                        type=flag_number(0.0, 60.0, exclusive_minimum=True),
                         default=d.lockstep_timeout_s,
                         help="wall-clock silence before lockstep falls back to real-time pacing "
                              f"(default {d.lockstep_timeout_s})")
-    parser.add_argument("--max-arm-tilt", metavar="DEG", type=float,
+    parser.add_argument("--max-arm-tilt", metavar="DEG",
+                        type=flag_number(0.0, 90.0, exclusive_minimum=True),
                         default=d.max_arm_tilt_deg, help="pre-arm level check (default "
                                                          f"{d.max_arm_tilt_deg} deg)")
     parser.add_argument("--signing-key", metavar="FILE",
@@ -111,8 +117,6 @@ def run(args: argparse.Namespace) -> int:
             _mission_airframe(args.mission) if args.mission else None) or "default"
         airframe = load_airframe(airframe_name)
         failsafe = _failsafe_config(args, config.failsafe)
-        if args.duration is not None and not args.duration > 0:
-            raise ValueError("--duration must be > 0")
         key = None
         if args.signing_key:
             key = load_signing_key(args.signing_key)

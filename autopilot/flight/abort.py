@@ -92,10 +92,11 @@ class LossOfControl:
         self._saturated_since = (self._saturated_since if self._saturated_since is not None
                                  else t) if saturated else None
         if self._error_since is not None and t - self._error_since >= cfg.error_hold_s:
-            return (f"loss of control: attitude error {att:.0f} deg, position error {pos:.2f} m "
-                    f"beyond {cfg.attitude_error_deg:g} deg / {cfg.position_error_m:g} m for "
-                    f"{cfg.error_hold_s:g} s")
+            return (f"loss of control: error {att:.0f} deg / {pos:.2f} m, beyond the bounds "
+                    f"{cfg.attitude_error_deg:g} deg / {cfg.position_error_m:g} m since t = "
+                    f"{self._error_since:.2f} s")
         if self._saturated_since is not None and \
                 t - self._saturated_since >= cfg.saturation_hold_s:
-            return f"loss of control: allocation saturated for {cfg.saturation_hold_s:g} s"
+            return (f"loss of control: allocation saturated since t = "
+                    f"{self._saturated_since:.2f} s")
         return None

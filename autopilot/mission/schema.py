@@ -30,7 +30,9 @@ Limits, each refused naming the field (the reason in brackets):
   them once per period with a period of delay, which is stable only for L dt < 2 and rings
   above 1];
 * a segment longer than :data:`MAX_SEGMENT_S`, or a mission longer than
-  :data:`MAX_MISSION_S` [a flight is minutes; the autopilot log grows ~1 MB per 10 s];
+  :data:`MAX_MISSION_S` [a flight is minutes; the autopilot log grows ~1 MB per 10 s]; a
+  duration, transition or dwell between 0 and :data:`MIN_SEGMENT_S` [shorter than a few
+  control periods, and a minimum-jerk profile divides by its square];
 * more than :data:`MAX_POSES` segments and waypoints together [each is a Python object built
   and searched every control step];
 * a file over :data:`autopilot.config.MAX_FILE_BYTES` bytes, or a key given twice in one
@@ -59,6 +61,7 @@ SINGULARITY_MARGIN_DEG = 10.0  # deg: |pitch| <= 90 - this everywhere on the ref
 TRANSITION_CHECKS = 7  # interior points of an attitude transition checked for hover trim
 MAX_GAIN_STEP = 1.0  # largest L1 * dt and L2 * dt (the loop's discrete stability margin)
 MAX_SEGMENT_S = 3600.0  # s, longest segment, transition or dwell
+MIN_SEGMENT_S = 0.01  # s, shortest one that is not 0: a few control periods
 MAX_MISSION_S = 7200.0  # s, longest mission
 MAX_POSES = 1000  # segments plus waypoints in one mission
 
@@ -102,6 +105,15 @@ def _pose(sec: Section, previous: Pose) -> Pose:
     att = sec.vector3("attitude_deg", [math.degrees(a) for a in previous.attitude],
                       minimum=-180.0, maximum=180.0, scale=_DEG)
     return Pose(pos, att)
+
+
+def _seconds(sec: Section, key: str, *default: float, zero: bool = False) -> float:
+    """A duration: 0 (where ``zero``) or within ``MIN_SEGMENT_S .. MAX_SEGMENT_S``."""
+    value = sec.number(key, *default, minimum=0.0, maximum=MAX_SEGMENT_S)
+    if value < MIN_SEGMENT_S and (value != 0.0 or not zero):
+        raise sec.error(key, f"must be {'0 or ' if zero else ''}at least {MIN_SEGMENT_S:g} s, "
+                             f"got {value!r}")
+    return value
 
 
 def _check_attitude(sec: Section, key: str, pose: Pose, airframe: Airframe,
@@ -153,20 +165,19 @@ def _segments(top: Section, airframe: Airframe, start: Pose) -> tuple[list[Segme
         s = Section(body, top.source, f"{where}.{kind}")
         if kind == "takeoff":
             alt = s.number("altitude_m", positive=True, maximum=1000.0)
-            dur = s.number("duration_s", positive=True, maximum=MAX_SEGMENT_S)
+            dur = _seconds(s, "duration_s")
             goal = Pose((current.position[0], current.position[1], start.position[2] - alt),
                         (0.0, 0.0, current.attitude[2]))
             new = [(Transition(current, goal, dur), kind, dur)]
         elif kind == "hold":
             goal = _pose(s, current)
             _check_attitude(s, "attitude_deg", goal, airframe, current)
-            trans = s.number("transition_s", 5.0, minimum=0.0, maximum=MAX_SEGMENT_S)
-            new = [(Transition(current, goal, trans, s.number("duration_s", minimum=0.0,
-                                                               maximum=MAX_SEGMENT_S)), kind,
+            trans = _seconds(s, "transition_s", 5.0, zero=True)
+            new = [(Transition(current, goal, trans, _seconds(s, "duration_s", zero=True)), kind,
                     trans)]
         elif kind == "waypoints":
-            trans = s.number("transition_s", 5.0, minimum=0.0, maximum=MAX_SEGMENT_S)
-            dwell = s.number("dwell_s", 2.0, minimum=0.0, maximum=MAX_SEGMENT_S)
+            trans = _seconds(s, "transition_s", 5.0, zero=True)
+            dwell = _seconds(s, "dwell_s", 2.0, zero=True)
             points = s.sequence("points")
             if not points:
                 raise s.error("points", "must list at least one waypoint")
@@ -184,7 +195,7 @@ def _segments(top: Section, airframe: Airframe, start: Pose) -> tuple[list[Segme
         elif kind == "helix":
             att = s.vector3("attitude_deg", [math.degrees(a) for a in current.attitude],
                             minimum=-180.0, maximum=180.0, scale=_DEG)
-            trans = s.number("transition_s", 5.0, minimum=0.0, maximum=MAX_SEGMENT_S)
+            trans = _seconds(s, "transition_s", 5.0, zero=True)
             goal = Pose(current.position, att)
             _check_attitude(s, "attitude_deg", goal, airframe, current)
             radius = s.number("radius_m", positive=True, maximum=1000.0)
@@ -192,17 +203,17 @@ def _segments(top: Section, airframe: Airframe, start: Pose) -> tuple[list[Segme
             helix = Helix((current.position[0] - radius, current.position[1], current.position[2]),
                           radius, s.number("rate_rad_s", positive=True, maximum=10.0),
                           s.number("climb_m_s", 0.0, minimum=-10.0, maximum=10.0), att,
-                          s.number("duration_s", positive=True, maximum=MAX_SEGMENT_S),
+                          _seconds(s, "duration_s"),
                           direction == "ccw",
-                          s.number("ramp_s", 0.0, minimum=0.0, maximum=MAX_SEGMENT_S))
+                          _seconds(s, "ramp_s", 0.0, zero=True))
             new = [(Transition(current, goal, trans), "helix-transition", trans)] if trans else []
             new.append((helix, kind, 0.0))
         else:  # land
-            dur = s.number("duration_s", positive=True, maximum=MAX_SEGMENT_S)
+            dur = _seconds(s, "duration_s")
             level = Pose(current.position, (0.0, 0.0, current.attitude[2]))
             tilt = max(abs(current.attitude[0]), abs(current.attitude[1]))
             new = []
-            level_time = s.number("level_s", 5.0, positive=True, maximum=MAX_SEGMENT_S)
+            level_time = _seconds(s, "level_s", 5.0)
             if tilt > 0.0:  # level out first: pitch is the weak channel (README, Hover trim)
                 new.append((Transition(current, level, level_time), kind, level_time))
             # aim a little below the start height so the vehicle settles on the ground
