@@ -22,7 +22,13 @@ from autopilot.flight.phases import (
 )
 from autopilot.link.commands import CommandClient, CommandError, CommandResult
 from autopilot.link.endpoint import mavlink
-from autopilot.link.protocol import FORCE_ARM_DISARM, PX4_MAIN_OFFBOARD, px4_custom_mode
+from autopilot.link.protocol import (
+    FORCE_ARM_DISARM,
+    PX4_AUTO_LAND,
+    PX4_MAIN_AUTO,
+    PX4_MAIN_OFFBOARD,
+    px4_custom_mode,
+)
 from autopilot.mission.schema import Mission, load_mission
 from autopilot.types import VehicleState
 
@@ -293,3 +299,49 @@ def test_a_flight_controller_already_in_offboard_is_not_asked_again(mission) -> 
     rig.states_while(lambda: rig.phases.phase is Phase.OFFBOARD, limit=20)
     assert rig.events[-1] == "offboard"
     assert MODE not in [c for c, _, _ in rig.sent_commands()]
+
+
+def test_an_abort_with_disarm_forces_the_disarm_at_once(mission) -> None:
+    rig = Rig(mission)
+    rig.to_flying()
+    rig.state()
+    rig.phases.abort(VehicleState(rig.t, (0, 0, -2), (0, 0, 0), (0, 0, 0), (0, 0, 0)),
+                     "disarm")
+    assert rig.phases.phase is Phase.DISARMING and rig.events[-1] == "abort: forced disarm"
+    assert rig.sent_commands()[-1] == (ARM, 0, FORCE_ARM_DISARM)
+
+
+def test_an_abort_with_land_hands_over_to_the_flight_controllers_landing(mission) -> None:
+    rig = Rig(mission)
+    rig.to_flying()
+    rig.heartbeat(px4_custom_mode(PX4_MAIN_OFFBOARD))  # armed below
+    rig.phases.armed = True
+    rig.phases.abort(VehicleState(rig.t, (0, 0, -2), (0, 0, 0), (0, 0, 0), (0, 0, 0)), "land")
+    assert rig.phases.phase is Phase.ABORTING and rig.phases.abort_action == "land"
+    assert rig.sent[-1].command == MODE
+    assert (rig.sent[-1].param2, rig.sent[-1].param3) == (PX4_MAIN_AUTO, PX4_AUTO_LAND)
+    rig.state()
+    assert rig.phases.phase is Phase.ABORTING
+    rig.heartbeat(px4_custom_mode(PX4_MAIN_AUTO, PX4_AUTO_LAND))  # landed and disarmed
+    assert rig.phases.phase is Phase.DONE
+    assert rig.events[-1] == "disarmed by the flight controller"
+
+
+def test_an_abort_with_hold_trim_disarms_on_touchdown_or_after_the_land_timeout(mission):
+    for touchdown in (True, False):
+        rig = Rig(mission)
+        rig.to_flying()
+        rig.skip_to(3.0)
+        rig.state()
+        rig.phases.abort(VehicleState(rig.t, (0, 0, -2), (0, 0, 0), (0, 0, 0), (0, 0, 0)),
+                         "hold-trim")
+        assert rig.phases.phase is Phase.ABORTING
+        if touchdown:
+            rig.states_while(lambda: rig.phases.phase is Phase.ABORTING,
+                             z=mission.initial.position[2])
+            assert rig.events[-1] == "touchdown: disarming"
+        else:
+            rig.skip_to(3.0 + FlightConfig().land_timeout_s + DT)
+            rig.state()
+            assert rig.events[-1] == "no touchdown detected: forced disarm"
+        assert rig.phases.phase is Phase.DISARMING

@@ -45,8 +45,8 @@ from autopilot.vehicle.airframe import Airframe, load_airframe
 REFERENCES = ("auto", "mission", "log", "hold")
 MATCH_TOLERANCE = 1e-9  # largest |replayed - logged| wire value counted as a match
 CONTROL_NAMES = ("T1", "T2", "alpha1", "alpha2", "beta1", "beta2")
-SAME_REFERENCE_M = 1e-3  # m: float32 targets round to ~1e-6 m; a different mission differs more
-SAME_REFERENCE_DEG = 0.01  # deg
+SAME_REFERENCE_M = 0.05  # m: float32 targets round to ~1e-6 m, a step lost to damage shifts ~4 mm
+SAME_REFERENCE_DEG = 1.0  # deg: another mission differs by metres or degrees
 
 
 @dataclass

@@ -88,7 +88,9 @@ def print_source(verb: str, r: dict[str, Any]) -> None:
         x for x in (f"{dmg['skipped_bytes']} bytes skipped in {dmg['skipped_regions']} places"
                     if dmg["skipped_bytes"] else "",
                     f"{dmg['truncated_bytes']} bytes of an incomplete last record"
-                    if dmg["truncated_bytes"] else "", *dmg["notes"]) if x)
+                    if dmg["truncated_bytes"] else "",
+                    f"{dmg['impossible_timestamps']} impossible record times dropped from "
+                    "timing" if dmg.get("impossible_timestamps") else "", *dmg["notes"]) if x)
     print(f"{verb} {lg['path']} ({lg['format']}, {lg['duration_s']:.1f} s, {lg['states']} "
           f"states, {state})")
     why = f": {r['reference_reason']}" if r.get("reference_reason") else ""

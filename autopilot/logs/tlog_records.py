@@ -8,8 +8,10 @@ checked by pymavlink, timestamp within a day of its predecessor) and counted in
 :class:`~autopilot.logs.series.Damage`.
 
 The timestamp is outside the packet's CRC, so a flipped byte there goes unnoticed by the
-decoder: a record (not the first or last) whose timestamp is more than :data:`IMPOSSIBLE_STEP_US`
-away from both neighbours while they agree with each other cannot be true. Its message is kept, its
+decoder. A writer logs its records in time order (a received packet may carry its receive time,
+a little before the send logged ahead of it), so a record (not the first or last) whose
+timestamp lies more than :data:`STAMP_ORDER_TOLERANCE_US` outside the interval of its
+neighbours, while they are in order, cannot be true. Its message is kept, its
 timestamp is replaced by its predecessor's (re-publishing keeps the log's pace), its
 ``_timestamp`` becomes NaN (timing statistics drop it) and it is counted
 (``Damage.impossible_timestamps``).
@@ -29,7 +31,7 @@ _MAGIC_V1, _MAGIC_V2 = mavlink.PROTOCOL_MARKER_V1, mavlink.PROTOCOL_MARKER_V2
 MAGIC_BYTES = (_MAGIC_V1, _MAGIC_V2)  # first byte of a MAVLink 1 or 2 packet
 _MAGIC_NEEDLES = tuple(bytes((m,)) for m in MAGIC_BYTES)
 _MAX_STAMP_STEP_US = 86_400 * 10**6  # neighbouring tlog records lie within a day of each other
-IMPOSSIBLE_STEP_US = 10**6  # us: records are written as packets come, several per 4 ms period
+STAMP_ORDER_TOLERANCE_US = 50_000  # us: how far out of order a writer's records may be
 
 
 def _parser() -> Any:
@@ -147,14 +149,12 @@ def scan_tlog(path: str | Path) -> tuple[list[tuple[int, Any, bytes]], Damage]:
 
 def _drop_impossible_stamps(records: list[tuple[int, Any, bytes]]) -> int:
     """Replace the timestamps that cannot be true (module docstring); returns how many."""
-    def far(a: int, b: int) -> bool:
-        return abs(a - b) > IMPOSSIBLE_STEP_US
-
+    tol = STAMP_ORDER_TOLERANCE_US
     bad = 0
     for i in range(1, len(records) - 1):
         stamp, msg, raw = records[i]
         before, after = records[i - 1][0], records[i + 1][0]
-        if far(stamp, before) and far(stamp, after) and not far(before, after):
+        if after >= before - tol and not before - tol <= stamp <= after + tol:
             bad += 1
             msg._timestamp = math.nan
             records[i] = (before, msg, raw)
