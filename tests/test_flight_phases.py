@@ -327,21 +327,22 @@ def test_an_abort_with_land_hands_over_to_the_flight_controllers_landing(mission
     assert rig.events[-1] == "disarmed by the flight controller"
 
 
-def test_an_abort_with_hold_trim_disarms_on_touchdown_or_after_the_land_timeout(mission):
-    for touchdown in (True, False):
-        rig = Rig(mission)
-        rig.to_flying()
-        rig.skip_to(3.0)
+@pytest.mark.parametrize("touchdown", [True, False])
+def test_an_abort_with_hold_trim_disarms_on_touchdown_or_after_the_land_timeout(mission,
+                                                                               touchdown):
+    rig = Rig(mission)
+    rig.to_flying()
+    rig.skip_to(3.0)
+    rig.state()
+    rig.phases.abort(VehicleState(rig.t, (0, 0, -2), (0, 0, 0), (0, 0, 0), (0, 0, 0)),
+                     "hold-trim")
+    assert rig.phases.phase is Phase.ABORTING
+    if touchdown:
+        rig.states_while(lambda: rig.phases.phase is Phase.ABORTING,
+                         z=mission.initial.position[2])
+        assert rig.events[-1] == "touchdown: disarming"
+    else:
+        rig.skip_to(3.0 + FlightConfig().land_timeout_s + DT)
         rig.state()
-        rig.phases.abort(VehicleState(rig.t, (0, 0, -2), (0, 0, 0), (0, 0, 0), (0, 0, 0)),
-                         "hold-trim")
-        assert rig.phases.phase is Phase.ABORTING
-        if touchdown:
-            rig.states_while(lambda: rig.phases.phase is Phase.ABORTING,
-                             z=mission.initial.position[2])
-            assert rig.events[-1] == "touchdown: disarming"
-        else:
-            rig.skip_to(3.0 + FlightConfig().land_timeout_s + DT)
-            rig.state()
-            assert rig.events[-1] == "no touchdown detected: forced disarm"
-        assert rig.phases.phase is Phase.DISARMING
+        assert rig.events[-1] == "no touchdown detected: forced disarm"
+    assert rig.phases.phase is Phase.DISARMING
