@@ -20,6 +20,8 @@ def output_folder(path: str, flag: str) -> Path:
     """The folder a ``--out`` flag names, created; ConfigError naming the flag when it cannot
     be (a file of that name, no permission)."""
     folder = Path(path)
+    if folder.exists() and not folder.is_dir():
+        raise ConfigError(flag, "", f"{folder} is a file, not a folder")
     try:
         folder.mkdir(parents=True, exist_ok=True)
     except OSError as exc:

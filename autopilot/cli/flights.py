@@ -35,7 +35,8 @@ def _print_summary(summary: dict, as_json: bool) -> None:
         print(json.dumps(summary, indent=2, default=str))
         return
     m = summary.get("metrics", {})
-    verdict = "PASSED" if summary.get("passed") else "FAILED"
+    verdict = "ABORTED" if summary.get("abort") else "PASSED" if summary.get("passed") \
+        else "FAILED"
     print(f"{summary['mission']}: {verdict}", end="")
     if m.get("samples"):
         print(f"  RMS position {m['rms_position_m'] * 100:.2f} cm, RMS attitude "

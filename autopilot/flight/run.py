@@ -44,6 +44,8 @@ def run_folder(mission: Mission, log_dir: str | None, runs: Path = Path("runs"))
     """
     if log_dir:
         path = Path(log_dir)
+        if path.exists() and not path.is_dir():
+            raise ConfigError("--log", "", f"{path} is a file, not a folder")
         try:
             path.mkdir(parents=True, exist_ok=True)
         except OSError as exc:
