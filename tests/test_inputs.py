@@ -68,6 +68,8 @@ def test_the_telemetry_timeout_cannot_switch_the_failsafe_off(value, capsys):
     ["reproduce", "--duration", "inf"],
     ["trim", "--attitude", "0", "nan", "0"],
     ["trim", "--attitude", "0", "1e308", "0"],
+    ["sim", str(HOVER_30), "--blackout", "nan:1"],
+    ["proxy", "--listen", "127.0.0.1:1", "--to", "127.0.0.1:2", "--duration", "nan"],
 ])
 def test_numeric_flags_are_finite_and_in_range(argv, capsys):
     with pytest.raises(SystemExit) as stop:

@@ -27,6 +27,7 @@ from __future__ import annotations
 import argparse
 import heapq
 import json
+import math
 import random
 import select
 import signal
@@ -38,6 +39,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
+from autopilot.config import flag_number
 from autopilot.link.addresses import LinkError, is_loopback, parse_endpoint
 
 REORDER_HOLD_S = 0.05  # s, longest a held-back datagram waits for one to overtake it
@@ -120,8 +122,8 @@ def parse_blackout(text: str) -> tuple[float, float]:
         start, length = (float(v) for v in text.split(":"))
     except ValueError:
         raise argparse.ArgumentTypeError(f"{text!r}: expected START:LEN in seconds") from None
-    if start < 0 or length <= 0:
-        raise argparse.ArgumentTypeError(f"{text!r}: need START >= 0 and LEN > 0")
+    if not (0 <= start < math.inf and 0 < length < math.inf):  # NaN fails too
+        raise argparse.ArgumentTypeError(f"{text!r}: need finite START >= 0 and LEN > 0")
     return start, length
 
 
@@ -384,7 +386,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--to", metavar="ENDPOINT", required=True,
                         help="address of the other peer, e.g. 127.0.0.1:14541")
     add_fault_arguments(parser)
-    parser.add_argument("--duration", metavar="S", type=float,
+    parser.add_argument("--duration", metavar="S",
+                        type=flag_number(0.0, 1e6, exclusive_minimum=True),
                         help="stop after S seconds (wall clock)")
     parser.add_argument("--stats", metavar="FILE", help="write the counters as JSON at exit")
     parser.add_argument("--allow-remote", action="store_true",
