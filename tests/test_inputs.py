@@ -75,7 +75,7 @@ def test_numeric_flags_are_finite_and_in_range(argv, capsys):
     with pytest.raises(SystemExit) as stop:
         build_parser().parse_args(argv)
     assert stop.value.code == 2
-    flag = next(a for a in argv if a.startswith("--"))
+    flag = [a for a in argv if a.startswith("--")][-1]
     assert f"argument {flag}" in capsys.readouterr().err
 
 
