@@ -163,7 +163,8 @@ class Flight:
                     if now >= next_failsafe_send:
                         next_failsafe_send = now + period
                         self._failsafe()
-                if flying and now - self.link.last_receive > self.config.link_lost_s:
+                airborne = flying or self.phase is Phase.ABORTING
+                if airborne and now - self.link.last_receive > self.config.link_lost_s:
                     reason = f"link lost: nothing from the FC for {self.config.link_lost_s:g} s"
                     self._event(reason + ", flight aborted")
                     break
