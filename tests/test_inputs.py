@@ -81,6 +81,7 @@ def test_numeric_flags_are_finite_and_in_range(argv, capsys):
 
 def test_the_sitl_flags_are_validated_too(capsys):
     from sitl.cli import build_parser as sitl_parser
+    from sitl.firmware.failsafe import FailsafeConfig
 
     for flag in ("--offboard-loss-timeout", "--lockstep-timeout", "--max-arm-tilt",
                  "--duration"):
@@ -88,6 +89,8 @@ def test_the_sitl_flags_are_validated_too(capsys):
             sitl_parser().parse_args([flag, "nan"])
         assert stop.value.code == 2
         assert f"argument {flag}" in capsys.readouterr().err
+    with pytest.raises(ValueError, match="offboard_loss_timeout_s must be <= 10"):
+        FailsafeConfig(offboard_loss_timeout_s=1e308)  # the mission's sim.failsafe block
 
 
 # -- mission limits --------------------------------------------------------------------------

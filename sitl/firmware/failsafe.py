@@ -31,6 +31,7 @@ if TYPE_CHECKING:
 
 M = mavlink
 FAILSAFE_ACTIONS = ("disarm", "hold-trim", "land")  # PX4 COM_OBL_RC_ACT, in this order
+MAX_OFFBOARD_LOSS_TIMEOUT_S = 10.0  # s: the failsafe cannot be switched off by a value
 OWN_CONTROL_PERIOD_S = 0.01  # s sim time, 100 Hz hold/land loop
 DESCENT_GAIN = 2.0  # thrust fraction of the hover trim per g of vertical-speed error
 
@@ -53,6 +54,9 @@ class FailsafeConfig:
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):
                 raise ValueError(f"{name} must be > 0, got {value}")
+        if self.offboard_loss_timeout_s > MAX_OFFBOARD_LOSS_TIMEOUT_S:  # a huge one is none
+            raise ValueError(f"offboard_loss_timeout_s must be <= "
+                             f"{MAX_OFFBOARD_LOSS_TIMEOUT_S:g}, got {self.offboard_loss_timeout_s}")
         if not 0 < self.max_arm_tilt_deg <= 90:
             raise ValueError("max_arm_tilt_deg must lie within 0..90")
 
