@@ -71,7 +71,7 @@ from typing import Any
 
 from autopilot.config import ConfigError, Section, load_yaml
 from autopilot.types import ZERO3, Vec3
-from sitl.firmware.failsafe import FAILSAFE_ACTIONS, FailsafeConfig
+from sitl.firmware.failsafe import FAILSAFE_ACTIONS, MAX_OFFBOARD_LOSS_TIMEOUT_S, FailsafeConfig
 
 _DEG = math.pi / 180.0
 
@@ -382,7 +382,8 @@ def _parse_failsafe(s: Section) -> FailsafeConfig:
     d = FailsafeConfig()
     timeout, action = d.offboard_loss_timeout_s, d.action
     if s.raw("offboard_loss_timeout_s", None) is not None:
-        timeout = s.number("offboard_loss_timeout_s", positive=True, maximum=3600.0)
+        timeout = s.number("offboard_loss_timeout_s", positive=True,
+                           maximum=MAX_OFFBOARD_LOSS_TIMEOUT_S)
     if s.raw("action", None) is not None:
         action = s.string("action", choices=FAILSAFE_ACTIONS)
     s.done()
