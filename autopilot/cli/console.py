@@ -1,15 +1,33 @@
 """What the ``dualduct`` commands print: exit codes, live progress lines, shared headers.
 
-Exit codes: 0 ok, 1 a mission failed its acceptance, 2 bad input.
+Exit codes: 0 ok, 1 a mission failed its acceptance, 2 bad input, 3 a flight ended in a
+loss-of-control abort.
 """
 
 from __future__ import annotations
 
 import sys
 import time
+from pathlib import Path
 from typing import Any
 
-EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
+from autopilot.config import ConfigError
+
+EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_ABORTED = 0, 1, 2, 3
+
+
+def output_folder(path: str, flag: str) -> Path:
+    """The folder a ``--out`` flag names, created; ConfigError naming the flag when it cannot
+    be (a file of that name, no permission)."""
+    folder = Path(path)
+    if folder.exists() and not folder.is_dir():
+        raise ConfigError(flag, "", f"{folder} is a file, not a folder")
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ConfigError(flag, "", f"{folder}: cannot create the folder ({exc.strerror})") \
+            from None
+    return folder
 
 
 class StatusLine:
@@ -72,9 +90,12 @@ def print_source(verb: str, r: dict[str, Any]) -> None:
         x for x in (f"{dmg['skipped_bytes']} bytes skipped in {dmg['skipped_regions']} places"
                     if dmg["skipped_bytes"] else "",
                     f"{dmg['truncated_bytes']} bytes of an incomplete last record"
-                    if dmg["truncated_bytes"] else "", *dmg["notes"]) if x)
+                    if dmg["truncated_bytes"] else "",
+                    f"{dmg['impossible_timestamps']} impossible record times dropped from "
+                    "timing" if dmg.get("impossible_timestamps") else "", *dmg["notes"]) if x)
     print(f"{verb} {lg['path']} ({lg['format']}, {lg['duration_s']:.1f} s, {lg['states']} "
           f"states, {state})")
-    print(f"reference: {r['reference']} ({r['mission']}), controller {r['law']}")
+    why = f": {r['reference_reason']}" if r.get("reference_reason") else ""
+    print(f"reference: {r['reference']} ({r['mission']}){why}; controller {r['law']}")
     for note in r["notes"]:
         print(f"  note: {note}")
