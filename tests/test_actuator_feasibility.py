@@ -93,10 +93,11 @@ def test_without_a_previous_command_the_box_is_the_ranges():
 
 def test_the_filter_and_rate_limits_are_configured_and_validated():
     default = controller_config(Section({}, "m.yaml", "controller"))
-    assert default.accel_filter_hz == (10.0, 10.0, 10.0, 5.0, 5.0, 5.0) and default.rate_limits
-    thesis = controller_config(Section({"accel_filter_hz": 0, "rate_limits": False},
+    assert default.accel_filter_hz == (10.0, 10.0, 10.0, 5.0, 5.0, 5.0)
+    assert not default.rate_limits
+    thesis = controller_config(Section({"accel_filter_hz": 0, "rate_limits": True},
                                        "m.yaml", "controller"))
-    assert thesis.accel_filter_hz == (0.0,) * 6 and not thesis.rate_limits
+    assert thesis.accel_filter_hz == (0.0,) * 6 and thesis.rate_limits
     with pytest.raises(ConfigError, match="controller.accel_filter_hz"):
         controller_config(Section({"accel_filter_hz": 200, "rate_hz": 250}, "m.yaml",
                                   "controller"))  # above the 125 Hz Nyquist rate

@@ -43,7 +43,9 @@ class ControllerConfig:
     # Hz, low-pass of nu per channel (0: off): measured noise out of the servos, above the
     # closed-loop bandwidth (README, "Commands the servos can follow")
     accel_filter_hz: tuple[float, ...] = (10.0, 10.0, 10.0, 5.0, 5.0, 5.0)
-    rate_limits: bool = True  # rate-aware allocation (slew rates as well as ranges)
+    # rate-aware allocation (slew rates as well as ranges): off, it cost tracking when it bound
+    # (README, "Commands the servos can follow")
+    rate_limits: bool = False
 
 
 def controller_config(sec: Section) -> ControllerConfig:
@@ -59,8 +61,8 @@ def controller_config(sec: Section) -> ControllerConfig:
 
     Actuator feasibility (:mod:`autopilot.control.filters`, :mod:`autopilot.control.allocation`):
     ``accel_filter_hz`` (six low-pass cutoffs on nu [Hz], 0 = off, at most half the control
-    rate) and ``rate_limits`` (rate-aware allocation); on by default, ``accel_filter_hz: 0``
-    and ``rate_limits: false`` fly the thesis law as written.
+    rate, on by default; ``accel_filter_hz: 0`` flies the thesis law as written) and
+    ``rate_limits`` (rate-aware allocation, off by default).
     """
     law = sec.string("law", "adaptive", choices=LAWS)
     rate = sec.number("rate_hz", 250.0, minimum=10.0, maximum=2000.0)
