@@ -1,0 +1,131 @@
+"""A whole campaign into its folder: resume, execute, table, summary, plots.
+
+The folder holds ``campaign.json`` (the spec's fingerprint and what it varied), ``results.csv``
+(:mod:`sitl.campaign.table`), ``summary.json`` (:mod:`sitl.campaign.summary`) and the PNGs
+(:mod:`sitl.campaign.plots`). Started again on the same folder, a campaign skips the runs
+already in ``results.csv``; a folder of another campaign is refused unless ``restart``.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from autopilot.analysis.results import json_safe
+from autopilot.mission.schema import mission_from_dict
+from sitl.campaign import plots
+from sitl.campaign.execution import execute
+from sitl.campaign.run import columns
+from sitl.campaign.spec import CampaignSpec
+from sitl.campaign.summary import influence, summarize
+from sitl.campaign.table import TableWriter, read_table
+
+Progress = Callable[[int, int, int, float], None]  # (done, total, failed, elapsed s)
+
+
+class CampaignError(RuntimeError):
+    """The campaign folder belongs to another campaign."""
+
+
+@dataclass
+class CampaignResult:
+    """What a campaign produced."""
+
+    rows: list[dict[str, Any]]  # the results table, sorted by (index, law)
+    summary: dict[str, Any]
+    folder: Path
+    plots: list[Path]
+    flown: int  # runs flown by this call (the rest came from the results file)
+    wall_time_s: float  # s
+
+
+def run_campaign(spec: CampaignSpec, folder: str | Path, *, workers: int | None = None,
+                 executor: str = "process", scheduler: str | None = None,
+                 progress: Progress | None = None, restart: bool = False,
+                 make_plots: bool = True) -> CampaignResult:
+    """Fly every (run, law) of ``spec`` not yet in ``folder``'s results; summarise and plot.
+
+    Parameters
+    ----------
+    spec : CampaignSpec
+    folder : str or Path
+        The campaign folder (created).
+    workers, executor, scheduler
+        Where the runs execute (:func:`sitl.campaign.execution.execute`).
+    progress : callable, optional
+        ``progress(done, total, failed, elapsed_s)`` after every run.
+    restart : bool
+        Discard the folder's results (also those of another campaign).
+    make_plots : bool
+        Write the PNGs.
+
+    Raises
+    ------
+    CampaignError
+        ``folder`` holds the results of another campaign and ``restart`` is False.
+    """
+    wall0 = time.perf_counter()
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    table, meta = folder / "results.csv", folder / "campaign.json"
+    fingerprint = spec.fingerprint()
+    if restart:
+        table.unlink(missing_ok=True)
+    elif meta.exists() and table.exists():
+        old = json.loads(meta.read_text()).get("fingerprint")
+        if old != fingerprint:
+            raise CampaignError(f"{folder} holds another campaign ({old}, this one is "
+                                f"{fingerprint}): use another folder or restart")
+    meta.write_text(_dump({"name": spec.name, "spec": spec.source,
+                               "mission": spec.mission_source, "fingerprint": fingerprint,
+                               "runs": spec.runs, "seed": spec.seed, "laws": spec.law_names,
+                               "parameters": {d.name: {d.kind: list(d.args)}
+                                              for d in spec.parameters}}))
+    cols = columns(spec)
+    rows = [r for r in read_table(table) if r["index"] < spec.runs]
+    done = {(r["index"], r["law"]) for r in rows}
+    tasks = [(i, law) for i in range(spec.runs) for law in spec.law_names
+             if (i, law) not in done]
+    failed = sum(not r["passed"] for r in rows)
+    total, flown = spec.runs * len(spec.laws), 0
+    writer = TableWriter(table, cols)
+    try:
+        for row in execute(spec, tasks, workers=workers, executor=executor,
+                           scheduler=scheduler):
+            writer.write(row)
+            rows.append(row)
+            flown += 1
+            failed += not row["passed"]
+            if progress is not None:
+                progress(len(rows), total, failed, time.perf_counter() - wall0)
+    finally:
+        writer.close()
+    rows.sort(key=lambda r: (r["index"], spec.law_names.index(r["law"])))
+    summary = {"name": spec.name, "spec": spec.source, "mission": spec.mission_source,
+               "runs": spec.runs, "seed": spec.seed, "varied": spec.varied,
+               **summarize(rows, spec.law_names, spec.varied)}
+    (folder / "summary.json").write_text(_dump(summary))
+    figures = _plots(spec, rows, folder) if make_plots and rows else []
+    return CampaignResult(rows, summary, folder, figures, flown, time.perf_counter() - wall0)
+
+
+def _plots(spec: CampaignSpec, rows: list[dict[str, Any]], folder: Path) -> list[Path]:
+    acc = mission_from_dict(spec.mission_data, spec.mission_source).acceptance
+    laws = spec.law_names
+    out = [plots.error_cdf(rows, laws, (acc.rms_position_m, acc.rms_attitude_deg),
+                           folder / "error_cdf.png")]
+    if spec.varied:
+        out.append(plots.pass_rate(rows, laws, spec.varied, folder / "pass_rate.png"))
+    first = [r for r in rows if r["law"] == laws[0]]
+    ranked = list(influence(first, spec.varied))
+    if len(ranked) >= 2:
+        out.append(plots.scatter(rows, laws[0], (ranked[0], ranked[1]), folder / "scatter.png"))
+    return out
+
+
+def _dump(data: dict[str, Any]) -> str:
+    return json.dumps(json_safe(data), indent=2) + "\n"

@@ -1,0 +1,90 @@
+"""The campaign's figures, written as PNGs in its folder (Agg, via ``autopilot.analysis.plots``).
+
+* ``error_cdf.png``: the empirical CDF of the RMS position and attitude errors, one line per
+  law, with the acceptance limits;
+* ``pass_rate.png``: the pass rate against each varied parameter (equal-count bins, one line
+  per law);
+* ``scatter.png``: the runs of the first law over the two most influential parameters
+  (:func:`sitl.campaign.summary.influence`), passed and failed apart.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from autopilot.analysis.plots import plt, save
+
+BINS = 8  # bins per parameter in pass_rate.png
+
+
+def _column(rows: list[dict[str, Any]], key: str) -> np.ndarray:
+    return np.array([r[key] for r in rows], dtype=float)
+
+
+def error_cdf(rows: list[dict[str, Any]], laws: list[str], limits: tuple[float, float],
+              path: Path) -> Path:
+    """Empirical CDFs of RMS position [cm] and attitude [deg] per law."""
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.8))
+    for ax, key, scale, unit, limit in ((axes[0], "rms_position_m", 100.0, "cm", limits[0]),
+                                        (axes[1], "rms_attitude_deg", 1.0, "deg", limits[1])):
+        for law in laws:
+            x = np.sort(_column([r for r in rows if r["law"] == law], key)) * scale
+            x = np.where(np.isfinite(x), x, np.nan)
+            ax.step(x, np.arange(1, len(x) + 1) / max(len(x), 1), where="post", label=law)
+        if math.isfinite(limit):
+            ax.axvline(limit * scale, color="r", ls="--", lw=1, label="acceptance")
+        ax.set_xscale("log")
+        ax.set_xlabel(f"RMS {key.split('_')[1]} error [{unit}]")
+        ax.set_ylabel("share of runs")
+        ax.grid(True, alpha=0.3)
+    axes[0].legend(loc="lower right", fontsize=8)
+    return save(fig, path)
+
+
+def pass_rate(rows: list[dict[str, Any]], laws: list[str], varied: list[str],
+              path: Path) -> Path:
+    """Pass rate against each varied parameter, equal-count bins."""
+    n = max(1, len(varied))
+    cols = min(3, n)
+    fig, axes = plt.subplots(math.ceil(n / cols), cols, figsize=(4.2 * cols,
+                                                                 3.0 * math.ceil(n / cols)),
+                             squeeze=False)
+    for ax, name in zip(axes.flat, varied, strict=False):
+        for law in laws:
+            sub = [r for r in rows if r["law"] == law]
+            x, ok = _column(sub, name), _column(sub, "passed")
+            edges = np.unique(np.quantile(x, np.linspace(0, 1, BINS + 1)))
+            if len(edges) < 2:
+                continue
+            which = np.clip(np.searchsorted(edges, x, side="right") - 1, 0, len(edges) - 2)
+            centres = [x[which == b].mean() for b in range(len(edges) - 1) if (which == b).any()]
+            rates = [ok[which == b].mean() for b in range(len(edges) - 1) if (which == b).any()]
+            ax.plot(centres, rates, "o-", label=law)
+        ax.set_xlabel(name)
+        ax.set_ylabel("pass rate")
+        ax.set_ylim(-0.05, 1.05)
+        ax.grid(True, alpha=0.3)
+    for ax in list(axes.flat)[len(varied):]:
+        ax.set_visible(False)
+    axes.flat[0].legend(loc="best", fontsize=8)
+    return save(fig, path)
+
+
+def scatter(rows: list[dict[str, Any]], law: str, pair: tuple[str, str], path: Path) -> Path:
+    """The first law's runs over two parameters, passed and failed apart."""
+    sub = [r for r in rows if r["law"] == law]
+    fig, ax = plt.subplots(figsize=(5.5, 4.5))
+    ok = _column(sub, "passed").astype(bool)
+    x, y = _column(sub, pair[0]), _column(sub, pair[1])
+    ax.scatter(x[ok], y[ok], s=12, c="tab:green", label="passed")
+    ax.scatter(x[~ok], y[~ok], s=16, c="tab:red", marker="x", label="failed")
+    ax.set_xlabel(pair[0])
+    ax.set_ylabel(pair[1])
+    ax.set_title(f"{law}: the two most influential parameters")
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="best", fontsize=8)
+    return save(fig, path)
