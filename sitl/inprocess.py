@@ -80,8 +80,8 @@ class _Firmware:
         self.max_arm_tilt_deg = failsafe.max_arm_tilt_deg
         self.armed = False
         self.offboard = False
-        self.intervals = {ATTITUDE: clock.steps(1.0 / COMPANION_RATES_HZ[ATTITUDE]),
-                          LOCAL_POSITION_NED: clock.steps(1.0 / COMPANION_RATES_HZ[LOCAL_POSITION_NED])}
+        self.intervals = {mid: clock.steps(1.0 / COMPANION_RATES_HZ[mid])
+                          for mid in (ATTITUDE, LOCAL_POSITION_NED)}  # [steps], until set
 
     @property
     def period(self) -> int:

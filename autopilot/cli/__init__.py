@@ -13,13 +13,14 @@ import sys
 from collections.abc import Callable
 
 from autopilot import __version__
-from autopilot.cli import bench, flights, logs, thesis
+from autopilot.cli import bench, campaign, flights, logs, thesis
 from autopilot.cli.console import EXIT_BAD_INPUT
 from autopilot.config import ConfigError
 
 _COMMANDS: tuple[Callable[[argparse._SubParsersAction], None], ...] = (
     flights.add_sim, flights.add_fly, flights.add_sitl, logs.add_replay, logs.add_report,
-    flights.add_proxy, thesis.add_trim, thesis.add_reproduce, bench.add_bench)
+    flights.add_proxy, thesis.add_trim, thesis.add_reproduce, bench.add_bench,
+    campaign.add_campaign)
 
 
 def build_parser() -> argparse.ArgumentParser:
