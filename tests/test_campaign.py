@@ -17,7 +17,7 @@ from sitl.campaign import load_campaign
 from sitl.campaign.run import fly_documents, fly_run
 from sitl.campaign.sampling import draw_run, run_documents
 from sitl.campaign.spec import campaign_from_dict
-from sitl.campaign.summary import influence, paired, wilson_interval
+from sitl.campaign.summary import acceptance_ratio, influence, paired, wilson_interval
 from sitl.campaign.table import TableWriter, read_table
 from sitl.inprocess import wire_state
 
@@ -156,11 +156,21 @@ def test_wilson_interval_matches_known_values():
     assert wilson_interval(0, 0) == (0.0, 1.0)
 
 
-def test_influence_ranks_the_parameter_that_drives_the_error():
-    rows = [{"p": float(i), "q": float((i * 7) % 5), "rms_position_m": 0.01 * i}
-            for i in range(20)]
+LIMITS = {"rms_position_m": 0.02, "rms_attitude_deg": 1.0, "max_position_m": math.inf}
+
+
+def test_the_acceptance_ratio_is_the_worst_metric_over_its_limit():
+    row = {"rms_position_m": 0.001, "rms_attitude_deg": 1.5, "max_position_m": 1.0,
+           "samples": 10}
+    assert acceptance_ratio(row, LIMITS) == pytest.approx(1.5)
+    assert acceptance_ratio({**row, "rms_position_m": math.nan}, LIMITS) == math.inf
+
+
+def test_influence_sees_a_parameter_whose_pass_rate_peaks_inside_its_range():
+    x = [i / 79 * 2 - 1 for i in range(80)]  # -1..1
+    rows = [{"p": v, "q": float((i * 7) % 5), "passed": abs(v) < 0.3} for i, v in enumerate(x)]
     ranked = influence(rows, ["q", "p"])
-    assert list(ranked) == ["p", "q"] and ranked["p"] == pytest.approx(1.0)
+    assert list(ranked) == ["p", "q"] and ranked["p"] == 1.0 and ranked["q"] < 0.5
 
 
 def test_paired_comparison_counts_who_wins_each_draw():

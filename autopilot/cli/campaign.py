@@ -41,11 +41,12 @@ def _print_summary(summary: dict[str, Any], folder: str, flown: int, wall: float
               f"max {cm['max']}")
         print(f"  RMS attitude [deg] p50 {deg['p50']}  p90 {deg['p90']}  p95 {deg['p95']}  "
               f"max {deg['max']}")
-        worst = ", ".join(f"{w['index']} ({w['reason']})" for w in s["worst"][:3])
+        worst = "; ".join(f"{w['index']} ({w['reason']})" for w in s["worst"][:3])
         print(f"  worst runs: {worst}")
-        top = list(s["influence_on_rms_position"].items())[:3]
+        top = list(s["influence_on_pass_rate"].items())[:3]
         if top:
-            print("  most influential: " + ", ".join(f"{k} (|rho| {v:.2f})" for k, v in top))
+            print("  most influential (pass-rate spread over bins): "
+                  + ", ".join(f"{k} {v:.2f}" for k, v in top))
     for p in summary["paired"]:
         diff = p["median_difference_m"]
         print(f"{p['a']} vs {p['b']}: {p['a']} has the smaller RMS position in "

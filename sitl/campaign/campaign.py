@@ -21,7 +21,7 @@ from sitl.campaign import plots
 from sitl.campaign.execution import execute
 from sitl.campaign.run import columns
 from sitl.campaign.spec import CampaignSpec
-from sitl.campaign.summary import influence, summarize
+from sitl.campaign.summary import LIMITED, influence, summarize
 from sitl.campaign.table import TableWriter, read_table
 
 Progress = Callable[[int, int, int, float], None]  # (done, total, failed, elapsed s)
@@ -105,18 +105,20 @@ def run_campaign(spec: CampaignSpec, folder: str | Path, *, workers: int | None 
     finally:
         writer.close()
     rows.sort(key=lambda r: (r["index"], spec.law_names.index(r["law"])))
+    acc = mission_from_dict(spec.mission_data, spec.mission_source).acceptance
+    limits = {k: getattr(acc, k) for k in LIMITED}
     summary = {"name": spec.name, "spec": spec.source, "mission": spec.mission_source,
                "runs": spec.runs, "seed": spec.seed, "varied": spec.varied,
-               **summarize(rows, spec.law_names, spec.varied)}
+               **summarize(rows, spec.law_names, spec.varied, limits)}
     (folder / "summary.json").write_text(_dump(summary))
-    figures = _plots(spec, rows, folder) if make_plots and rows else []
+    figures = _plots(spec, rows, folder, limits) if make_plots and rows else []
     return CampaignResult(rows, summary, folder, figures, flown, time.perf_counter() - wall0)
 
 
-def _plots(spec: CampaignSpec, rows: list[dict[str, Any]], folder: Path) -> list[Path]:
-    acc = mission_from_dict(spec.mission_data, spec.mission_source).acceptance
+def _plots(spec: CampaignSpec, rows: list[dict[str, Any]], folder: Path,
+           limits: dict[str, float]) -> list[Path]:
     laws = spec.law_names
-    out = [plots.error_cdf(rows, laws, (acc.rms_position_m, acc.rms_attitude_deg),
+    out = [plots.error_cdf(rows, laws, (limits["rms_position_m"], limits["rms_attitude_deg"]),
                            folder / "error_cdf.png")]
     if spec.varied:
         out.append(plots.pass_rate(rows, laws, spec.varied, folder / "pass_rate.png"))

@@ -2,8 +2,8 @@
 
 * ``error_cdf.png``: the empirical CDF of the RMS position and attitude errors, one line per
   law, with the acceptance limits;
-* ``pass_rate.png``: the pass rate against each varied parameter (equal-count bins, one line
-  per law);
+* ``pass_rate.png``: the pass rate against each varied parameter
+  (:func:`sitl.campaign.summary.binned_pass_rate`, one line per law);
 * ``scatter.png``: the runs of the first law over the two most influential parameters
   (:func:`sitl.campaign.summary.influence`), passed and failed apart.
 """
@@ -17,8 +17,7 @@ from typing import Any
 import numpy as np
 
 from autopilot.analysis.plots import plt, save
-
-BINS = 8  # bins per parameter in pass_rate.png
+from sitl.campaign.summary import binned_pass_rate
 
 
 def _column(rows: list[dict[str, Any]], key: str) -> np.ndarray:
@@ -56,13 +55,7 @@ def pass_rate(rows: list[dict[str, Any]], laws: list[str], varied: list[str],
     for ax, name in zip(axes.flat, varied, strict=False):
         for law in laws:
             sub = [r for r in rows if r["law"] == law]
-            x, ok = _column(sub, name), _column(sub, "passed")
-            edges = np.unique(np.quantile(x, np.linspace(0, 1, BINS + 1)))
-            if len(edges) < 2:
-                continue
-            which = np.clip(np.searchsorted(edges, x, side="right") - 1, 0, len(edges) - 2)
-            centres = [x[which == b].mean() for b in range(len(edges) - 1) if (which == b).any()]
-            rates = [ok[which == b].mean() for b in range(len(edges) - 1) if (which == b).any()]
+            centres, rates = binned_pass_rate(_column(sub, name), _column(sub, "passed"))
             ax.plot(centres, rates, "o-", label=law)
         ax.set_xlabel(name)
         ax.set_ylabel("pass rate")

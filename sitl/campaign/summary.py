@@ -4,8 +4,12 @@ Per law: the pass rate with the Wilson score interval (good at rates near 0 or 1
 normal approximation fails; Wilson 1927), percentiles of the RMS position and attitude errors,
 and the worst runs by RMS position with their indices and parameters. With several laws, a
 paired comparison: every law flew the same draws, so for each pair the share of runs where one
-has the smaller RMS position error, and the median of the differences. The parameters' influence
-is the absolute Spearman rank correlation of each varied parameter with the RMS position error.
+has the smaller RMS position error, and the median of the differences. A run's acceptance ratio
+is its largest metric over its limit (RMS position, RMS attitude, max position; above 1 fails,
+unscored is infinite). A parameter's influence is the spread (largest minus smallest) of the
+pass rate over equal-count bins of its values, what ``pass_rate.png`` shows: it sees effects
+that peak inside the range (a centre-of-mass offset of either sign) where a rank correlation
+sees none; with n runs per bin its noise floor is about 2 / sqrt(n).
 """
 
 from __future__ import annotations
@@ -14,9 +18,9 @@ import math
 from typing import Any
 
 import numpy as np
-from scipy import stats
 
 PERCENTILES = (50, 90, 95, 99)
+BINS = 8  # equal-count bins of a parameter's values
 Z_95 = 1.959963984540054  # two-sided 95 % normal quantile
 WORST = 5  # worst runs listed per law
 
@@ -39,29 +43,48 @@ def _percentiles(values: np.ndarray) -> dict[str, float | None]:
     return out
 
 
+Limits = dict[str, float]  # metric -> acceptance limit (Acceptance's fields)
+LIMITED = ("rms_position_m", "rms_attitude_deg", "max_position_m")
+
+
+def acceptance_ratio(row: dict[str, Any], limits: Limits) -> float:
+    """The largest metric / limit of a run (> 1 fails); inf when unscored."""
+    ratios = [row[k] / limits[k] for k in LIMITED if math.isfinite(limits[k]) and limits[k] > 0]
+    if any(not math.isfinite(x) for x in ratios) or not row.get("samples", 1):
+        return math.inf
+    return max(ratios, default=0.0)
+
+
+def binned_pass_rate(x: np.ndarray, passed: np.ndarray, bins: int = BINS,
+                     ) -> tuple[list[float], list[float]]:
+    """Mean parameter value and pass rate of each equal-count bin of ``x``."""
+    edges = np.unique(np.quantile(x, np.linspace(0.0, 1.0, bins + 1)))
+    if len(edges) < 2:
+        return [], []
+    which = np.clip(np.searchsorted(edges, x, side="right") - 1, 0, len(edges) - 2)
+    used = [b for b in range(len(edges) - 1) if (which == b).any()]
+    return ([float(x[which == b].mean()) for b in used],
+            [float(passed[which == b].mean()) for b in used])
+
+
 def influence(rows: list[dict[str, Any]], varied: list[str]) -> dict[str, float]:
-    """|Spearman rho| of each varied parameter with the RMS position error (0 if undefined)."""
-    err = np.array([r["rms_position_m"] for r in rows], dtype=float)
-    err = np.where(np.isfinite(err), err, np.inf)  # an unscored run is the worst
+    """Spread of the binned pass rate of each varied parameter, largest first."""
+    passed = np.array([bool(r["passed"]) for r in rows], dtype=float)
     out = {}
     for name in varied:
-        x = np.array([r[name] for r in rows], dtype=float)
-        if len(rows) < 3 or np.ptp(x) == 0.0:
-            out[name] = 0.0
-            continue
-        rho = stats.spearmanr(x, err).statistic
-        out[name] = float(abs(rho)) if np.isfinite(rho) else 0.0
+        _, rates = binned_pass_rate(np.array([r[name] for r in rows], dtype=float), passed)
+        out[name] = float(max(rates) - min(rates)) if len(rates) > 1 else 0.0
     return dict(sorted(out.items(), key=lambda kv: -kv[1]))
 
 
-def law_summary(rows: list[dict[str, Any]], varied: list[str]) -> dict[str, Any]:
+def law_summary(rows: list[dict[str, Any]], varied: list[str], limits: Limits,
+                ) -> dict[str, Any]:
     """Pass rate, interval, percentiles and worst runs of one law's rows."""
     n = len(rows)
     passed = sum(bool(r["passed"]) for r in rows)
     lo, hi = wilson_interval(passed, n)
     pos = np.array([r["rms_position_m"] for r in rows], dtype=float)
-    worst = sorted(rows, key=lambda r: -(r["rms_position_m"] if math.isfinite(
-        r["rms_position_m"]) else math.inf))[:WORST]
+    worst = sorted(rows, key=lambda r: -acceptance_ratio(r, limits))[:WORST]
     return {
         "runs": n, "passed": passed, "pass_rate": passed / n if n else None,
         "pass_rate_ci95": [lo, hi], "interval": "Wilson score, 95 %",
@@ -71,10 +94,11 @@ def law_summary(rows: list[dict[str, Any]], varied: list[str]) -> dict[str, Any]
                                                   dtype=float)),
         "max_position_m": _percentiles(np.array([r["max_position_m"] for r in rows],
                                                 dtype=float)),
-        "worst": [{"index": r["index"], "rms_position_m": r["rms_position_m"],
+        "worst": [{"index": r["index"], "acceptance_ratio": acceptance_ratio(r, limits),
+                   "rms_position_m": r["rms_position_m"],
                    "rms_attitude_deg": r["rms_attitude_deg"], "reason": r["reason"],
                    **{k: r[k] for k in varied}} for r in worst],
-        "influence_on_rms_position": influence(rows, varied),
+        "influence_on_pass_rate": influence(rows, varied),
     }
 
 
@@ -98,8 +122,10 @@ def paired(rows: list[dict[str, Any]], laws: list[str]) -> list[dict[str, Any]]:
     return out
 
 
-def summarize(rows: list[dict[str, Any]], laws: list[str], varied: list[str]) -> dict[str, Any]:
+def summarize(rows: list[dict[str, Any]], laws: list[str], varied: list[str], limits: Limits,
+              ) -> dict[str, Any]:
     """The summary of a campaign's rows (``summary.json``)."""
-    return {"laws": {law: law_summary([r for r in rows if r["law"] == law], varied)
+    return {"acceptance": limits,
+            "laws": {law: law_summary([r for r in rows if r["law"] == law], varied, limits)
                      for law in laws},
             "paired": paired(rows, laws) if len(laws) > 1 else []}
