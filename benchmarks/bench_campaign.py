@@ -8,8 +8,8 @@
    extrapolated from the measured per-run cost (perfect scaling assumed over the cluster; the
    measured 1 -> 2 efficiency is printed beside it).
 
-The 20 s mission is pitch_hover_30 shortened: take-off 4 s, 30 deg hold 10 s (4 s transition),
-land 4 s; with touchdown detection a flight is about 19 s of simulation time.
+The 20 s mission is pitch_hover_30 shortened: take-off 3 s, 30 deg hold 8 s (4 s transition),
+level out 3 s and land 3 s; with touchdown detection a flight is about 20 s of simulation time.
 
 Usage: ``python benchmarks/bench_campaign.py [--repeats 3] [--runs 16]``. Prints one JSON
 line, then one human-readable line. Run it on a quiet machine.
@@ -43,10 +43,10 @@ def short_mission(folder: Path) -> Path:
     data = yaml.safe_load((ROOT / "mission_files" / "pitch_hover_30.yaml").read_text())
     data["name"] = "pitch_hover_30_20s"
     data["segments"] = [
-        {"takeoff": {"altitude_m": 2.0, "duration_s": 4.0}},
+        {"takeoff": {"altitude_m": 2.0, "duration_s": 3.0}},
         {"hold": {"position_m": [0.0, 0.0, -2.0], "attitude_deg": [0.0, 30.0, 0.0],
-                  "transition_s": 4.0, "duration_s": 10.0}},
-        {"land": {"duration_s": 4.0, "level_s": 4.0}},
+                  "transition_s": 4.0, "duration_s": 8.0}},
+        {"land": {"duration_s": 3.0, "level_s": 3.0}},
     ]
     path = folder / "pitch_hover_30_20s.yaml"
     path.write_text(yaml.safe_dump(data))
