@@ -89,7 +89,7 @@ def test_the_draw_perturbs_the_plant_and_the_controller_keeps_its_model(tmp_path
     nominal = yaml.safe_load((ROOT / "autopilot/vehicle/airframes/default.yaml").read_text())
     assert docs.airframe["mass_kg"] == pytest.approx(nominal["mass_kg"] * docs.draw["mass_scale"])
     assert docs.airframe["geometry_m"]["s"] == pytest.approx(docs.draw["com_s_m"])
-    assert docs.mission["airframe"].endswith("default.yaml")  # the controller's: nominal
+    assert docs.mission["airframe"] == "default"  # the controller's: nominal, packaged
     assert docs.mission["controller"]["law"] == "nominal"
     assert docs.mission["controller"]["L1"] == spec.mission_data["controller"]["L1"]
     gust = docs.mission["sim"]["wind"]["gusts"][-1]

@@ -73,6 +73,7 @@ def _replay(args: argparse.Namespace, spec: Any, folder: str) -> int:
         print(f"run {r['index']} ({law}) in process and over MAVLink lockstep SITL: "
               f"max metric difference {r['max_difference']:.3g} "
               f"({'match' if r['match'] else 'MISMATCH'})")
+        print(f"  {'':18s} {'in process':>24}  {'MAVLink':>24}")
         for k, v in r["in_process"].items():
             print(f"  {k:18s} {v!s:>24}  {r['mavlink'][k]!s:>24}")
         print(f"  run folder: {r['folder']}")

@@ -24,6 +24,7 @@ from sitl.campaign.run import fly_run
 from sitl.campaign.spec import CampaignSpec
 
 EXECUTORS = ("process", "dask")
+CONNECT_TIMEOUT_S = 10.0  # s to reach a Dask scheduler
 Task = tuple[int, str]  # (run index, law)
 
 
@@ -90,7 +91,7 @@ def _dask(spec: CampaignSpec, tasks: Iterable[Task], scheduler: str | None,
     if scheduler is None:
         cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
                                dashboard_address=None, host="127.0.0.1")
-    client = Client(cluster if cluster is not None else scheduler)
+    client = Client(cluster if cluster is not None else scheduler, timeout=CONNECT_TIMEOUT_S)
     try:
         width = 2 * max(1, sum(client.nthreads().values()))
         shared = client.scatter(spec, broadcast=True)

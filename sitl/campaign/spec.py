@@ -17,7 +17,9 @@ Schema (``campaigns/pitch_hover_30.yaml`` is a complete example)::
       gust_start_s: {value: 16}              # a constant
 
 The mission and the airframe it names are read once, here; runs get their contents, so Dask
-workers elsewhere need the package but not the files.
+workers elsewhere need the package but not the mission file. The controller's nominal airframe
+is named: a packaged one (``default``) by its name, a file of the user's by its absolute path,
+which workers on other machines must see too (a shared file system).
 """
 
 from __future__ import annotations
@@ -32,7 +34,7 @@ from typing import Any
 
 from autopilot.config import ConfigError, Section, load_yaml
 from autopilot.mission.schema import mission_from_dict
-from autopilot.vehicle.airframe import resolve_airframe_path
+from autopilot.vehicle.airframe import AIRFRAME_DIR, resolve_airframe_path
 from sitl.campaign.parameters import PARAMETERS
 from sitl.scenario import SimConfig
 
@@ -57,7 +59,7 @@ class CampaignSpec:
     description: str
     source: str  # the spec file
     mission_source: str  # the mission file
-    mission_data: dict  # the mission's mapping, its airframe key an absolute path
+    mission_data: dict  # the mission's mapping; airframe: a packaged name or an absolute path
     airframe_data: dict  # the nominal airframe's mapping: the plant's before perturbation
     runs: int
     seed: int
@@ -123,8 +125,11 @@ def campaign_from_dict(data: Any, source: str, base: Path, runs: int | None = No
         raise top.error("mission", "must be a YAML mission (it carries the sim: scenario)")
     mission_data = load_yaml(mission_path)
     nominal = mission_from_dict(mission_data, str(mission_path))
-    airframe_path = resolve_airframe_path(mission_data.get("airframe", "default"))
-    mission_data = {**mission_data, "airframe": str(airframe_path.resolve())}
+    airframe_name = str(mission_data.get("airframe", "default"))
+    airframe_path = resolve_airframe_path(airframe_name)
+    if airframe_path.parent != AIRFRAME_DIR:  # a file of the user's: any worker's cwd finds it
+        airframe_name = str(airframe_path.resolve())
+    mission_data = {**mission_data, "airframe": airframe_name}
     airframe_data = load_yaml(airframe_path)
     sim = SimConfig.from_mission(mission_path)
     if sim.faults.telemetry_freeze:
