@@ -96,7 +96,12 @@ def test_local_runs_resume_and_dask_give_the_same_table(tmp_path):
         assert json.loads(r.stdout)["flown"] == 6
         assert _table(cluster) == table
     finally:
-        stop(worker, scheduler)
+        for proc in (worker, scheduler):  # SIGTERM: the nanny stops its worker process too
+            proc.terminate()
+            try:
+                proc.wait(timeout=20)
+            except subprocess.TimeoutExpired:
+                stop(proc)
         for f in logs:
             f.close()
 
