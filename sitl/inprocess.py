@@ -165,7 +165,8 @@ def fly_in_process(mission: Mission, plant: Plant, config: FlightConfig | None =
                 break
             controls = companion.answer(state)
             for msg in companion.outbox:
-                companion.acknowledge(msg, firmware.command(msg))
+                if msg.get_type() == "COMMAND_LONG":  # the abort's STATUSTEXT needs no answer
+                    companion.acknowledge(msg, firmware.command(msg))
             companion.outbox.clear()
             wire = _CONTROLS_F32.unpack(_CONTROLS_F32.pack(*controls))
             if firmware.armed and firmware.offboard and controls_valid(wire):

@@ -4,14 +4,15 @@
 routes the flight controller's HEARTBEAT to the phase machine (:mod:`autopilot.flight.phases`,
 which decides what to ask and when to move on) and its COMMAND_ACK and STATUSTEXT to the command
 client (:mod:`autopilot.link.commands`); answers every new state with exactly one actuator
-command (zero thrust before take-off, which also feeds PX4's offboard setpoint requirement and
-the SITL's lockstep clock) and, while flying, publishes the reference and the adaptive estimate
-(:mod:`autopilot.flight.publish`). It re-sends its last answer when lockstep re-sends a state,
-and watches three clocks: the connect timeout, the phase watchdog and the link-lost abort. State
-older than the telemetry timeout triggers the telemetry-loss failsafe
-(:mod:`autopilot.flight.failsafe`) until fresh state returns. Each control step goes through
-the loss-of-control watch (:mod:`autopilot.flight.abort`); an abort is an event, a STATUSTEXT
-to the flight controller and :attr:`FlightResult.abort`. Every STATUSTEXT of the flight
+command, the one its :class:`~autopilot.flight.companion.Companion` decides (zero thrust before
+take-off, which also feeds PX4's offboard setpoint requirement and the SITL's lockstep clock;
+the mission's control step; the abort's hold-trim), and, while flying, publishes the reference
+and the adaptive estimate (:mod:`autopilot.flight.publish`). It re-sends its last answer when
+lockstep re-sends a state, and watches three clocks: the connect timeout, the phase watchdog
+and the link-lost abort. State older than the telemetry timeout triggers the telemetry-loss failsafe
+(:mod:`autopilot.flight.failsafe`) until fresh state returns. The companion runs each control step
+through the loss-of-control watch (:mod:`autopilot.flight.abort`); an abort is an event, a
+STATUSTEXT to the flight controller and :attr:`FlightResult.abort`. Every STATUSTEXT of the flight
 controller is kept (:attr:`FlightResult.statustext`).
 """
 
@@ -23,17 +24,14 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
-from autopilot.control.laws import make_controller
-from autopilot.control.model import ControlModel
-from autopilot.flight.abort import LossOfControl
+from autopilot.flight.companion import Companion
 from autopilot.flight.config import FlightConfig
 from autopilot.flight.failsafe import telemetry_loss_command
-from autopilot.flight.phases import FlightError, FlightPhases, Phase
+from autopilot.flight.phases import FlightError, Phase
 from autopilot.flight.publish import reference_messages
-from autopilot.flight.step import FlightLog, control_step
-from autopilot.link.commands import CommandClient, CommandError
+from autopilot.flight.step import FlightLog
+from autopilot.link.commands import CommandError
 from autopilot.link.endpoint import MavLink, mavlink
-from autopilot.link.outputs import output_profile
 from autopilot.link.state_input import StateAssembler
 from autopilot.mission.schema import Mission
 from autopilot.types import VehicleState
@@ -41,7 +39,6 @@ from autopilot.vehicle.actuators import normalize
 
 M = mavlink
 AUTOPILOT_COMPONENT = M.MAV_COMP_ID_ONBOARD_COMPUTER  # our MAVLink component id
-_CUT_CONTROLS = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 _RESEND_GAP_S = 0.005  # s wall: ATTITUDE and LOCAL_POSITION_NED both repeat, re-send once
 
 
@@ -88,22 +85,16 @@ class Flight:
         self.config = cfg = config or FlightConfig()
         self.progress = progress
         self.peer_gone = peer_gone
-        self.controller = make_controller(mission.controller, ControlModel(mission.airframe))
-        self.profile = output_profile(cfg.output, mission.airframe, cfg.target_system,
-                                      cfg.target_component)
         self.assembler = StateAssembler(cfg.target_system, cfg.target_component)
-        self.commands = CommandClient(
-            link.queue, target_system=cfg.target_system, target_component=cfg.target_component,
-            system=link.mav.srcSystem, component=AUTOPILOT_COMPONENT,
-            retry_s=cfg.command_retry_s, tries=cfg.command_retries)
-        self.phases = FlightPhases(mission, cfg, self.commands,
-                                   offboard_mode=self.profile.uses_offboard_mode,
-                                   note=self._event)
-        self.log = FlightLog()
         self.events: list[str] = []
         self.statustext: list[str] = []  # every STATUSTEXT of the flight controller
-        self.loss_of_control = LossOfControl(mission.abort)
-        self.abort: dict[str, Any] | None = None
+        # what to do with each state: the same decisions as an in-process flight
+        self.companion = Companion(mission, cfg, send=link.queue, system=link.mav.srcSystem,
+                                   note=self._event)
+        self.phases = self.companion.phases
+        self.commands = self.companion.commands
+        self.profile = self.companion.profile
+        self.log = self.companion.log
         self._last_state_wall = 0.0  # s wall of the last new state
         self._last_state: VehicleState | None = None
         self._failsafe_since: float | None = None  # s wall
@@ -174,12 +165,13 @@ class Flight:
             reason = "interrupted"
         finally:
             self.link.flush()
-        if self.abort is not None and reason == "completed":
-            reason = f"aborted: {self.abort['reason']}"
+        abort = self.companion.abort
+        if abort is not None and reason == "completed":
+            reason = f"aborted: {abort['reason']}"
         return FlightResult(reason == "completed", reason, self.log, self.events,
                             dict(self.assembler.rejected), self._failsafe_entries,
                             self.link.stats(), time.monotonic() - self._wall0, self._sim_t,
-                            self.abort, self.statustext)
+                            abort, self.statustext)
 
     # -- messages --------------------------------------------------------------------------
 
@@ -229,32 +221,17 @@ class Flight:
             self._failsafe_since = None
         self._last_state_wall = now
         self._last_state = state
-        self.phases.on_state(state)
         self._send_controls(self._control(state), state.t)
         self.link.flush()
         self._report_progress(state, now)
 
     def _control(self, state: VehicleState) -> tuple[float, ...]:
-        """One control step; returns the normalised controls to send."""
-        if self.phase is Phase.ABORTING:  # hold-trim, also while the FC takes over a landing
-            assert self.abort is not None
-            cmd = telemetry_loss_command(self.mission.airframe, state.t - self.abort["t_s"],
-                                         self.config.failsafe)
-            return normalize(cmd, self.mission.airframe)
-        if not self.phases.flying:
-            return _CUT_CONTROLS
-        tm = self.phases.mission_time(state)
-        ref = self.mission.trajectory.update(tm)
-        controls, out, valid = control_step(self.controller, self.mission.airframe, tm, state,
-                                            ref, self.log)
-        if not valid:
-            self._event("controller produced an invalid command: level trim sent")
-        lost = self.loss_of_control.update(state.t, self.log.error[-1], out.saturated)
-        if lost is not None:
-            self._abort(state, lost)
-            return self._control(state)
-        for msg in reference_messages(state.t, ref, out, self.mission.airframe):
-            self.link.queue(msg)
+        """The companion's answer to a new state; the step's reference goes out with it."""
+        controls = self.companion.answer(state)
+        ref, out = self.companion.reference, self.companion.output
+        if ref is not None and out is not None:
+            for msg in reference_messages(state.t, ref, out, self.mission.airframe):
+                self.link.queue(msg)
         return controls
 
     def _send_controls(self, controls: tuple[float, ...], t: float) -> None:
@@ -282,16 +259,6 @@ class Flight:
         cmd = telemetry_loss_command(self.mission.airframe, now - self._failsafe_since,
                                      self.config.failsafe)
         self._send_controls(normalize(cmd, self.mission.airframe), self._sim_t)
-
-    def _abort(self, state: VehicleState, reason: str) -> None:
-        """Loss of control: stop the mission, tell the FC, hand over to the abort action."""
-        action = self.mission.abort.action
-        self.abort = {"t_s": state.t, "mission_time_s": self.phases.mission_time(state),
-                      "reason": reason, "action": action}
-        self._event(f"{reason}: abort ({action})")
-        self.link.queue(self.link.mav.statustext_encode(
-            M.MAV_SEVERITY_EMERGENCY, f"Companion: loss of control, abort {action}".encode()))
-        self.phases.abort(state, action)
 
     def _report_progress(self, state: VehicleState, now: float) -> None:
         if self.progress is None or now < self._next_progress:
