@@ -17,7 +17,7 @@ from pathlib import Path
 import pytest
 import yaml
 from hypothesis import HealthCheck, given, settings
-from hypothesis import strategies as st
+from missions import MISSIONS
 
 from autopilot.cli import build_parser, main
 from autopilot.config import MAX_FILE_BYTES, ConfigError, load_yaml
@@ -308,50 +308,6 @@ def test_continuous_saturation_aborts_and_can_be_disabled_only_explicitly():
 
 # -- generated missions ----------------------------------------------------------------------
 
-_NUMBER = st.one_of(st.floats(allow_nan=True, allow_infinity=True, width=64),
-                    st.integers(-10**6, 10**6), st.sampled_from([0, -1, 1e308, 1e-191, 89.9, 90]))
-_BAD = st.one_of(_NUMBER, st.text(max_size=5), st.none(), st.booleans(),
-                 st.lists(_NUMBER, max_size=4))
-
-
-def _mostly(good: st.SearchStrategy) -> st.SearchStrategy:
-    """``good`` nine times in ten, else any bad value."""
-    return st.integers(0, 9).flatmap(lambda n: _BAD if n == 0 else good)
-
-
-_ANGLES = _mostly(st.lists(st.floats(-85, 85), min_size=3, max_size=3))
-_POSITION = _mostly(st.lists(st.floats(-5, 0), min_size=3, max_size=3))
-_SECONDS = _mostly(st.floats(0.5, 10.0))
-
-
-def _segment() -> st.SearchStrategy:
-    return _mostly(st.one_of(
-        st.fixed_dictionaries({"takeoff": st.fixed_dictionaries(
-            {"altitude_m": _mostly(st.floats(0.5, 5)), "duration_s": _SECONDS})}),
-        st.fixed_dictionaries({"hold": st.fixed_dictionaries(
-            {"duration_s": _SECONDS},
-            optional={"attitude_deg": _ANGLES, "position_m": _POSITION,
-                      "transition_s": _SECONDS})}),
-        st.fixed_dictionaries({"land": st.fixed_dictionaries(
-            {"duration_s": _SECONDS}, optional={"level_s": _SECONDS})}),
-        st.fixed_dictionaries({"helix": st.fixed_dictionaries(
-            {"radius_m": _mostly(st.floats(0.5, 3)), "rate_rad_s": _mostly(st.floats(0.1, 1)),
-             "duration_s": _SECONDS}, optional={"attitude_deg": _ANGLES})}),
-    ))
-
-
-MISSIONS = st.fixed_dictionaries(
-    {"segments": _mostly(st.lists(_segment(), min_size=1, max_size=4))},
-    optional={
-        "name": st.text(min_size=1, max_size=8),
-        "initial": st.fixed_dictionaries({}, optional={"attitude_deg": _ANGLES}),
-        "controller": st.fixed_dictionaries({}, optional={
-            "L1": _mostly(st.floats(0.1, 400)), "rate_hz": _mostly(st.floats(50, 1000))}),
-        "abort": st.fixed_dictionaries({}, optional={
-            "attitude_error_deg": _mostly(st.floats(1, 90)),
-            "action": st.sampled_from(["land", "hold-trim", "disarm", "pray"])}),
-        "sim": st.just({}),
-    })
 
 
 @settings(max_examples=300, deadline=None, derandomize=True,

@@ -22,12 +22,12 @@ import numpy as np
 import pytest
 import yaml
 from hypothesis import HealthCheck, assume, given, settings
+from missions import MISSIONS
 from processes import ENV, ROOT, dualduct, read_tlog
-from test_inputs import MISSIONS
 
 from autopilot.config import ConfigError
 from autopilot.logs import read_log
-from autopilot.mission.schema import mission_from_dict
+from autopilot.mission.schema import load_mission, mission_from_dict
 
 pytestmark = pytest.mark.process
 
@@ -110,6 +110,16 @@ def test_a_disturbance_beyond_recovery_ends_in_the_declared_abort(action, tmp_pa
     sent = [m.text for m in read_tlog(tmp_path / "run" / "sitl.tlog")
             if m.get_type() == "STATUSTEXT" and m.get_srcComponent() != 1]
     assert f"Companion: loss of control, abort {action}" in sent
+    # the in-process engine (campaigns) makes the same decision at the same state
+    from sitl.inprocess import fly_in_process
+    from sitl.plant import Plant
+    from sitl.scenario import SimConfig
+
+    path = tmp_path / "m.yaml"
+    mission = load_mission(path)
+    inproc = fly_in_process(mission, Plant(mission.airframe, SimConfig.from_mission(path)))
+    assert [e for e in inproc.events if "loss of control" in e] == \
+        [e for e in summary["events"] if "loss of control" in e]
 
 
 def test_the_pitch_90_hold_is_refused_and_aborts_when_the_margin_is_off(tmp_path):
