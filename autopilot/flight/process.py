@@ -6,10 +6,10 @@ which decides what to ask and when to move on) and its COMMAND_ACK and STATUSTEX
 client (:mod:`autopilot.link.commands`); answers every new state with exactly one actuator
 command (zero thrust before take-off, which also feeds PX4's offboard setpoint requirement and
 the SITL's lockstep clock) and, while flying, publishes the reference and the adaptive estimate
-(:mod:`autopilot.flight.publish`). It re-sends its last answer when lockstep re-sends a state,
-and watches three clocks: the connect timeout, the phase watchdog and the link-lost abort. State
-older than the telemetry timeout triggers the telemetry-loss failsafe
-(:mod:`autopilot.flight.failsafe`) until fresh state returns.
+(:mod:`autopilot.flight.publish`: every step in the tlog, at 10 Hz on the wire). It re-sends its
+last answer when lockstep re-sends a state, and watches three clocks: the connect timeout, the
+phase watchdog and the link-lost abort. State older than the telemetry timeout triggers the
+telemetry-loss failsafe (:mod:`autopilot.flight.failsafe`) until fresh state returns.
 """
 
 from __future__ import annotations
@@ -25,7 +25,7 @@ from autopilot.control.model import ControlModel
 from autopilot.flight.config import FlightConfig
 from autopilot.flight.failsafe import telemetry_loss_command
 from autopilot.flight.phases import FlightError, FlightPhases, Phase
-from autopilot.flight.publish import reference_messages
+from autopilot.flight.publish import on_the_wire, reference_messages
 from autopilot.flight.step import FlightLog, control_step
 from autopilot.link.commands import CommandClient, CommandError
 from autopilot.link.endpoint import MavLink, mavlink
@@ -99,6 +99,7 @@ class Flight:
         self._wall0 = time.monotonic()
         self._sim_t = 0.0  # s, time of the last state
         self._last_answer: Any = None  # the actuator message answering the last state
+        self._reference_sent_t: float | None = None  # s, state time of the last sent reference
         self._last_resend = 0.0
         self.resends = 0
 
@@ -221,8 +222,11 @@ class Flight:
                                             ref, self.log)
         if not valid:
             self._event("controller produced an invalid command: level trim sent")
+        wire = on_the_wire(state.t, self._reference_sent_t)
+        if wire:
+            self._reference_sent_t = state.t
         for msg in reference_messages(state.t, ref, out, self.mission.airframe):
-            self.link.queue(msg)
+            (self.link.queue if wire else self.link.record)(msg)
         return controls
 
     def _send_controls(self, controls: tuple[float, ...], t: float) -> None:

@@ -1,19 +1,36 @@
 """What the autopilot publishes besides its commands: the reference and the adaptive estimate.
 
-Every control step sends the reference it tracked (POSITION_TARGET_LOCAL_NED and
+Every control step records the reference it tracked (POSITION_TARGET_LOCAL_NED and
 ATTITUDE_TARGET, which ground stations plot against the state) and the adaptive law's estimate
-(NAMED_VALUE_FLOAT ``rho_hat``, ``q_norm``), all stamped with the state's time, so a log of the
-flight holds the whole loop. The messages are built here, without a link.
+(NAMED_VALUE_FLOAT ``rho_hat``, ``q_norm``) in the autopilot's own tlog, all stamped with the
+state's time, so the log holds the whole loop (shadow replay and reports read them there). The
+flight controller does nothing with them, so they go on the wire only at
+:data:`WIRE_RATE_HZ` of simulation time, enough for a ground station behind it to plot them.
+The messages are built here, without a link.
 """
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 from autopilot.frames import euler_rates_to_body_rates, euler_to_quaternion
 from autopilot.link.endpoint import mavlink
 from autopilot.types import ControlOutput, Reference
 from autopilot.vehicle.airframe import Airframe
+
+WIRE_RATE_HZ = 10.0  # Hz, reference messages sent to the flight controller (all are logged)
+
+
+def on_the_wire(t: float, previous_t: float | None, rate_hz: float = WIRE_RATE_HZ) -> bool:
+    """True when the step at state time ``t`` [s] sends its reference messages.
+
+    The first step of each ``1 / rate_hz`` slot of simulation time does (and the first step
+    ever, ``previous_t`` None), so the rate does not depend on the control rate or wall time.
+    """
+    if previous_t is None:
+        return True
+    return math.floor(t * rate_hz) != math.floor(previous_t * rate_hz)
 
 
 def reference_messages(t: float, ref: Reference, out: ControlOutput,

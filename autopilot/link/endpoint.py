@@ -1,9 +1,12 @@
 """The MAVLink endpoint shared by the SITL and the autopilot.
 
 One :class:`MavLink` wraps one pymavlink connection (``mavutil.mavlink_connection``) forced to
-MAVLink 2 and the common dialect. It sends and receives through pymavlink only (framing, CRC
-and signing are pymavlink's), records every packet it sends and every valid packet it receives
-in an optional :class:`~autopilot.link.tlog.TlogWriter`, and counts traffic and bad data.
+MAVLink 2 and the common dialect (:mod:`autopilot.link.dialect`). It sends and receives through
+pymavlink (framing, CRC and signing are pymavlink's) or, for the few messages of every control
+period, through :class:`~autopilot.link.codec.LeanCodec`, which gives the same bytes and
+messages from pymavlink's own message classes, faster. It records every packet it sends and
+every valid packet it receives in an optional :class:`~autopilot.link.tlog.TlogWriter`, and
+counts traffic and bad data.
 Receiving and parsing live in one place, :meth:`MavLink.recv` and its ``_parse``.
 
 Endpoints are pymavlink device strings (:mod:`autopilot.link.addresses`). Network endpoints
@@ -26,28 +29,19 @@ any other address are then dropped unparsed and counted in ``foreign`` (``link.p
 
 from __future__ import annotations
 
-import os
-import select
 import time
 from collections.abc import Callable, Iterable
 from typing import Any
 
-os.environ["MAVLINK20"] = "1"
-os.environ.setdefault("MAVLINK_DIALECT", "common")
-
-from pymavlink import mavutil  # noqa: E402 - must follow MAVLINK20
-
 from autopilot.link.addresses import LinkError, is_loopback, is_network, parse_endpoint
+from autopilot.link.codec import LeanCodec
+from autopilot.link.dialect import mavlink, mavutil
 from autopilot.link.peer import PeerLock
 from autopilot.link.signing import SigningGuard
 from autopilot.link.tlog import TlogWriter
+from autopilot.link.waits import spin_seconds, wait_readable
 
-mavutil.set_dialect("common")
-mavlink: Any = mavutil.mavlink
-"""The pymavlink MAVLink 2 common dialect module (message classes and enums)."""
-
-if float(mavlink.WIRE_PROTOCOL_VERSION) != 2.0:  # pragma: no cover - env misconfigured
-    raise ImportError("pymavlink did not load the MAVLink 2 common dialect")
+__all__ = ["MavLink", "mavlink", "mavutil"]
 
 _NO_LOG_IDS = frozenset({mavlink.MAVLINK_MSG_ID_SETUP_SIGNING})
 _RECV_BATCH = 64  # datagrams read per recv() call at most
@@ -109,6 +103,10 @@ class MavLink:
         self._pending: list[Any] = []  # received but not yet returned (recv_match)
         self._out = bytearray()  # packed packets waiting for flush()
         kind = _check_endpoint(endpoint, allow_remote)
+        try:
+            self.spin_s = spin_seconds()  # s, spin of wait() before it blocks (link.waits)
+        except ValueError as exc:
+            raise LinkError(str(exc)) from None
         self._udp = kind.startswith("udp")
         self._server = kind == "udpin"  # we learn the peer from incoming datagrams
         try:
@@ -121,6 +119,7 @@ class MavLink:
             self.conn.port.bind(("127.0.0.1", 0))
         self.mav = self.conn.mav
         self.mav.robust_parsing = True
+        self.codec = LeanCodec(self.mav)  # the hot messages; pymavlink for the rest
         self.signing_guard = SigningGuard(self.conn)
         self.peer_lock = PeerLock(self.conn, lock_peer)
         if signing_key is not None:
@@ -143,7 +142,7 @@ class MavLink:
         Messages queued together go out in one UDP datagram, as PX4 sends them: one wake-up
         and one system call for the receiver instead of one per message.
         """
-        buf = msg.pack(self.mav)  # pymavlink framing, CRC and signature
+        buf = self.codec.pack(msg)  # pymavlink's framing, CRC and signature, or the same lean
         mav = self.mav
         mav.seq = (mav.seq + 1) % 256
         mav.total_packets_sent += 1
@@ -153,6 +152,11 @@ class MavLink:
         self.bytes_out += len(buf)
         if self.tlog is not None and msg.id not in _NO_LOG_IDS:
             self.tlog.write(buf)
+
+    def record(self, msg: Any) -> None:
+        """Log one message as if sent, unsent (it carries the next packet's sequence number)."""
+        if self.tlog is not None and msg.id not in _NO_LOG_IDS:
+            self.tlog.write(self.codec.pack(msg))
 
     def flush(self) -> None:
         """Send the queued packets (one datagram on UDP)."""
@@ -175,11 +179,7 @@ class MavLink:
         """Wait up to ``timeout`` seconds for incoming data; True when some is ready."""
         if self._pending:
             return True
-        try:
-            ready, _, _ = select.select([self.fileno()], [], [], max(0.0, timeout))
-        except (OSError, ValueError):
-            return False
-        return bool(ready)
+        return bool(wait_readable([self.fileno()], timeout, self.spin_s))
 
     def recv(self, timeout: float = 0.0) -> list[Any]:
         """Receive every message that is waiting, waiting up to ``timeout`` s for the first.
@@ -222,15 +222,15 @@ class MavLink:
 
     def _parse(self, data: bytes, out: list[Any]) -> None:
         try:
-            msgs = self.mav.parse_buffer(data)
+            msgs = self.codec.parse(data) if self._udp else self.mav.parse_buffer(data)
         except Exception:  # noqa: BLE001 - hostile bytes must never stop the link
             msgs = None
             self.bad_data += 1
-            self._reset_parser()
+            self.codec.reset_parser()
         if self._udp and self.mav.buf_len() > 0:
             # A UDP datagram holds whole packets: a truncated tail must not eat the next one.
             self.bad_data += 1
-            self._reset_parser()
+            self.codec.reset_parser()
         if not msgs:
             return
         now = None
@@ -251,11 +251,6 @@ class MavLink:
                 self.tlog.write(buf, now)
             out.append(m)
         self.last_receive = time.monotonic()
-
-    def _reset_parser(self) -> None:
-        self.mav.buf = bytearray()
-        self.mav.buf_index = 0
-        self.mav.expected_length = mavlink.HEADER_LEN_V1 + 2
 
     def recv_match(
         self,

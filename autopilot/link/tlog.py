@@ -7,7 +7,8 @@ pymavlink's link number; :class:`TlogWriter` writes link 0.
 
 The writer buffers in memory and hands the buffer to the operating system at least every
 ``flush_interval`` seconds (a background thread covers idle periods) and on :meth:`close`, so a
-killed process loses at most that much and a normal exit loses nothing.
+killed process loses at most that much and a normal exit loses nothing. A write takes no lock
+(a record is one append to a deque), so logging every packet of a 250 Hz loop stays cheap.
 """
 
 from __future__ import annotations
@@ -16,12 +17,14 @@ import atexit
 import struct
 import threading
 import time
+from collections import deque
 from collections.abc import Callable
 from pathlib import Path
 from types import TracebackType
 
 TLOG_STAMP = struct.Struct(">Q")
 """A record's timestamp: big-endian unsigned microseconds since the Unix epoch."""
+_pack_stamp = TLOG_STAMP.pack
 
 
 class TlogWriter:
@@ -49,17 +52,23 @@ class TlogWriter:
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self._file = open(self.path, "wb")  # noqa: SIM115 - lifetime managed by close()
-        self._buf = bytearray()
+        # Records wait in a deque: append and popleft are atomic, so writers take no lock;
+        # the lock only orders the (rare) drains into the file.
+        self._pending: deque[bytes] = deque()
         self._lock = threading.Lock()
         self._interval = flush_interval
         self._clock = clock
         self._last_flush = self._clock()
         self._closed = threading.Event()
-        self.records = 0
-        self.bytes = 0
+        self._written_records = 0
         self._thread = threading.Thread(target=self._flusher, name="tlog-flush", daemon=True)
         self._thread.start()
         atexit.register(self.close)
+
+    @property
+    def records(self) -> int:
+        """Records written so far, buffered ones included."""
+        return self._written_records + len(self._pending)
 
     def write(self, packet: bytes | bytearray, timestamp: float | None = None) -> None:
         """Append one raw MAVLink packet.
@@ -71,18 +80,13 @@ class TlogWriter:
         timestamp : float, optional
             Unix time [s] of the record; default now.
         """
+        if self._file.closed:
+            return
         if timestamp is None:
             timestamp = time.time()
-        usec = int(timestamp * 1e6) & ~3
-        with self._lock:
-            if self._file.closed:
-                return
-            self._buf += TLOG_STAMP.pack(usec)
-            self._buf += packet
-            self.records += 1
-            self.bytes += 8 + len(packet)
-            if self._clock() - self._last_flush >= self._interval:
-                self._flush_locked()
+        self._pending.append(_pack_stamp(int(timestamp * 1e6) & ~3) + packet)
+        if self._clock() - self._last_flush >= self._interval:
+            self.flush()
 
     def flush(self) -> None:
         """Write buffered records to the file now."""
@@ -92,17 +96,19 @@ class TlogWriter:
     def _flush_locked(self) -> None:
         if self._file.closed:
             return
-        if self._buf:
-            self._file.write(self._buf)
-            self._buf.clear()
+        pending = self._pending
+        n = len(pending)
+        if n:
+            chunk = b"".join([pending.popleft() for _ in range(n)])
+            self._file.write(chunk)
+            self._written_records += n
         self._file.flush()
         self._last_flush = self._clock()
 
     def _flusher(self) -> None:
         while not self._closed.wait(self._interval / 2):
-            with self._lock:
-                if self._buf and self._clock() - self._last_flush >= self._interval / 2:
-                    self._flush_locked()
+            if self._pending and self._clock() - self._last_flush >= self._interval / 2:
+                self.flush()
 
     def close(self) -> None:
         """Flush and close; further writes are ignored. Safe to call twice."""

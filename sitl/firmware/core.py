@@ -19,12 +19,12 @@ first tick on is identical between runs (tlog timestamps aside).
 
 from __future__ import annotations
 
-import select
 import time
 from collections.abc import Sequence
 from typing import Any
 
 from autopilot.link.endpoint import MavLink, mavlink
+from autopilot.link.waits import wait_readable
 from autopilot.vehicle.airframe import Airframe
 from sitl.clock import SimClock
 from sitl.firmware.commander import Commander
@@ -164,11 +164,8 @@ class FlightController:
         pending = [fd for fd, p in fds.items() if p.link.has_pending]
         if pending:
             return pending
-        try:
-            ready, _, _ = select.select(list(fds), [], [], timeout)
-        except (OSError, ValueError):
-            return []
-        return ready
+        spin = max(p.link.spin_s for p in fds.values())  # the links share one spin setting
+        return wait_readable(list(fds), timeout, spin)
 
     def _advance(self, target: int) -> None:
         """Step the plant to ``target``, stopping at every scheduled event on the way."""
