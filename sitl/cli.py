@@ -14,6 +14,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from autopilot.link.waits import SPIN_CHOICES, SPIN_HELP, force_spin
 from autopilot.tools.processes import die_with_parent
 from sitl.firmware.failsafe import FAILSAFE_ACTIONS, FailsafeConfig
 
@@ -66,6 +67,7 @@ def build_parser(parser: argparse.ArgumentParser | None = None) -> argparse.Argu
     parser.add_argument("--exit-with-parent", action="store_true",
                         help="terminate when the parent process dies (Linux)")
     parser.add_argument("--quiet", action="store_true", help="no summary line")
+    parser.add_argument("--spin-wait", choices=SPIN_CHOICES, help=SPIN_HELP)
     return parser
 
 
@@ -105,6 +107,7 @@ def run(args: argparse.Namespace) -> int:
 
     if args.exit_with_parent:
         die_with_parent()
+    force_spin(args.spin_wait)
     try:
         config = SimConfig.from_mission(args.mission) if args.mission else SimConfig()
         airframe_name = args.airframe or (

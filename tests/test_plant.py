@@ -427,6 +427,24 @@ def test_sensor_noise_is_seeded_and_has_the_configured_std(airframe: Airframe) -
     np.testing.assert_allclose(pos.mean(axis=0), [0.3, 0.0, -3.0], atol=0.002)
 
 
+def test_noise_drawn_in_blocks_is_the_noise_drawn_one_sample_at_a_time(
+        airframe: Airframe) -> None:
+    from sitl.sensors import NOISE_BLOCK
+    config = SensorConfig(attitude_noise_rad=0.01, rate_noise_rad_s=0.02, position_noise_m=0.05,
+                          velocity_noise_m_s=0.1, rate_bias_rad_s=(0.01, 0.0, -0.02))
+    truth = Plant(airframe, SimConfig.ideal(initial=airborne(3.0))).vehicle_state()
+    sensors = Sensors(config, np.random.default_rng(11))
+    rng = np.random.default_rng(11)  # the per-sample formula: bias + std * N(0, 1) of 12
+    std = np.repeat([0.01, 0.02, 0.05, 0.1], 3)
+    bias = np.array([0.0, 0.0, 0.0, 0.01, 0.0, -0.02, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+    for _ in range(NOISE_BLOCK + 3):  # across a block boundary
+        e = bias + std * rng.standard_normal(12)
+        m = sensors.corrupt(truth)
+        assert m.position == tuple(float(truth.position[i] + e[6 + i]) for i in range(3))
+        assert m.velocity == tuple(float(truth.velocity[i] + e[9 + i]) for i in range(3))
+        assert m.rates == tuple(float(truth.rates[i] + e[3 + i]) for i in range(3))
+
+
 def test_sensor_latency_delays_by_the_configured_time(airframe: Airframe) -> None:
     latency = 0.02
     config = SimConfig.ideal(sensors=SensorConfig(latency_s=latency), initial=airborne(10.0))

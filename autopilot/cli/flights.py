@@ -65,10 +65,12 @@ def _signing_key(args: argparse.Namespace) -> bytes | None:
 def _sim(args: argparse.Namespace) -> int:
     from autopilot.flight.run import run_folder
     from autopilot.link.addresses import LinkError
+    from autopilot.link.waits import force_spin
     from autopilot.mission.schema import load_mission
     from autopilot.tools.proxy import faults_from_args
     from autopilot.tools.sim import has_scenario, sim
 
+    force_spin(args.spin_wait)  # before any link opens; the SITL child inherits it
     try:  # the simulator is a separate package: a companion computer may not have it
         from sitl.scenario import SimConfig
     except ImportError:
@@ -100,8 +102,10 @@ def _sim(args: argparse.Namespace) -> int:
 def _fly(args: argparse.Namespace) -> int:
     from autopilot.flight.run import fly, run_folder
     from autopilot.link.addresses import LinkError
+    from autopilot.link.waits import force_spin
     from autopilot.mission.schema import load_mission
 
+    force_spin(args.spin_wait)
     mission = load_mission(args.mission)
     try:
         key = _signing_key(args)
@@ -129,6 +133,7 @@ def _fly(args: argparse.Namespace) -> int:
 
 def _flight_arguments(p: argparse.ArgumentParser) -> None:
     from autopilot.link.outputs import PROFILES
+    from autopilot.link.waits import SPIN_CHOICES, SPIN_HELP
 
     p.add_argument("mission", help="mission YAML file")
     p.add_argument("--output", choices=PROFILES, default="actuator-target",
@@ -145,6 +150,7 @@ def _flight_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--json", action="store_true", help="print summary.json instead")
     p.add_argument("--no-report", action="store_true",
                    help="skip report.json and the plots (they take a few seconds)")
+    p.add_argument("--spin-wait", choices=SPIN_CHOICES, help=SPIN_HELP)
 
 
 def add_sim(sub: argparse._SubParsersAction) -> None:

@@ -63,6 +63,25 @@ def spin_seconds(env: Mapping[str, str] | None = None, cpus: int | None = None) 
     return DEFAULT_SPIN_S if cpus >= 2 else 0.0
 
 
+def force_spin(choice: str | None) -> None:
+    """Set the spin for this process and the children it starts (the ``--spin-wait`` flag).
+
+    Parameters
+    ----------
+    choice : str or None
+        One of :data:`SPIN_CHOICES`; None leaves the environment as it is.
+    """
+    if choice is None:
+        return
+    if choice not in SPIN_CHOICES:
+        raise ValueError(f"spin wait {choice!r}: expected one of {', '.join(SPIN_CHOICES)}")
+    os.environ[SPIN_ENV] = choice
+
+
+SPIN_HELP = ("spin briefly before blocking on the link: auto (default: on with two or more "
+             "cores, off under pytest-xdist), on or off; child processes follow")
+
+
 def wait_readable(fds: Sequence[int], timeout: float, spin_s: float = 0.0) -> list[int]:
     """The descriptors of ``fds`` with data to read, waiting up to ``timeout`` [s].
 

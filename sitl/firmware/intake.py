@@ -64,12 +64,10 @@ class Setpoint:
 def checked(controls: Sequence[float], reason: str | None = None, stamp: int = 0,
             passthrough: bool = False) -> Setpoint:
     """A :class:`Setpoint` with ``reason`` or, when None, the range checks' verdict."""
-    if reason is None:
-        if not all(math.isfinite(c) for c in controls):
-            reason = "non_finite"
-        elif not controls_valid(tuple(controls)):
-            reason = "range"
-    return Setpoint(tuple(controls), reason, stamp, passthrough)
+    controls = tuple(controls)
+    if reason is None and not controls_valid(controls):  # the one check of a valid command
+        reason = "range" if all(math.isfinite(c) for c in controls) else "non_finite"
+    return Setpoint(controls, reason, stamp, passthrough)
 
 
 class ActuatorAcceptance:
