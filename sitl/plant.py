@@ -62,9 +62,9 @@ from sitl.dynamics import (
     ground_contact,
     held_inputs,
     rigid_body_derivative,
-    rk4_step,
 )
 from sitl.environment import Disturbance, Wind
+from sitl.jit import integrator
 from sitl.plant_state import PlantState
 from sitl.scenario import InitialState, SimConfig
 from sitl.sensors import Sensors
@@ -97,6 +97,7 @@ class Plant:
         self.disturbance = Disturbance(config.disturbance, enabled=fx.disturbance)
         self.sensors = Sensors(config.sensors, np.random.default_rng(sensor_seq))
         self.actuators = Actuators(af, self.dt, dynamics=fx.actuator_dynamics)
+        self._rk4 = integrator()  # dynamics.rk4_step, or numba's compilation of it (sitl.jit)
         # pivots L_1 = [s, -l, h], L_2 = [s, l, h] (3.45) in thesis axes -> FRD
         self._geo = (af.s, af.l, -af.h, af.s, -af.l, -af.h, af.c, af.rotor_inertia,
                      af.duct_inertia)
@@ -220,7 +221,7 @@ class Plant:
                                  self.airframe.gravity)
         else:
             ext = self._still
-        x = rk4_step(self._x, held_inputs(loads, ext, wind, self._body), dt)
+        x = self._rk4(self._x, held_inputs(loads, ext, wind, self._body), dt)
         self.on_ground = fx.ground and x[2] >= 0.0
         self._x = ground_contact(x, *self._contact) if self.on_ground else x
         self._steps += 1

@@ -125,3 +125,73 @@ def test_the_plant_parts_do_not_import_the_plant(module: str) -> None:
 def test_the_plant_imports_nothing_of_the_control_model(module: str) -> None:
     names = imports_of(SITL / f"{module}.py")
     assert not any(name.startswith("autopilot.control") for name in names)
+
+
+# --- the optional JIT (sitl.jit) ----------------------------------------------------------------
+
+def test_the_integrator_is_pure_python_unless_the_jit_is_asked_for() -> None:
+    from sitl.jit import JIT_ENV, integrator
+
+    assert integrator({}) is rk4_step
+    assert integrator({JIT_ENV: "off"}) is rk4_step
+    with pytest.raises(ValueError, match="DUALDUCT_JIT='fast'"):
+        integrator({JIT_ENV: "fast"})
+
+
+def test_the_compiled_step_matches_the_python_step_to_1e_12() -> None:
+    pytest.importorskip("numba", reason="the fast extra (numba) is not installed")
+    from sitl.jit import compiled_rk4_step
+
+    step = compiled_rk4_step()
+    assert step is not None
+    rng = np.random.default_rng(3)
+    worst = 0.0
+    for drag in (False, True):
+        for _ in range(200):
+            q = rng.normal(size=4)
+            q /= np.linalg.norm(q)
+            x = tuple(rng.normal(size=6).tolist()) + tuple(q.tolist()) + tuple(
+                rng.normal(size=3).tolist())
+            body = tuple(rng.uniform(0.0, 0.5, 6).tolist()) + (
+                drag, 1.0 / MASS, IXX, IYY, IZZ)
+            ext = external_loads(tuple(rng.normal(size=3).tolist()),
+                                 tuple(rng.normal(size=3).tolist()), 1.0 / MASS, 9.8)
+            k = held_inputs(tuple(rng.normal(size=9).tolist()), ext,
+                            tuple(rng.normal(size=3).tolist()), body)
+            for _ in range(5):  # a few steps on: errors would compound
+                a, b = rk4_step(x, k, 0.001), step(x, k, 0.001)
+                worst = max(worst, max(abs(u - v) for u, v in zip(a, b, strict=True)))
+                x = a
+    assert worst <= 1e-12
+
+
+def test_a_plant_on_the_compiled_step_flies_the_python_plant_to_1e_12(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    pytest.importorskip("numba", reason="the fast extra (numba) is not installed")
+    from autopilot.types import ActuatorCommand
+    from autopilot.vehicle.airframe import load_airframe
+    from sitl.jit import JIT_ENV
+    from sitl.plant import Plant
+    from sitl.scenario import DisturbanceConfig, InitialState, SimConfig, WindConfig
+
+    airframe = load_airframe("default")
+    config = SimConfig(wind=WindConfig(mean_m_s=(3.0, 1.0, 0.0)),
+                       disturbance=DisturbanceConfig(torque_n_m=(0.2, 0.2, 0.2),
+                                                     force_n=(5.0, 5.0, 5.0)),
+                       initial=InitialState(position_m=(0.0, 0.0, -10.0)))
+    plants = []
+    for choice in ("off", "on"):
+        monkeypatch.setenv(JIT_ENV, choice)
+        plants.append(Plant(airframe, config, seed=2))
+    python, compiled = plants
+    assert compiled._rk4 is not python._rk4
+    hover = airframe.weight / 2
+    for k in range(50):
+        wobble = 0.05 * math.sin(0.3 * k)
+        cmd = ActuatorCommand((hover * (1 + wobble), hover * (1 - wobble)), (wobble, -wobble),
+                              (wobble, wobble))
+        for plant in plants:
+            plant.set_command(cmd)
+            plant.step(20)
+    np.testing.assert_allclose(compiled._x, python._x, rtol=0, atol=1e-12)
+    assert python._x[2] != -10.0  # it moved
