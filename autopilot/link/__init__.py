@@ -1,12 +1,15 @@
 """The MAVLink side: one endpoint, what we send on it and how we read what comes back.
 
-Every module speaks MAVLink 2 with pymavlink's common dialect (``endpoint.mavlink``); firmware
-conventions the dialect does not name are in ``protocol``.
+Every module speaks MAVLink 2 with pymavlink's common dialect (``dialect.mavlink``, re-exported
+by ``endpoint``); firmware conventions the dialect does not name are in ``protocol``.
 
 =========== ==============================================================================
 module      holds
 =========== ==============================================================================
-endpoint    ``MavLink``: send, queue/flush, recv, tlog, counters; the ``mavlink`` dialect
+endpoint    ``MavLink``: send, queue/flush, record, recv, tlog, counters
+dialect     pymavlink loaded as MAVLink 2, common dialect: ``mavlink``, ``mavutil``
+codec       ``LeanCodec``: the per-period messages packed and parsed from pymavlink's classes
+waits       ``wait_readable``: the spin-before-block wait; ``spin_seconds``, ``force_spin``
 addresses   endpoint strings: ``parse_endpoint``, ``is_loopback``, ``free_udp_port``,
             ``LinkError``
 signing     MAVLink 2 signing: ``load_signing_key``, ``key_file_exposed``, ``SigningGuard``

@@ -11,6 +11,8 @@
   ``time_usec`` of SET_ACTUATOR_CONTROL_TARGET, else the control step the sender announced
   last (NAMED_VALUE_FLOAT ``q_norm``), else the latest state.
 * NAMED_VALUE_FLOAT series (``rho_hat``, ``q_norm``).
+* Control steps (what shadow replay re-runs): the ``q_norm`` marks of our autopilot and every
+  state a command answered between the first mark and the last.
 """
 
 from __future__ import annotations
@@ -203,13 +205,27 @@ def read_tlog(path: Path, airframe: Airframe | None) -> FlightData:
     if len(states) == 0:
         raise LogError(f"{path}: lacks states: ATTITUDE and LOCAL_POSITION_NED never overlap "
                        "in time")
-    steps = streams.named.get("q_norm")
+    commands = streams.commands()
     return FlightData(
-        path, "tlog", states, is_paired, _targets(streams.pt, streams.at), streams.commands(),
+        path, "tlog", states, is_paired, _targets(streams.pt, streams.at), commands,
         {k: (np.array([r[0] for r in v], dtype=np.int64), np.array([r[1] for r in v]))
          for k, v in streams.named.items()},
-        np.array(sorted({r[0] for r in steps}), dtype=np.int64) if steps else None,
+        _control_steps(streams.named.get("q_norm"), commands),
         [(s, raw) for s, _, raw in records], dict(counts), damage)
+
+
+def _control_steps(marks: list[tuple[int, float]] | None,
+                   commands: CommandSeries | None) -> np.ndarray | None:
+    """time_boot_ms of our autopilot's control steps: its ``q_norm`` marks and, from the first
+    mark to the last, every state a command answered (the flight controller's log receives the
+    marks rate-limited, at 10 Hz, but every command)."""
+    if not marks:
+        return None
+    keys = {r[0] for r in marks}
+    if commands is not None:
+        first, last = min(keys), max(keys)
+        keys.update(int(k) for k in commands.key if first <= k <= last)
+    return np.array(sorted(keys), dtype=np.int64)
 
 
 def _targets(pt: dict[int, Any], at: dict[int, Any]) -> TargetSeries | None:
