@@ -7,7 +7,8 @@ from the message alone.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+import os
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -184,3 +185,20 @@ def check_number(
     if maximum is not None and value > maximum:
         raise sec.error(key, f"must be <= {maximum}, got {value!r}")
     return int(value) if integer else float(value)
+
+
+def env_choice(name: str, choices: Sequence[str], env: Mapping[str, str] | None = None) -> str:
+    """The value of environment variable ``name``, one of ``choices`` (the first by default).
+
+    Case and surrounding blanks are ignored; an empty value is the default.
+
+    Raises
+    ------
+    ValueError
+        Any other value, naming the variable and what is allowed.
+    """
+    env = os.environ if env is None else env
+    choice = env.get(name, "").strip().lower() or choices[0]
+    if choice not in choices:
+        raise ValueError(f"{name}={choice!r}: expected one of {', '.join(choices)}")
+    return choice

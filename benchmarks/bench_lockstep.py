@@ -9,7 +9,9 @@ summary. Every number comes from the same run on the same machine:
   baseline, with blocking waits (``--spin-wait off``);
 * ping-pong: one UDP datagram of a state's size echoed by a second Python process, median
   round trip, both processes blocking in ``recv`` and both spinning on a non-blocking
-  socket; a control period needs at least one such round trip.
+  socket; a control period needs at least one such round trip;
+* with the ``fast`` extra installed, the lockstep run again with the plant's integrator
+  compiled by numba (``DUALDUCT_JIT=on``).
 """
 
 from __future__ import annotations
@@ -26,6 +28,9 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+from sitl.jit import JIT_ENV, compiled_rk4_step  # noqa: E402 - after the checkout's path
+
 ECHO = """
 import socket, sys
 spin = sys.argv[1] == "spin"
@@ -72,11 +77,13 @@ def ping_pong(spin: bool, rounds: int = 20000) -> float:
     return statistics.median(times) * 1e6
 
 
-def lockstep(mission: Path, spin: str) -> dict:
+def lockstep(mission: Path, spin: str, jit: bool = False) -> dict:
+    """One ``dualduct sim`` run: real-time factor, wall time per period, controller step."""
+    env = {**os.environ, JIT_ENV: "on" if jit else "off"}
     with tempfile.TemporaryDirectory() as tmp:
         r = subprocess.run([sys.executable, "-m", "autopilot", "sim", str(mission), "--json",
                             "--no-report", "--log", tmp, "--spin-wait", spin],
-                           capture_output=True, text=True, cwd=ROOT)
+                           capture_output=True, text=True, cwd=ROOT, env=env)
         summary = json.loads(r.stdout)
     ticks = summary["sim_time_s"] * summary["rate_hz"]
     return {"realtime_factor": summary["realtime_factor"],
@@ -95,6 +102,8 @@ def main() -> None:
     mission = ROOT / "mission_files" / "pitch_hover_30.yaml"
     fast = _medians([lockstep(mission, "auto") for _ in range(args.repeats)])
     base = _medians([lockstep(mission, "off") for _ in range(args.repeats)])
+    jit = _medians([lockstep(mission, "auto", jit=True) for _ in range(args.repeats)]) \
+        if compiled_rk4_step() is not None else None  # also compiles into the cache first
     rtt_block, rtt_spin = ping_pong(spin=False), ping_pong(spin=True)
     print(json.dumps({"benchmark": "lockstep", "control_rate_hz": 250, "repeats": args.repeats,
                       "realtime_factor_median": fast["realtime_factor"],
@@ -106,6 +115,9 @@ def main() -> None:
                       "udp_ping_pong_spinning_us_median": rtt_spin,
                       "period_over_ping_pong": fast["period_us"] / rtt_block,
                       "period_over_spinning_ping_pong": fast["period_us"] / rtt_spin,
+                      "jit_plant_realtime_factor_median":
+                          jit["realtime_factor"] if jit else None,
+                      "jit_plant_period_us_median": jit["period_us"] if jit else None,
                       "cpus": len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity")
                       else os.cpu_count()}))
     print(f"lockstep 250 Hz: {fast['realtime_factor']:.1f}x real time "
@@ -114,6 +126,9 @@ def main() -> None:
           f"{base['realtime_factor']:.1f}x ({base['period_us']:.0f} us); bare UDP ping-pong "
           f"{rtt_block:.0f} us blocking, {rtt_spin:.0f} us spinning; period = "
           f"{fast['period_us'] / rtt_block:.1f} / {fast['period_us'] / rtt_spin:.1f} ping-pongs")
+    if jit:
+        print(f"  with the numba plant (DUALDUCT_JIT=on): {jit['realtime_factor']:.1f}x real time "
+              f"({jit['period_us']:.0f} us per period)")
 
 
 if __name__ == "__main__":

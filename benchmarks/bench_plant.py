@@ -5,7 +5,8 @@ Effects: actuator dynamics and limits, gyroscopic and duct reaction moments, bod
 The vehicle hovers near trim while actuators keep moving, so no branch is skipped.
 
 Usage: ``python benchmarks/bench_plant.py [--steps N] [--airframe NAME]``. Prints one JSON
-line, then one human-readable line.
+line, then one human-readable line, per integrator: pure Python, and numba's compilation of the
+same source when the ``fast`` extra is installed.
 """
 
 from __future__ import annotations
@@ -13,12 +14,14 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import platform
 import statistics
 import time
 
 from autopilot.types import ActuatorCommand
 from autopilot.vehicle.airframe import load_airframe
+from sitl.jit import JIT_ENV, compiled_rk4_step
 from sitl.plant import Plant
 from sitl.scenario import (
     DisturbanceConfig,
@@ -30,7 +33,7 @@ from sitl.scenario import (
     WindConfig,
 )
 
-TARGET_US = 30.0  # us; the plant budget of a 1 kHz step at 20x real time is 50
+TARGET_US = 20.0  # us; four 1 kHz steps of a 250 Hz period at 20x real time use 80 of its 200
 
 
 def full_config() -> SimConfig:
@@ -45,10 +48,15 @@ def full_config() -> SimConfig:
     )
 
 
-def run(steps: int, airframe_name: str) -> dict[str, float | int | str]:
-    """Time ``steps`` single plant steps; return the statistics in microseconds."""
+def run(steps: int, airframe_name: str, jit: bool = False) -> dict[str, float | int | str]:
+    """Time ``steps`` single plant steps; return the statistics in microseconds.
+
+    With ``jit`` the plant integrates with numba's compilation of the same RK4 (``sitl.jit``).
+    """
     airframe = load_airframe(airframe_name)
+    os.environ[JIT_ENV] = "on" if jit else "off"
     plant = Plant(airframe, full_config(), seed=1)
+    plant.step(10)  # the first call compiles (or loads the cached compilation)
     hover = airframe.weight / 2
     per_step = []
     clock = time.perf_counter_ns
@@ -67,6 +75,7 @@ def run(steps: int, airframe_name: str) -> dict[str, float | int | str]:
     median_us = statistics.median(per_step) / 1000.0
     return {
         "benchmark": "plant_step",
+        "integrator": "numba" if jit else "python",
         "airframe": airframe_name,
         "rate_hz": plant.config.rate_hz,
         "steps": steps,
@@ -85,12 +94,16 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=20000, help="timed steps (default 20000)")
     parser.add_argument("--airframe", default="default", help="airframe name or YAML path")
     args = parser.parse_args()
-    result = run(args.steps, args.airframe)
-    print(json.dumps(result))
-    print(f"plant step (1 kHz RK4, every effect on): median {result['median_us']} us, "
-          f"p90 {result['p90_us']} us, target {TARGET_US} us -> "
-          f"{'met' if result['meets_target'] else 'NOT met'} "
-          f"({result['realtime_factor']}x real time)")
+    results = [run(args.steps, args.airframe)]
+    if compiled_rk4_step() is not None:  # the fast extra is installed: its figure beside
+        results.append(run(args.steps, args.airframe, jit=True))
+    for result in results:
+        print(json.dumps(result))
+    for result in results:
+        print(f"plant step (1 kHz RK4, every effect on, {result['integrator']}): median "
+              f"{result['median_us']} us, p90 {result['p90_us']} us, target {TARGET_US} us -> "
+              f"{'met' if result['meets_target'] else 'NOT met'} "
+              f"({result['realtime_factor']}x real time)")
 
 
 if __name__ == "__main__":

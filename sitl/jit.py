@@ -15,12 +15,12 @@ first run pays the compilation (a few seconds).
 from __future__ import annotations
 
 import functools
-import os
 import types
 import warnings
 from collections.abc import Callable, Mapping
 from typing import Any
 
+from autopilot.config import env_choice
 from sitl import dynamics
 
 JIT_ENV = "DUALDUCT_JIT"
@@ -37,11 +37,7 @@ def jit_requested(env: Mapping[str, str] | None = None) -> bool:
     ValueError
         :data:`JIT_ENV` holds something other than :data:`JIT_CHOICES`.
     """
-    env = os.environ if env is None else env
-    choice = env.get(JIT_ENV, "off").strip().lower() or "off"
-    if choice not in JIT_CHOICES:
-        raise ValueError(f"{JIT_ENV}={choice!r}: expected one of {', '.join(JIT_CHOICES)}")
-    return choice == "on"
+    return env_choice(JIT_ENV, JIT_CHOICES, env) == "on"
 
 
 @functools.cache

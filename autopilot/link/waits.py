@@ -21,6 +21,8 @@ import select
 import time
 from collections.abc import Mapping, Sequence
 
+from autopilot.config import env_choice
+
 SPIN_ENV = "DUALDUCT_SPIN_WAIT"
 """Environment variable forcing the spin: ``on``, ``off`` or ``auto`` (the default)."""
 SPIN_CHOICES = ("auto", "on", "off")
@@ -50,9 +52,7 @@ def spin_seconds(env: Mapping[str, str] | None = None, cpus: int | None = None) 
         :data:`SPIN_ENV` holds something other than :data:`SPIN_CHOICES`.
     """
     env = os.environ if env is None else env
-    choice = env.get(SPIN_ENV, "auto").strip().lower() or "auto"
-    if choice not in SPIN_CHOICES:
-        raise ValueError(f"{SPIN_ENV}={choice!r}: expected one of {', '.join(SPIN_CHOICES)}")
+    choice = env_choice(SPIN_ENV, SPIN_CHOICES, env)
     if choice != "auto":
         return DEFAULT_SPIN_S if choice == "on" else 0.0
     if "PYTEST_XDIST_WORKER" in env:
