@@ -11,10 +11,12 @@ import pytest
 from autopilot.flight.publish import WIRE_RATE_HZ, on_the_wire
 from autopilot.link.waits import (
     DEFAULT_SPIN_S,
+    MIN_SPIN_S,
+    PROBE_EVERY,
     SPIN_ENV,
+    SpinWait,
     force_spin,
     spin_seconds,
-    wait_readable,
 )
 
 
@@ -62,18 +64,39 @@ def pipe() -> Iterator[tuple[int, int]]:
 def test_waits_return_what_is_ready_with_or_without_the_spin(pipe: tuple[int, int],
                                                              spin: float) -> None:
     r, w = pipe
-    assert wait_readable([r], 0.0, spin) == []
-    assert wait_readable([r], 0.001, spin) == []  # times out: nothing was written
+    waits = SpinWait(spin)
+    assert waits.wait([r], 0.0) == []
+    assert waits.wait([r], 0.001) == []  # times out: nothing was written
     os.write(w, b"x")
-    assert wait_readable([r], 0.0, spin) == [r]
-    assert wait_readable([r], 10.0, spin) == [r]  # ready at once, whatever the timeout
+    assert waits.wait([r], 0.0) == [r]
+    assert waits.wait([r], 10.0) == [r]  # ready at once, whatever the timeout
+
+
+def test_the_spin_stops_where_it_does_not_catch_the_data_and_probes_again(
+        pipe: tuple[int, int]) -> None:
+    r, w = pipe
+    waits = SpinWait(DEFAULT_SPIN_S)
+    halvings = 0
+    spin = DEFAULT_SPIN_S
+    while spin >= MIN_SPIN_S:
+        spin /= 2.0
+        halvings += 1
+    for _ in range(halvings):  # nothing comes: each spin misses and halves the next
+        assert waits.wait([r], 0.0001) == []
+    assert waits.missed == halvings and waits.current == DEFAULT_SPIN_S
+    for _ in range(PROBE_EVERY):  # no spin now: blocking waits only
+        assert waits.wait([r], 0.0001) == []
+    assert waits.missed == halvings
+    os.write(w, b"x")
+    assert waits.wait([r], 1.0) == [r]  # the probe spins in full and catches it
+    assert (waits.caught, waits.current) == (1, DEFAULT_SPIN_S)
 
 
 def test_a_closed_descriptor_reads_as_nothing_ready() -> None:
     r, w = os.pipe()
     os.close(r)
     os.close(w)
-    assert wait_readable([r], 0.01, DEFAULT_SPIN_S) == []
+    assert SpinWait(DEFAULT_SPIN_S).wait([r], 0.01) == []
 
 
 def test_reference_messages_go_on_the_wire_at_their_rate_of_simulation_time() -> None:

@@ -9,7 +9,7 @@ module      holds
 endpoint    ``MavLink``: send, queue/flush, record, recv, tlog, counters
 dialect     pymavlink loaded as MAVLink 2, common dialect: ``mavlink``, ``mavutil``
 codec       ``LeanCodec``: the per-period messages packed and parsed from pymavlink's classes
-waits       ``wait_readable``: the spin-before-block wait; ``spin_seconds``, ``force_spin``
+waits       ``SpinWait``: the adaptive spin-before-block wait; ``spin_seconds``, ``force_spin``
 addresses   endpoint strings: ``parse_endpoint``, ``is_loopback``, ``free_udp_port``,
             ``LinkError``
 signing     MAVLink 2 signing: ``load_signing_key``, ``key_file_exposed``, ``SigningGuard``

@@ -39,7 +39,7 @@ from autopilot.link.dialect import mavlink, mavutil
 from autopilot.link.peer import PeerLock
 from autopilot.link.signing import SigningGuard
 from autopilot.link.tlog import TlogWriter
-from autopilot.link.waits import spin_seconds, wait_readable
+from autopilot.link.waits import SpinWait, spin_seconds
 
 __all__ = ["MavLink", "mavlink", "mavutil"]
 
@@ -104,7 +104,7 @@ class MavLink:
         self._out = bytearray()  # packed packets waiting for flush()
         kind = _check_endpoint(endpoint, allow_remote)
         try:
-            self.spin_s = spin_seconds()  # s, spin of wait() before it blocks (link.waits)
+            self.waits = SpinWait(spin_seconds())  # how wait() waits (link.waits)
         except ValueError as exc:
             raise LinkError(str(exc)) from None
         self._udp = kind.startswith("udp")
@@ -179,7 +179,7 @@ class MavLink:
         """Wait up to ``timeout`` seconds for incoming data; True when some is ready."""
         if self._pending:
             return True
-        return bool(wait_readable([self.fileno()], timeout, self.spin_s))
+        return bool(self.waits.wait([self.fileno()], timeout))
 
     def recv(self, timeout: float = 0.0) -> list[Any]:
         """Receive every message that is waiting, waiting up to ``timeout`` s for the first.

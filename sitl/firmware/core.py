@@ -24,7 +24,6 @@ from collections.abc import Sequence
 from typing import Any
 
 from autopilot.link.endpoint import MavLink, mavlink
-from autopilot.link.waits import wait_readable
 from autopilot.vehicle.airframe import Airframe
 from sitl.clock import SimClock
 from sitl.firmware.commander import Commander
@@ -159,13 +158,11 @@ class FlightController:
     def _capped(self, step: int) -> int:
         return step if self._end_step is None else min(step, self._end_step)
 
-    @staticmethod
-    def _select(fds: dict[int, Peer], timeout: float) -> list[int]:
+    def _select(self, fds: dict[int, Peer], timeout: float) -> list[int]:
         pending = [fd for fd, p in fds.items() if p.link.has_pending]
         if pending:
             return pending
-        spin = max(p.link.spin_s for p in fds.values())  # the links share one spin setting
-        return wait_readable(list(fds), timeout, spin)
+        return self.peers[0].link.waits.wait(list(fds), timeout)  # the companion's: lockstep
 
     def _advance(self, target: int) -> None:
         """Step the plant to ``target``, stopping at every scheduled event on the way."""
