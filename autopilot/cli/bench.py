@@ -8,7 +8,7 @@ from pathlib import Path
 
 from autopilot.cli.console import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_OK
 
-BENCHMARKS = ("controller", "plant", "lockstep")
+BENCHMARKS = ("controller", "plant", "period", "lockstep")
 
 
 def _bench(args: argparse.Namespace) -> int:
@@ -27,7 +27,7 @@ def _bench(args: argparse.Namespace) -> int:
 
 
 def add_bench(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("bench", help="run the benchmarks (controller, plant, lockstep)")
+    p = sub.add_parser("bench", help="run the benchmarks (controller, plant, period, lockstep)")
     p.add_argument("which", nargs="*", choices=BENCHMARKS, metavar="NAME",
                    help=f"some of {', '.join(BENCHMARKS)} (default: all)")
     p.set_defaults(func=_bench)

@@ -6,10 +6,12 @@ which decides what to ask and when to move on) and its COMMAND_ACK and STATUSTEX
 client (:mod:`autopilot.link.commands`); answers every new state with exactly one actuator
 command (zero thrust before take-off, which also feeds PX4's offboard setpoint requirement and
 the SITL's lockstep clock) and, while flying, publishes the reference and the adaptive estimate
-(:mod:`autopilot.flight.publish`: every step in the tlog, at 10 Hz on the wire). It re-sends its
-last answer when lockstep re-sends a state, and watches three clocks: the connect timeout, the
-phase watchdog and the link-lost abort. State older than the telemetry timeout triggers the
-telemetry-loss failsafe (:mod:`autopilot.flight.failsafe`) until fresh state returns.
+(:mod:`autopilot.flight.publish`: every step in the tlog, at 10 Hz on the wire; after the command
+has left when the command is stamped, so the flight controller's physics runs meanwhile). It
+re-sends its last answer when lockstep re-sends a state, and watches three clocks: the connect
+timeout, the phase watchdog and the link-lost abort. State older than the telemetry timeout
+triggers the telemetry-loss failsafe (:mod:`autopilot.flight.failsafe`) until fresh state
+returns.
 """
 
 from __future__ import annotations
@@ -32,7 +34,7 @@ from autopilot.link.endpoint import MavLink, mavlink
 from autopilot.link.outputs import output_profile
 from autopilot.link.state_input import StateAssembler
 from autopilot.mission.schema import Mission
-from autopilot.types import VehicleState
+from autopilot.types import ControlOutput, Reference, VehicleState
 from autopilot.vehicle.actuators import normalize
 
 M = mavlink
@@ -208,26 +210,38 @@ class Flight:
         self._last_state_wall = now
         self._last_state = state
         self.phases.on_state(state)
-        self._send_controls(self._control(state), state.t)
+        controls, step = self._control(state)
+        if step is not None and not self.profile.stamped:
+            # an unstamped command is matched to its step by the q_norm logged before it
+            self._publish(*step)
+            step = None
+        self._send_controls(controls, state.t)
         self.link.flush()
+        if step is not None:  # after the answer left: off the lockstep path
+            self._publish(*step)
         self._report_progress(state, now)
 
-    def _control(self, state: VehicleState) -> tuple[float, ...]:
-        """One control step; returns the normalised controls to send."""
+    def _control(self, state: VehicleState
+                 ) -> tuple[tuple[float, ...], tuple[float, Reference, ControlOutput] | None]:
+        """One control step: the normalised controls to send and, while flying, what the
+        step publishes (:meth:`_publish` arguments)."""
         if not self.phases.flying:
-            return _CUT_CONTROLS
+            return _CUT_CONTROLS, None
         tm = self.phases.mission_time(state)
         ref = self.mission.trajectory.update(tm)
         controls, out, valid = control_step(self.controller, self.mission.airframe, tm, state,
                                             ref, self.log)
         if not valid:
             self._event("controller produced an invalid command: level trim sent")
-        wire = on_the_wire(state.t, self._reference_sent_t)
+        return controls, (state.t, ref, out)
+
+    def _publish(self, t: float, ref: Reference, out: ControlOutput) -> None:
+        """The step's reference and estimate: logged every step, on the wire at 10 Hz."""
+        wire = on_the_wire(t, self._reference_sent_t)
         if wire:
-            self._reference_sent_t = state.t
-        for msg in reference_messages(state.t, ref, out, self.mission.airframe):
+            self._reference_sent_t = t
+        for msg in reference_messages(t, ref, out, self.mission.airframe):
             (self.link.queue if wire else self.link.record)(msg)
-        return controls
 
     def _send_controls(self, controls: tuple[float, ...], t: float) -> None:
         msg = self.profile.encode(self.link.mav, controls, int(round(t * 1e6)))

@@ -57,6 +57,7 @@ class OutputProfile(ABC):
     name: ClassVar[str]  # the profile's name in PROFILES and on the command line
     message: ClassVar[str]  # MAVLink message type that carries the commands
     uses_offboard_mode: ClassVar[bool] = True  # the flight controller must be in OFFBOARD
+    stamped: ClassVar[bool] = False  # the message carries the answered state's time_usec
 
     def __init__(self, airframe: Airframe, target_system: int = 1,
                  target_component: int = 1) -> None:
@@ -101,6 +102,7 @@ class ActuatorTarget(OutputProfile):
 
     name = "actuator-target"
     message = "SET_ACTUATOR_CONTROL_TARGET"
+    stamped = True
 
     def wire(self, controls: Controls) -> Controls:
         return tuple(controls)
