@@ -10,7 +10,8 @@ from __future__ import annotations
 
 import argparse
 import math
-from collections.abc import Callable, Sequence
+import os
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -252,3 +253,20 @@ def flag_number(minimum: float, maximum: float, *, integer: bool = False,
         return value
 
     return parse
+
+
+def env_choice(name: str, choices: Sequence[str], env: Mapping[str, str] | None = None) -> str:
+    """The value of environment variable ``name``, one of ``choices`` (the first by default).
+
+    Case and surrounding blanks are ignored; an empty value is the default.
+
+    Raises
+    ------
+    ValueError
+        Any other value, naming the variable and what is allowed.
+    """
+    env = os.environ if env is None else env
+    choice = env.get(name, "").strip().lower() or choices[0]
+    if choice not in choices:
+        raise ValueError(f"{name}={choice!r}: expected one of {', '.join(choices)}")
+    return choice

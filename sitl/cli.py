@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from autopilot.config import flag_number
+from autopilot.link.waits import SPIN_CHOICES, SPIN_HELP, force_spin
 from autopilot.tools.processes import die_with_parent
 from sitl.firmware.failsafe import FAILSAFE_ACTIONS, FailsafeConfig
 
@@ -72,6 +73,7 @@ def build_parser(parser: argparse.ArgumentParser | None = None) -> argparse.Argu
     parser.add_argument("--exit-with-parent", action="store_true",
                         help="terminate when the parent process dies (Linux)")
     parser.add_argument("--quiet", action="store_true", help="no summary line")
+    parser.add_argument("--spin-wait", choices=SPIN_CHOICES, help=SPIN_HELP)
     return parser
 
 
@@ -111,6 +113,7 @@ def run(args: argparse.Namespace) -> int:
 
     if args.exit_with_parent:
         die_with_parent()
+    force_spin(args.spin_wait)
     try:
         config = SimConfig.from_mission(args.mission) if args.mission else SimConfig()
         airframe_name = args.airframe or (

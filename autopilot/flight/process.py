@@ -7,13 +7,15 @@ client (:mod:`autopilot.link.commands`); answers every new state with exactly on
 command, the one its :class:`~autopilot.flight.companion.Companion` decides (zero thrust before
 take-off, which also feeds PX4's offboard setpoint requirement and the SITL's lockstep clock;
 the mission's control step; the abort's hold-trim), and, while flying, publishes the reference
-and the adaptive estimate (:mod:`autopilot.flight.publish`). It re-sends its last answer when
-lockstep re-sends a state, and watches three clocks: the connect timeout, the phase watchdog
-and the link-lost abort. State older than the telemetry timeout triggers the telemetry-loss failsafe
-(:mod:`autopilot.flight.failsafe`) until fresh state returns. The companion runs each control step
-through the loss-of-control watch (:mod:`autopilot.flight.abort`); an abort is an event, a
-STATUSTEXT to the flight controller and :attr:`FlightResult.abort`. Every STATUSTEXT of the flight
-controller is kept (:attr:`FlightResult.statustext`).
+and the adaptive estimate (:mod:`autopilot.flight.publish`: every step in the tlog, at 10 Hz on
+the wire; after the command has left when the command is stamped, so the flight controller's
+physics runs meanwhile). It re-sends its last answer when lockstep re-sends a state, and watches
+three clocks: the connect timeout, the phase watchdog and the link-lost abort. State older than
+the telemetry timeout triggers the telemetry-loss failsafe (:mod:`autopilot.flight.failsafe`)
+until fresh state returns. The companion runs each control step through the loss-of-control
+watch (:mod:`autopilot.flight.abort`); an abort is an event, a STATUSTEXT to the flight
+controller and :attr:`FlightResult.abort`. Every STATUSTEXT of the flight controller is kept
+(:attr:`FlightResult.statustext`).
 """
 
 from __future__ import annotations
@@ -28,13 +30,13 @@ from autopilot.flight.companion import Companion
 from autopilot.flight.config import FlightConfig
 from autopilot.flight.failsafe import telemetry_loss_command
 from autopilot.flight.phases import FlightError, Phase
-from autopilot.flight.publish import reference_messages
+from autopilot.flight.publish import on_the_wire, reference_messages
 from autopilot.flight.step import FlightLog
 from autopilot.link.commands import CommandError
 from autopilot.link.endpoint import MavLink, mavlink
 from autopilot.link.state_input import StateAssembler
 from autopilot.mission.schema import Mission
-from autopilot.types import VehicleState
+from autopilot.types import ControlOutput, Reference, VehicleState
 from autopilot.vehicle.actuators import normalize
 
 M = mavlink
@@ -105,6 +107,7 @@ class Flight:
         self._wall0 = time.monotonic()
         self._sim_t = 0.0  # s, time of the last state
         self._last_answer: Any = None  # the actuator message answering the last state
+        self._reference_sent_t: float | None = None  # s, state time of the last sent reference
         self._last_resend = 0.0
         self.resends = 0
 
@@ -221,18 +224,32 @@ class Flight:
             self._failsafe_since = None
         self._last_state_wall = now
         self._last_state = state
-        self._send_controls(self._control(state), state.t)
+        controls, step = self._control(state)
+        if step is not None and not self.profile.stamped:
+            # an unstamped command is matched to its step by the q_norm logged before it
+            self._publish(*step)
+            step = None
+        self._send_controls(controls, state.t)
         self.link.flush()
+        if step is not None:  # after the answer left: off the lockstep path
+            self._publish(*step)
         self._report_progress(state, now)
 
-    def _control(self, state: VehicleState) -> tuple[float, ...]:
-        """The companion's answer to a new state; the step's reference goes out with it."""
+    def _control(self, state: VehicleState
+                 ) -> tuple[tuple[float, ...], tuple[float, Reference, ControlOutput] | None]:
+        """The companion's answer to a new state and, while flying, what the step publishes
+        (:meth:`_publish` arguments)."""
         controls = self.companion.answer(state)
         ref, out = self.companion.reference, self.companion.output
-        if ref is not None and out is not None:
-            for msg in reference_messages(state.t, ref, out, self.mission.airframe):
-                self.link.queue(msg)
-        return controls
+        return controls, (state.t, ref, out) if ref is not None and out is not None else None
+
+    def _publish(self, t: float, ref: Reference, out: ControlOutput) -> None:
+        """The step's reference and estimate: logged every step, on the wire at 10 Hz."""
+        wire = on_the_wire(t, self._reference_sent_t)
+        if wire:
+            self._reference_sent_t = t
+        for msg in reference_messages(t, ref, out, self.mission.airframe):
+            (self.link.queue if wire else self.link.record)(msg)
 
     def _send_controls(self, controls: tuple[float, ...], t: float) -> None:
         msg = self.profile.encode(self.link.mav, controls, int(round(t * 1e6)))

@@ -19,7 +19,6 @@ first tick on is identical between runs (tlog timestamps aside).
 
 from __future__ import annotations
 
-import select
 import time
 from collections.abc import Sequence
 from typing import Any
@@ -159,16 +158,11 @@ class FlightController:
     def _capped(self, step: int) -> int:
         return step if self._end_step is None else min(step, self._end_step)
 
-    @staticmethod
-    def _select(fds: dict[int, Peer], timeout: float) -> list[int]:
+    def _select(self, fds: dict[int, Peer], timeout: float) -> list[int]:
         pending = [fd for fd, p in fds.items() if p.link.has_pending]
         if pending:
             return pending
-        try:
-            ready, _, _ = select.select(list(fds), [], [], timeout)
-        except (OSError, ValueError):
-            return []
-        return ready
+        return self.peers[0].link.waits.wait(list(fds), timeout)  # the companion's: lockstep
 
     def _advance(self, target: int) -> None:
         """Step the plant to ``target``, stopping at every scheduled event on the way."""
