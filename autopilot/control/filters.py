@@ -3,9 +3,10 @@
 The thesis laws act on measured q and q'. Measurement noise goes through the gains straight
 into the actuators: on this vehicle the lateral tilts, which carry the weak pitch torque, were
 commanded with a 1945 deg/s RMS rate against a 300 deg/s servo (``pitch_hover_30_disturbed``).
-A first-order low-pass of the commanded acceleration nu (4.18), with its cutoff well above
-the closed-loop bandwidth (L ~ 4-8 1/s, about 1 Hz), keeps the tracking and takes the
-chatter out (see the README, "Commands the servos can follow"). It is not part of the
+A first-order low-pass of the commanded acceleration nu (4.18) on the channels those tilts
+serve (pitch and translation), with its cutoff well above the closed-loop bandwidth (L ~ 4-8
+1/s, about 1 Hz), keeps the tracking and takes the chatter out (see the README, "Commands the
+servos can follow"). It is not part of the
 thesis's Lyapunov argument; off (0 Hz) it leaves the thesis laws exact.
 """
 
