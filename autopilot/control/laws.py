@@ -41,10 +41,9 @@ class ControllerConfig:
     pid: PidGains = field(default_factory=PidGains)
     limits: bool = True  # allocate within actuator limits
     # Hz, low-pass of nu per channel (0: off): measured noise out of the lateral tilts, which
-    # carry pitch and the lateral force; roll and yaw, on thrusts and longitudinal tilts with
-    # higher gains, stay unfiltered (filtering them lost the helix over a jittery link)
-    # (README, "Commands the servos can follow")
-    accel_filter_hz: tuple[float, ...] = (0.0, 10.0, 0.0, 5.0, 5.0, 5.0)
+    # carry pitch and the lateral force; roll and yaw, with higher gains, only lightly (at
+    # 10 Hz they lost the helix over a jittery link) (README, "Commands the servos can follow")
+    accel_filter_hz: tuple[float, ...] = (20.0, 10.0, 20.0, 5.0, 5.0, 5.0)
     # rate-aware allocation (slew rates as well as ranges): off, it cost tracking when it bound
     # (README, "Commands the servos can follow")
     rate_limits: bool = False
