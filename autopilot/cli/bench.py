@@ -8,7 +8,7 @@ from pathlib import Path
 
 from autopilot.cli.console import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_OK
 
-BENCHMARKS = ("controller", "plant", "period", "lockstep")
+BENCHMARKS = ("controller", "plant", "period", "lockstep", "campaign")
 
 
 def _bench(args: argparse.Namespace) -> int:
