@@ -134,8 +134,10 @@ class SlewLimit:
             last[2])
 
     def record(self, t: float, cmd: ActuatorCommand, u: tuple[float, ...]) -> None:
-        """The command sent at time ``t`` [s] and the virtual input ``u`` [N] it realises."""
-        self._last = (t, (*cmd.thrust, *cmd.alpha, *cmd.beta), u)
+        """The command sent at time ``t`` [s] and the virtual input ``u`` [N] it realises
+        (nothing to keep while disabled: the control step calls this every period)."""
+        if self.enabled:
+            self._last = (t, (*cmd.thrust, *cmd.alpha, *cmd.beta), u)
 
 
 def feasible(cmd: ActuatorCommand, airframe: Airframe) -> bool:
