@@ -36,13 +36,14 @@ from autopilot.flight.phases import FlightError, Phase
 from autopilot.flight.step import FlightLog
 from autopilot.link.commands import CommandError
 from autopilot.link.endpoint import mavlink
-from autopilot.link.protocol import FORCE_ARM_DISARM
+from autopilot.link.protocol import FORCE_ARM_DISARM, PX4_MAIN_OFFBOARD
 from autopilot.mission.schema import Mission
 from autopilot.types import VehicleState
 from autopilot.vehicle.actuators import controls_valid, denormalize
 from sitl.clock import SimClock
 from sitl.firmware.commander import tilt_deg
 from sitl.firmware.failsafe import FailsafeConfig
+from sitl.firmware.outputs import CUT
 from sitl.firmware.status import VehicleStatus, heartbeat_message
 from sitl.firmware.streams import COMPANION_RATES_HZ, DEFAULT_CONTROL_PERIOD_S
 from sitl.firmware.telemetry import ATTITUDE, ATTITUDE_QUATERNION, LOCAL_POSITION_NED
@@ -51,7 +52,6 @@ from sitl.plant import Plant
 M = mavlink
 _STATE_F32 = struct.Struct("<12f")  # ATTITUDE 6 floats + LOCAL_POSITION_NED 6 floats
 _CONTROLS_F32 = struct.Struct("<6f")  # SET_ACTUATOR_CONTROL_TARGET controls[0..5]
-_CUT = (0.0,) * 6
 _LATE_S = 5.0  # s after the land timeout before an unfinished flight is stopped
 _NOT_METRICS = ("controller_step_median_us",)  # wall time: differs from run to run
 
@@ -95,6 +95,8 @@ class _Firmware:
             self.intervals[int(msg.param1)] = self.clock.steps(msg.param2 * 1e-6)
             return M.MAV_RESULT_ACCEPTED
         if msg.command == M.MAV_CMD_DO_SET_MODE:
+            if int(msg.param2) != PX4_MAIN_OFFBOARD:  # the FC's own modes (an abort's
+                return M.MAV_RESULT_UNSUPPORTED  # AUTO.LAND) are not modelled: refused
             self.offboard = True  # the stream of valid answers is always fresh here
             return M.MAV_RESULT_ACCEPTED
         if msg.command == M.MAV_CMD_COMPONENT_ARM_DISARM:
@@ -109,7 +111,7 @@ class _Firmware:
                 return M.MAV_RESULT_DENIED
             else:
                 self.armed = False
-                self.plant.set_command(denormalize(_CUT, self.plant.airframe))
+                self.plant.set_command(denormalize(CUT, self.plant.airframe))
             return M.MAV_RESULT_ACCEPTED
         return M.MAV_RESULT_UNSUPPORTED
 

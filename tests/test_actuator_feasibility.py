@@ -73,7 +73,9 @@ def test_a_slew_limited_step_heads_for_the_torque_instead_of_dropping_it():
     w = AIRFRAME.weight
     previous = split(MODEL.wrench_to_input([0.5, -1.0, 0.0, 0.0, 0.0, w]))
     wanted = MODEL.wrench_to_input([0.5, 1.0, 0.0, 0.0, 0.0, w])
-    a = allocate(wanted, MODEL, None, True, ActuatorBox.reachable(AIRFRAME, previous, DT))
+    slew = SlewLimit(AIRFRAME)
+    slew.record(0.0, previous, tuple(MODEL.wrench_to_input([0.5, -1.0, 0.0, 0.0, 0.0, w])))
+    a = allocate(wanted, MODEL, None, True, slew.box(DT))
     assert a.saturated
     roll, pitch = MODEL.input_to_wrench(list(a.u))[:2]
     assert roll == pytest.approx(0.5, rel=1e-6)

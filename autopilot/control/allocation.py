@@ -65,22 +65,6 @@ class ActuatorBox:
         return cls((t.minimum, t.minimum, a.minimum, a.minimum, b.minimum, b.minimum),
                    (t.maximum, t.maximum, a.maximum, a.maximum, b.maximum, b.maximum))
 
-    @classmethod
-    def reachable(cls, airframe: Airframe, previous: ActuatorCommand, dt: float) -> ActuatorBox:
-        """The ranges intersected with what each actuator reaches from ``previous`` in ``dt``
-        [s] at its slew rate (an infinite rate leaves the range)."""
-        rng = cls.ranges(airframe)
-        rates = (airframe.thrust.rate,) * 2 + (airframe.alpha.rate,) * 2 + (airframe.beta.rate,) * 2
-        prev = (*previous.thrust, *previous.alpha, *previous.beta)
-        low, high = [], []
-        for lo, hi, rate, x in zip(rng.low, rng.high, rates, prev, strict=True):
-            x = min(hi, max(lo, x))  # a previous set-point outside the range comes back first
-            step = rate * dt
-            low.append(max(lo, x - step))
-            high.append(min(hi, x + step))
-        origin = rng.clip(previous)
-        return cls(tuple(low), tuple(high), tuple(join(origin)))
-
     def contains(self, cmd: ActuatorCommand) -> bool:
         """True when every set-point lies inside the box."""
         lo, hi = self.low, self.high
@@ -108,7 +92,6 @@ class SlewLimit:
     """
 
     def __init__(self, airframe: Airframe, enabled: bool = True) -> None:
-        self.airframe = airframe
         self.enabled = enabled
         self._ranges = ActuatorBox.ranges(airframe)
         a, b = airframe.alpha.rate, airframe.beta.rate
@@ -120,9 +103,9 @@ class SlewLimit:
         self._last = None
 
     def box(self, t: float) -> ActuatorBox:
-        """Where the set-points may lie at time ``t`` [s]: :meth:`ActuatorBox.reachable` from
-        the last command (which the allocation kept inside the ranges), computed inline on
-        the control path."""
+        """Where the set-points may lie at time ``t`` [s]: the ranges intersected with what
+        each actuator reaches from the last command (which the allocation kept inside the
+        ranges) at its slew rate; an infinite rate leaves the range."""
         last = self._last
         if not self.enabled or last is None or t <= last[0]:
             return self._ranges
@@ -143,11 +126,6 @@ class SlewLimit:
 def feasible(cmd: ActuatorCommand, airframe: Airframe) -> bool:
     """True when every set-point lies inside the airframe's actuator ranges."""
     return ActuatorBox.ranges(airframe).contains(cmd)
-
-
-def clip(cmd: ActuatorCommand, airframe: Airframe) -> ActuatorCommand:
-    """Clamp each set-point to its range."""
-    return ActuatorBox.ranges(airframe).clip(cmd)
 
 
 def join(cmd: ActuatorCommand) -> Vec6:
@@ -198,7 +176,7 @@ def allocate(u: Vec6, model: ControlModel, attitude: tuple[float, float, float] 
     limits : bool
         False for ideal actuators (thesis reproduction): the inverse map only.
     box : ActuatorBox, optional
-        Where the set-points may lie (e.g. :meth:`ActuatorBox.reachable` for rate-aware
+        Where the set-points may lie (e.g. :meth:`SlewLimit.box` for rate-aware
         allocation); default: the actuator ranges.
 
     Returns

@@ -12,7 +12,7 @@ phases      ``Phase`` and ``FlightPhases``, the phase machine (connect ... done)
 config      ``FlightConfig``: output profile, flight controller ids, timeouts, touchdown
 step        ``control_step`` (shared with shadow replay) and ``FlightLog``
 publish     the reference and adaptive-estimate messages of each control step
-failsafe    ``telemetry_loss_command``: level trim, thrust ramped down, while blind
+failsafe    ``trim_controls``: level trim, thrust ramped down, while blind
 abort       ``LossOfControl`` and ``AbortConfig``: the loss-of-control abort and its action
 metrics     tracking metrics and the acceptance verdict
 =========== ==============================================================================

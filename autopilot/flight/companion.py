@@ -24,7 +24,7 @@ from autopilot.control.laws import make_controller
 from autopilot.control.model import ControlModel
 from autopilot.flight.abort import LossOfControl
 from autopilot.flight.config import FlightConfig
-from autopilot.flight.failsafe import telemetry_loss_command
+from autopilot.flight.failsafe import trim_controls
 from autopilot.flight.phases import FlightPhases, Phase
 from autopilot.flight.step import FlightLog, control_step
 from autopilot.link.commands import CommandClient
@@ -32,11 +32,10 @@ from autopilot.link.endpoint import mavlink
 from autopilot.link.outputs import output_profile
 from autopilot.mission.schema import Mission
 from autopilot.types import ControlOutput, Reference, VehicleState
-from autopilot.vehicle.actuators import normalize
 
 M = mavlink
 CUT_CONTROLS = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)  # thrust cut, tilts centred (normalised)
-_OWN_COMPONENT = M.MAV_COMP_ID_ONBOARD_COMPUTER
+AUTOPILOT_COMPONENT = M.MAV_COMP_ID_ONBOARD_COMPUTER  # our MAVLink component id
 
 
 class Companion:
@@ -69,7 +68,7 @@ class Companion:
         self.send = send or self.outbox.append
         self.commands = CommandClient(
             self.send, target_system=cfg.target_system,
-            target_component=cfg.target_component, system=system, component=_OWN_COMPONENT,
+            target_component=cfg.target_component, system=system, component=AUTOPILOT_COMPONENT,
             retry_s=cfg.command_retry_s, tries=cfg.command_retries)
         self.events: list[str] = []
         self._t = 0.0
@@ -107,9 +106,8 @@ class Companion:
         self.reference = self.output = None
         if self.phase is Phase.ABORTING:  # hold-trim, also while the FC takes over a landing
             assert self.abort is not None
-            cmd = telemetry_loss_command(self.mission.airframe, state.t - self.abort["t_s"],
-                                         self.config.failsafe)
-            return normalize(cmd, self.mission.airframe)
+            return trim_controls(self.mission.airframe, state.t - self.abort["t_s"],
+                                 self.config.failsafe)
         if not self.phases.flying:
             return CUT_CONTROLS
         tm = self.phases.mission_time(state)

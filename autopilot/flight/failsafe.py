@@ -12,6 +12,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from autopilot.types import ActuatorCommand
+from autopilot.vehicle.actuators import normalize
 from autopilot.vehicle.airframe import Airframe
 
 
@@ -37,3 +38,11 @@ def telemetry_loss_command(airframe: Airframe, elapsed: float,
     scale = max(0.0, 1.0 - max(elapsed, 0.0) / config.ramp_down_s)
     t = 0.5 * airframe.weight * scale
     return ActuatorCommand((t, t), (0.0, 0.0), (0.0, 0.0))
+
+
+def trim_controls(airframe: Airframe, elapsed: float = 0.0,
+                  config: TelemetryLossConfig | None = None) -> tuple[float, ...]:
+    """:func:`telemetry_loss_command` as the normalised controls sent: the telemetry-loss
+    failsafe, the abort's hold-trim, and what replaces an invalid controller output."""
+    cmd = telemetry_loss_command(airframe, elapsed, config or TelemetryLossConfig())
+    return normalize(cmd, airframe)

@@ -28,7 +28,7 @@ from typing import Any
 
 from autopilot.flight.companion import Companion
 from autopilot.flight.config import FlightConfig
-from autopilot.flight.failsafe import telemetry_loss_command
+from autopilot.flight.failsafe import trim_controls
 from autopilot.flight.phases import FlightError, Phase
 from autopilot.flight.publish import on_the_wire, reference_messages
 from autopilot.flight.step import FlightLog
@@ -37,10 +37,8 @@ from autopilot.link.endpoint import MavLink, mavlink
 from autopilot.link.state_input import StateAssembler
 from autopilot.mission.schema import Mission
 from autopilot.types import ControlOutput, Reference, VehicleState
-from autopilot.vehicle.actuators import normalize
 
 M = mavlink
-AUTOPILOT_COMPONENT = M.MAV_COMP_ID_ONBOARD_COMPUTER  # our MAVLink component id
 _RESEND_GAP_S = 0.005  # s wall: ATTITUDE and LOCAL_POSITION_NED both repeat, re-send once
 
 
@@ -273,9 +271,8 @@ class Flight:
             self._event("telemetry lost: level trim, thrust ramping down")
             self.link.queue(self.link.mav.statustext_encode(
                 M.MAV_SEVERITY_CRITICAL, b"Companion: telemetry lost, failsafe"))
-        cmd = telemetry_loss_command(self.mission.airframe, now - self._failsafe_since,
-                                     self.config.failsafe)
-        self._send_controls(normalize(cmd, self.mission.airframe), self._sim_t)
+        self._send_controls(trim_controls(self.mission.airframe, now - self._failsafe_since,
+                                          self.config.failsafe), self._sim_t)
 
     def _report_progress(self, state: VehicleState, now: float) -> None:
         if self.progress is None or now < self._next_progress:

@@ -25,10 +25,11 @@ import numpy as np
 
 from autopilot import __version__
 from autopilot.config import MAX_FILE_BYTES, ConfigError
+from autopilot.flight.companion import AUTOPILOT_COMPONENT
 from autopilot.flight.config import FlightConfig
 from autopilot.flight.metrics import acceptance_verdict, tracking_metrics
 from autopilot.flight.phases import FlightError
-from autopilot.flight.process import AUTOPILOT_COMPONENT, Flight
+from autopilot.flight.process import Flight
 from autopilot.link.endpoint import MavLink
 from autopilot.link.tlog import TlogWriter
 from autopilot.mission.schema import Mission

@@ -12,7 +12,7 @@ import time
 from dataclasses import dataclass, field
 
 from autopilot.control.laws import Controller
-from autopilot.flight.failsafe import TelemetryLossConfig, telemetry_loss_command
+from autopilot.flight.failsafe import trim_controls
 from autopilot.types import ControlOutput, Reference, VehicleState
 from autopilot.vehicle.actuators import controls_valid, normalize
 from autopilot.vehicle.airframe import Airframe
@@ -66,8 +66,7 @@ def control_step(controller: Controller, airframe: Airframe, tm: float, state: V
     controls = normalize(out.command, airframe)
     valid = controls_valid(controls)
     if not valid:
-        trim = telemetry_loss_command(airframe, 0.0, TelemetryLossConfig())
-        controls = normalize(trim, airframe)
+        controls = trim_controls(airframe)
     if log is not None:
         log.record(tm, state, ref, out, controls, dt_us)
     return controls, out, valid

@@ -25,6 +25,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from autopilot.link.endpoint import mavlink
+from autopilot.link.protocol import RC_IGNORE_HIGH, RC_IGNORE_LOW
 from autopilot.vehicle.actuators import (
     N_CONTROLS,
     controls_to_pwm,
@@ -36,10 +37,6 @@ from autopilot.vehicle.airframe import Airframe
 
 Controls = tuple[float, ...]  # six normalised [T1, T2, alpha1, alpha2, beta1, beta2]
 
-# RC_CHANNELS_OVERRIDE "ignore this channel": 0 or UINT16_MAX on channels 1-8, 0 or UINT16_MAX
-# on 9-18 as well (there UINT16_MAX - 1 means "release back to the radio")
-_RC_IGNORE = 65535
-_RC_IGNORE_HIGH = 0
 _RC_CHANNELS = range(1, 19)  # chan1_raw .. chan18_raw
 
 
@@ -155,7 +152,7 @@ class ArdupilotRcOverride(OutputProfile):
 
     def encode(self, mav: Any, controls: Controls, time_usec: int) -> Any:
         pwm = controls_to_pwm(controls, self.airframe)
-        chans = [pwm.get(ch, _RC_IGNORE if ch <= 8 else _RC_IGNORE_HIGH) for ch in _RC_CHANNELS]
+        chans = [pwm.get(ch, RC_IGNORE_LOW if ch <= 8 else RC_IGNORE_HIGH) for ch in _RC_CHANNELS]
         return mav.rc_channels_override_encode(self.target_system, self.target_component, *chans)
 
     def decode(self, msg: Any) -> tuple[Controls, Controls] | None:

@@ -15,7 +15,16 @@ FORCE_ARM_DISARM = 21196
 # 24-31 (px4_custom_mode.h, union px4_custom_mode).
 PX4_MAIN_OFFBOARD = 6
 PX4_MAIN_AUTO = 4
+PX4_AUTO_LOITER = 3  # sub mode of PX4_MAIN_AUTO (AUTO.LOITER, "Hold")
 PX4_AUTO_LAND = 6  # sub mode of PX4_MAIN_AUTO (AUTO.LAND)
+
+# RC_CHANNELS_OVERRIDE values that carry no PWM (MAVLink common.xml, RC_CHANNELS_OVERRIDE):
+# on chan1..8 UINT16_MAX ignores the field and 0 releases the channel to the radio; on
+# chan9..18 0 and UINT16_MAX ignore it and UINT16_MAX - 1 releases it.
+RC_IGNORE_LOW = 65535  # what a sender puts on chan1..8 it does not drive
+RC_IGNORE_HIGH = 0  # ... and on chan9..18
+RC_NO_VALUE_LOW = frozenset({0, 65535})
+RC_NO_VALUE_HIGH = frozenset({0, 65534, 65535})
 
 
 def px4_custom_mode(main_mode: int, sub_mode: int = 0) -> int:

@@ -20,7 +20,7 @@ from typing import Any
 from autopilot.link.endpoint import mavlink
 from sitl.clock import SimClock
 from sitl.firmware.commander import Commander
-from sitl.firmware.failsafe import FAILSAFE_ACTIONS, FailsafeConfig
+from sitl.firmware.failsafe import PX4_OBL_RC_ACT, FailsafeConfig
 from sitl.firmware.identity import addressed_to_us
 from sitl.firmware.streams import Peer, Publisher
 
@@ -102,7 +102,7 @@ class CommandHandler:
 
     def _send_params(self, peer: Peer) -> None:
         params = (("COM_OF_LOSS_T", self.config.offboard_loss_timeout_s),
-                  ("COM_OBL_RC_ACT", float(FAILSAFE_ACTIONS.index(self.config.action))),
+                  ("COM_OBL_RC_ACT", float(PX4_OBL_RC_ACT[self.config.action])),
                   ("SIM_RATE_HZ", float(self.clock.rate_hz)))
         for i, (name, value) in enumerate(params):
             peer.link.send(M.MAVLink_param_value_message(

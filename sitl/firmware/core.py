@@ -180,7 +180,7 @@ class FlightController:
         failsafe = self.failsafe.next_event()
         if failsafe is not None:
             nxt = min(nxt, failsafe)
-        return max(nxt, step + 1) if nxt <= step else nxt
+        return max(nxt, step + 1)
 
     def _on_event(self) -> None:
         step = self.clock.step

@@ -30,7 +30,11 @@ if TYPE_CHECKING:
     from sitl.plant import Plant
 
 M = mavlink
-FAILSAFE_ACTIONS = ("disarm", "hold-trim", "land")  # PX4 COM_OBL_RC_ACT, in this order
+FAILSAFE_ACTIONS = ("disarm", "hold-trim", "land")
+# The value of PX4's COM_OBL_RC_ACT nearest to each action (src/modules/commander/
+# commander_params.c, PARAM_DEFINE_INT32(COM_OBL_RC_ACT): 0 Position, 4 Land; v1.14 and newer
+# add 5 Hold and 7 Disarm). "hold-trim" is an open-loop level trim, PX4's Hold a position hold.
+PX4_OBL_RC_ACT = {"disarm": 7, "hold-trim": 5, "land": 4}
 MAX_OFFBOARD_LOSS_TIMEOUT_S = 10.0  # s: the failsafe cannot be switched off by a value
 OWN_CONTROL_PERIOD_S = 0.01  # s sim time, 100 Hz hold/land loop
 DESCENT_GAIN = 2.0  # thrust fraction of the hover trim per g of vertical-speed error

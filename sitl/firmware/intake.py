@@ -25,6 +25,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
+from autopilot.link.protocol import RC_NO_VALUE_HIGH, RC_NO_VALUE_LOW
 from autopilot.vehicle.actuators import (
     N_CONTROLS,
     controls_valid,
@@ -40,10 +41,6 @@ REJECT_REASONS = ("non_finite", "range", "target", "group", "index", "rc_missing
 ACTUATOR_MESSAGES = frozenset({"SET_ACTUATOR_CONTROL_TARGET", "HIL_ACTUATOR_CONTROLS",
                                "RC_CHANNELS_OVERRIDE"})
 RC_CHANNELS = 18
-# RC_CHANNELS_OVERRIDE values that carry no PWM: 0 and UINT16_MAX on channels 1-8, 0,
-# UINT16_MAX - 1 and UINT16_MAX on channels 9-18 (MAVLink common.xml, "ignore" / "release").
-_RC_NO_VALUE_LOW = frozenset({0, 65535})
-_RC_NO_VALUE_HIGH = frozenset({0, 65534, 65535})
 
 
 @dataclass(frozen=True)
@@ -111,7 +108,7 @@ class ActuatorAcceptance:
         pwm: dict[int, float] = {}
         for ch in range(1, RC_CHANNELS + 1):
             value = getattr(msg, f"chan{ch}_raw")
-            if value not in (_RC_NO_VALUE_LOW if ch <= 8 else _RC_NO_VALUE_HIGH):
+            if value not in (RC_NO_VALUE_LOW if ch <= 8 else RC_NO_VALUE_HIGH):
                 pwm[ch] = float(value)
         return pwm_to_controls(pwm, self.airframe)
 

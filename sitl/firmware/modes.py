@@ -13,7 +13,13 @@ import math
 from dataclasses import dataclass
 
 from autopilot.link.endpoint import mavlink
-from autopilot.link.protocol import PX4_MAIN_OFFBOARD, px4_custom_mode
+from autopilot.link.protocol import (
+    PX4_AUTO_LAND,
+    PX4_AUTO_LOITER,
+    PX4_MAIN_AUTO,
+    PX4_MAIN_OFFBOARD,
+    px4_custom_mode,
+)
 
 M = mavlink
 
@@ -21,9 +27,6 @@ M = mavlink
 PX4_MAIN_MODES = {1: "MANUAL", 2: "ALTCTL", 3: "POSCTL", 4: "AUTO", 5: "ACRO",
                   PX4_MAIN_OFFBOARD: "OFFBOARD", 7: "STABILIZED", 8: "RATTITUDE"}
 PX4_AUTO_SUB_MODES = {1: "READY", 2: "TAKEOFF", 3: "LOITER", 4: "MISSION", 5: "RTL", 6: "LAND"}
-MAIN_AUTO = 4
-SUB_LOITER = 3
-SUB_LAND = 6
 
 # HEARTBEAT.base_mode flags PX4 sets in OFFBOARD besides CUSTOM_MODE_ENABLED.
 _OFFBOARD_FLAGS = (M.MAV_MODE_FLAG_AUTO_ENABLED | M.MAV_MODE_FLAG_GUIDED_ENABLED
@@ -45,13 +48,13 @@ class FlightMode:
     @property
     def landing(self) -> bool:
         """True in AUTO.LAND: the SITL's own descent loop lands and disarms."""
-        return self.main == MAIN_AUTO and self.sub == SUB_LAND
+        return self.main == PX4_MAIN_AUTO and self.sub == PX4_AUTO_LAND
 
     @property
     def name(self) -> str:
         """PX4's name, e.g. ``OFFBOARD`` or ``AUTO.LOITER``."""
         name = PX4_MAIN_MODES[self.main]
-        return f"{name}.{PX4_AUTO_SUB_MODES[self.sub]}" if self.main == MAIN_AUTO else name
+        return f"{name}.{PX4_AUTO_SUB_MODES[self.sub]}" if self.main == PX4_MAIN_AUTO else name
 
     @property
     def custom_mode(self) -> int:
@@ -65,7 +68,7 @@ class FlightMode:
         return (flags | _OFFBOARD_FLAGS) if self.offboard else flags
 
 
-BOOT_MODE = FlightMode(MAIN_AUTO, SUB_LOITER)
+BOOT_MODE = FlightMode(PX4_MAIN_AUTO, PX4_AUTO_LOITER)
 
 
 def decode_mode_request(base: float, main: float, sub: float) -> tuple[FlightMode | None, int]:
@@ -86,9 +89,9 @@ def decode_mode_request(base: float, main: float, sub: float) -> tuple[FlightMod
     main_i, sub_i = int(main), int(sub)
     if main_i not in PX4_MAIN_MODES:
         return None, M.MAV_RESULT_DENIED
-    if main_i != MAIN_AUTO:
+    if main_i != PX4_MAIN_AUTO:
         return FlightMode(main_i), M.MAV_RESULT_ACCEPTED
-    sub_i = sub_i or SUB_LOITER
+    sub_i = sub_i or PX4_AUTO_LOITER
     if sub_i not in PX4_AUTO_SUB_MODES:
         return None, M.MAV_RESULT_DENIED
     return FlightMode(main_i, sub_i), M.MAV_RESULT_ACCEPTED

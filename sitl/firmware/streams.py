@@ -142,7 +142,7 @@ class Publisher:
             for s in peer.streams.values():
                 if s.steps is None or (s.next_step > step and not force):
                     continue
-                s.next_step = (step // s.steps + 1) * s.steps
+                s.schedule(step)
                 if frozen and s.msg_id in STATE_IDS:
                     continue
                 if peer.companion and s.msg_id in STATE_IDS:

@@ -83,10 +83,9 @@ class Telemetry:
             raw = [int(pwm.get(ch, 0)) for ch in range(1, _SERVO_CHANNELS + 1)]
             return M.MAVLink_servo_output_raw_message(self.clock.time_usec & 0xFFFFFFFF, 0, *raw)
         if msg_id == M.MAVLINK_MSG_ID_ACTUATOR_OUTPUT_STATUS:
-            s = self.plant.state
-            values = list(self.outputs.applied) + [float(s.thrust[0]), float(s.thrust[1]),
-                                                   float(s.alpha[0]), float(s.alpha[1]),
-                                                   float(s.beta[0]), float(s.beta[1])]
+            # the actuators' own state [T1, T2, alpha1, alpha2, beta1, beta2], not a whole
+            # PlantState copy (twelve arrays) for six numbers
+            values = list(self.outputs.applied) + [float(v) for v in self.plant.actuators.state]
             values += [0.0] * (_ACTUATOR_STATUS_SIZE - len(values))
             return M.MAVLink_actuator_output_status_message(self.clock.time_usec, 0x3F, values)
         if msg_id == M.MAVLINK_MSG_ID_AUTOPILOT_VERSION:
