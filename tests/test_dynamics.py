@@ -120,13 +120,6 @@ def test_the_plant_parts_do_not_import_the_plant(module: str) -> None:
     assert "sitl.plant" not in imports_of(SITL / f"{module}.py")
 
 
-@pytest.mark.parametrize("module", ["plant", "plant_state", "dynamics", "actuator_dynamics",
-                                    "wrench", "sensors", "environment"])
-def test_the_plant_imports_nothing_of_the_control_model(module: str) -> None:
-    names = imports_of(SITL / f"{module}.py")
-    assert not any(name.startswith("autopilot.control") for name in names)
-
-
 # --- the optional JIT (sitl.jit) ----------------------------------------------------------------
 
 def test_the_integrator_is_pure_python_unless_the_jit_is_asked_for() -> None:

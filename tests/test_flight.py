@@ -18,6 +18,7 @@ import pytest
 import yaml
 from processes import ENV, ROOT, dualduct, stop
 
+from autopilot.analysis.report import PLOTS
 from autopilot.link.addresses import free_udp_port
 from autopilot.link.endpoint import MavLink, mavlink
 from autopilot.mission.schema import load_mission
@@ -55,7 +56,7 @@ def test_each_output_profile_flies_the_30_degree_hover(profile, tmp_path):
     # replay of this very log reproduces every command sent in this profile
     report = summary["report"]
     assert report["shadow"]["match"] and report["shadow"]["compared"] > 10000
-    assert len(report["plots"]) >= 8 and (tmp_path / "report.json").exists()
+    assert len(report["plots"]) == len(PLOTS) and (tmp_path / "report.json").exists()
     assert (tmp_path / "mission.yaml").read_text() == mission.read_text()
     # the SITL obeyed this profile's messages: its summary line counts no rejects
     assert "rejected 0" in summary["sitl"]

@@ -112,7 +112,7 @@ def test_decode_ignores_other_messages_of_the_same_type():
 
 
 def test_registry_and_factory():
-    assert PROFILES == tuple(PROFILE_CLASSES)
+    assert PROFILES == ("actuator-target", "px4-actuator-set", "ardupilot-rc-override")
     for name in PROFILES:
         profile = output_profile(name, DEFAULT, target_system=7, target_component=9)
         assert isinstance(profile, PROFILE_CLASSES[name]) and profile.name == name
