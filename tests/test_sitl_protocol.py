@@ -477,12 +477,26 @@ def _decoded(path: Path, whole: bool = False) -> list[tuple[str, dict[str, Any]]
     return out[start:]
 
 
+def _without_resends(msgs: list[tuple[str, dict[str, Any]]]) -> list[tuple[str, dict[str, Any]]]:
+    """The log less lockstep re-sends: a state message equal to the last one of its type (the
+    SITL re-publishes a state after 50 ms of wall time without an answer, so how many there
+    are depends on the machine's load, not on the simulation)."""
+    last: dict[str, dict[str, Any]] = {}
+    out = []
+    for kind, fields in msgs:
+        if kind in ("ATTITUDE", "LOCAL_POSITION_NED") and last.get(kind) == fields:
+            continue
+        last[kind] = fields
+        out.append((kind, fields))
+    return out
+
+
 def test_two_lockstep_runs_with_the_same_seed_give_identical_logs(
         sitl: Callable[..., Sitl], tmp_path: Path) -> None:
     mission = _mission(tmp_path, "noisy.yaml", NOISY)
-    a = _decoded(_scripted_flight(sitl, mission, tmp_path / "a", "7"))
-    b = _decoded(_scripted_flight(sitl, mission, tmp_path / "b", "7"))
-    c = _decoded(_scripted_flight(sitl, mission, tmp_path / "c", "8"))
+    a = _without_resends(_decoded(_scripted_flight(sitl, mission, tmp_path / "a", "7")))
+    b = _without_resends(_decoded(_scripted_flight(sitl, mission, tmp_path / "b", "7")))
+    c = _without_resends(_decoded(_scripted_flight(sitl, mission, tmp_path / "c", "8")))
     assert len(a) > 1000
     assert sum(1 for t, _ in a if t == "ATTITUDE") >= 490
     assert a == b
