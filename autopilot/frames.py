@@ -29,6 +29,13 @@ def wrap_angle(a: float) -> float:
     return a - math.pi
 
 
+def rotate_yaw(v: Vec3, yaw: float) -> Vec3:
+    """A NED vector turned by ``yaw`` [rad] about down (clockwise seen from above): a mission
+    frame whose north is at heading ``yaw`` to local NED."""
+    c, s = math.cos(yaw), math.sin(yaw)
+    return (c * v[0] - s * v[1], s * v[0] + c * v[1], v[2])
+
+
 def euler_rates_to_body_rates(euler: Vec3, euler_rates: Vec3) -> Vec3:
     """Body rates from ZYX Euler-angle rates, w = J(phi, theta) q_r' (thesis 3.18).
 

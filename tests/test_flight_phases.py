@@ -56,13 +56,15 @@ class Rig:
         self.now = 0.0  # s, wall clock
         self.t = 0.0  # s, state time
         self.sent: list = []
+        self.texts: list = []  # STATUSTEXTs the phases sent
         self.events: list[str] = []
+        self.thrust_share = 0.9  # commanded thrust / weight: below it, as a landing commands
         self.commands = CommandClient(self.sent.append, target_system=1, target_component=1,
                                       system=1, component=M.MAV_COMP_ID_ONBOARD_COMPUTER,
                                       clock=lambda: self.now)
         self.phases = FlightPhases(mission, FlightConfig(), self.commands,
                                    offboard_mode=offboard_mode, note=self.events.append,
-                                   clock=lambda: self.now)
+                                   clock=lambda: self.now, say=self.texts.append)
 
     def heartbeat(self, custom_mode: int = 0) -> None:
         base = M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED if custom_mode else 0
@@ -71,10 +73,13 @@ class Rig:
             3))
 
     def state(self, z: float | None = None, vz: float = 0.0) -> None:
-        """The next state, 4 ms after the last; ``z`` None: 2 m above the start."""
+        """The next state, 4 ms after the last; ``z`` None: on the ground at ``initial``
+        until the mission starts, then 2 m above it."""
         self.t += DT
         start = self.mission.initial.position
-        pos = (start[0], start[1], start[2] - 2.0 if z is None else z)
+        default_z = start[2] if self.phases.t_start is None else start[2] - 2.0
+        pos = (start[0], start[1], default_z if z is None else z)
+        self.phases.thrust_share = self.thrust_share
         self.phases.on_state(VehicleState(self.t, pos, (0.0, 0.0, vz), (0.0, 0.0, 0.0),
                                           (0.0, 0.0, 0.0)))
 
@@ -238,18 +243,60 @@ def test_a_disarm_refused_even_when_forced_stops_the_flight(mission) -> None:
         rig.state()
 
 
-def test_no_touchdown_within_the_land_timeout_forces_the_disarm(mission) -> None:
+def test_no_touchdown_within_the_land_timeout_is_reported_once_and_never_disarms(
+        mission) -> None:
     rig = Rig(mission)
     rig.to_flying()
     rig.skip_to(mission.duration + DT / 2)
     rig.state()  # landing, hovering 2 m up from here on
     rig.skip_to(mission.duration + FlightConfig().land_timeout_s - DT / 2)
     rig.state()
+    assert rig.texts == []
+    sent = len(rig.sent)
+    for _ in range(500):  # 2 s more in the air
+        rig.state()
     assert rig.phases.phase is Phase.LANDING
+    assert len(rig.sent) == sent  # no disarm, forced or not
+    assert [e for e in rig.events if "no touchdown" in e] == [
+        "no touchdown 15 s after landing began: still landing; not disarming in the air "
+        "(take over, or disarm when down)"]
+    assert [m.text for m in rig.texts] == ["Companion: no touchdown, still landing"]
+    rig.states_while(lambda: rig.phases.phase is Phase.LANDING, z=mission.initial.position[2])
+    assert rig.events[-1] == "touchdown: disarming"  # down at last: a normal disarm
+    assert rig.sent_commands()[-1] == (ARM, 0, 0)
+
+
+def test_at_the_ground_with_thrust_at_the_weight_is_not_a_touchdown(mission) -> None:
+    """Near the ground and still, but holding itself up: it may lift off again."""
+    rig = Rig(mission)
+    rig.to_flying()
+    rig.skip_to(mission.duration + DT / 2)
     rig.state()
-    assert rig.phases.phase is Phase.DISARMING
-    assert rig.events[-1] == "no touchdown detected: forced disarm"
-    assert rig.sent_commands()[-1] == (ARM, 0, FORCE_ARM_DISARM)
+    rig.thrust_share = 1.0
+    for _ in range(500):
+        rig.state(z=mission.initial.position[2])
+    assert rig.phases.phase is Phase.LANDING
+    rig.thrust_share = 0.99
+    rig.states_while(lambda: rig.phases.phase is Phase.LANDING, z=mission.initial.position[2])
+    assert rig.events[-1] == "touchdown: disarming"
+
+
+@pytest.mark.parametrize("landed_state", [M.MAV_LANDED_STATE_IN_AIR,
+                                          M.MAV_LANDED_STATE_LANDING])
+def test_the_flight_controllers_land_detector_overrules_the_measured_touchdown(
+        mission, landed_state) -> None:
+    rig = Rig(mission)
+    rig.to_flying()
+    rig.skip_to(mission.duration + DT / 2)
+    rig.state()
+    rig.phases.on_extended_sys_state(M.MAVLink_extended_sys_state_message(0, landed_state))
+    for _ in range(500):  # measured: at the start height, still, thrust below the weight
+        rig.state(z=mission.initial.position[2])
+    assert rig.phases.phase is Phase.LANDING
+    rig.phases.on_extended_sys_state(
+        M.MAVLink_extended_sys_state_message(0, M.MAV_LANDED_STATE_ON_GROUND))
+    rig.states_while(lambda: rig.phases.phase is Phase.LANDING)  # 2 m up by our measure
+    assert rig.events[-1] == "touchdown: disarming"
 
 
 @pytest.mark.parametrize("phase", [Phase.SETUP, Phase.OFFBOARD, Phase.ARMING])
@@ -328,8 +375,7 @@ def test_an_abort_with_land_hands_over_to_the_flight_controllers_landing(mission
 
 
 @pytest.mark.parametrize("touchdown", [True, False])
-def test_an_abort_with_hold_trim_disarms_on_touchdown_or_after_the_land_timeout(mission,
-                                                                               touchdown):
+def test_an_abort_with_hold_trim_disarms_on_touchdown_only(mission, touchdown):
     rig = Rig(mission)
     rig.to_flying()
     rig.skip_to(3.0)
@@ -341,8 +387,10 @@ def test_an_abort_with_hold_trim_disarms_on_touchdown_or_after_the_land_timeout(
         rig.states_while(lambda: rig.phases.phase is Phase.ABORTING,
                          z=mission.initial.position[2])
         assert rig.events[-1] == "touchdown: disarming"
+        assert rig.phases.phase is Phase.DISARMING
     else:
         rig.skip_to(3.0 + FlightConfig().land_timeout_s + DT)
         rig.state()
-        assert rig.events[-1] == "no touchdown detected: forced disarm"
-    assert rig.phases.phase is Phase.DISARMING
+        rig.state()
+        assert "no touchdown" in rig.events[-1]
+        assert rig.phases.phase is Phase.ABORTING

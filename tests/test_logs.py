@@ -80,9 +80,11 @@ def test_garbage_spliced_in_is_skipped_and_counted(flown_run, tmp_path):
     assert read_log(damaged).damage.describe().startswith("skipped")
 
 
-def test_foreign_mavlink1_tlog_gives_interpolated_states():
+def test_foreign_mavlink1_tlog_gives_the_states_the_autopilot_would_assemble():
+    """Its ATTITUDE and LOCAL_POSITION_NED are stamped apart: the latest position within
+    0.1 s of each attitude, as in flight (StateAssembler), not interpolation."""
     data = read_log(shared_log("uavlogviewer_vtol.tlog"))
-    assert data.kind == "tlog" and not data.paired
+    assert data.kind == "tlog" and data.paired
     assert 800 <= len(data.states) <= 888
     assert data.commands is None and data.step_keys is None
     assert np.isfinite(data.states.position).all()

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from autopilot.flight.publish import WIRE_RATE_HZ, on_the_wire
+from autopilot.flight.publish import REFERENCE_WIRE_HZ, on_the_wire
 from autopilot.link.waits import (
     DEFAULT_SPIN_S,
     MIN_SPIN_S,
@@ -107,15 +107,16 @@ def test_reference_messages_go_on_the_wire_at_their_rate_of_simulation_time() ->
         if on_the_wire(t, sent_t):
             sent.append(t)
             sent_t = t
-    assert len(sent) == round(3 * WIRE_RATE_HZ)
+    assert len(sent) == round(3 * REFERENCE_WIRE_HZ)
     assert sent[0] == 0.5  # the first step always
     gaps = {round(b - a, 6) for a, b in zip(sent, sent[1:], strict=False)}
-    assert gaps == {round(1.0 / WIRE_RATE_HZ, 6)}
+    assert gaps == {round(1.0 / REFERENCE_WIRE_HZ, 6)}
 
 
-def test_the_autopilot_logs_every_reference_and_sends_a_tenth_of_a_second_of_them(
+def test_the_autopilot_logs_every_reference_and_sends_them_at_the_reference_wire_rate(
         flown_run: Path) -> None:
-    """The SITL (the receiver) sees the reference at 10 Hz; our own log has every step's."""
+    """The SITL (the receiver) sees the reference at REFERENCE_WIRE_HZ; our own log has every
+    step's."""
     from processes import read_tlog
 
     def counts(path: Path) -> tuple[int, int, int]:
@@ -131,4 +132,4 @@ def test_the_autopilot_logs_every_reference_and_sends_a_tenth_of_a_second_of_the
     _, sitl_targets, sitl_estimates = counts(flown_run / "sitl.tlog")
     flying_s = targets / 250.0
     assert sitl_targets == sitl_estimates
-    assert abs(sitl_targets - flying_s * WIRE_RATE_HZ) <= 2
+    assert abs(sitl_targets - flying_s * REFERENCE_WIRE_HZ) <= 2

@@ -7,8 +7,9 @@ time 0 is the first of them, as in flight; for other logs every state is replaye
 first one. The reference is, in this order of preference:
 
 * ``mission``: a mission file (``--mission``, or the one named by ``summary.json`` next to the
-  log): the same reference the flight used, so a log of our own run reproduces its commands
-  (to 1e-9 after rounding to float32 as on the wire);
+  log): the same reference the flight used, placed where the flight started (the first
+  replayed state is the one it armed on, :mod:`autopilot.mission.start`), so a log of our own
+  run reproduces its commands (to 1e-9 after rounding to float32 as on the wire);
 * ``log``: the logged POSITION_TARGET_LOCAL_NED / ATTITUDE_TARGET (float32 on the wire and
   without attitude accelerations, so commands agree only approximately);
 * ``hold``: hold the first logged pose (foreign logs without targets).
@@ -39,6 +40,7 @@ from autopilot.link.outputs import output_profile
 from autopilot.logs import FlightData, LogError, read_log
 from autopilot.mission.references import Pose, Trajectory, hold
 from autopilot.mission.schema import Acceptance, Mission, load_mission
+from autopilot.mission.start import StartedTrajectory
 from autopilot.types import Reference
 from autopilot.vehicle.airframe import Airframe, load_airframe
 
@@ -118,13 +120,21 @@ def replay_steps(data: FlightData) -> tuple[np.ndarray, float]:
     return np.arange(len(s)), float(s.t[0])
 
 
+def flown_reference(mission: Mission, data: FlightData, index: np.ndarray) -> StartedTrajectory:
+    """``mission``'s reference placed where the log's flight started: at the first replayed
+    state, the one the flight armed on (mission time 0, :mod:`autopilot.mission.start`)."""
+    first = data.states.state(int(index[0]))
+    return mission.flown_from(Pose(first.position, first.attitude))
+
+
 def reference_mismatch(data: FlightData, index: np.ndarray, t0: float,
                        mission: Mission) -> str | None:
-    """How ``mission``'s reference differs from the log's targets at the replayed states, or
-    None when they agree (or the log holds no targets to compare with)."""
+    """How ``mission``'s reference (placed at the log's start) differs from the log's targets
+    at the replayed states, or None when they agree (or the log holds no targets)."""
     tg = data.targets
-    if tg is None or not len(tg):
+    if tg is None or not len(tg) or not len(index):
         return None
+    trajectory = flown_reference(mission, data, index)
     same_state = {int(k): j for j, k in enumerate(tg.key)}  # targets published for a state
     states = data.states
     worst_m = worst_deg = 0.0
@@ -133,7 +143,7 @@ def reference_mismatch(data: FlightData, index: np.ndarray, t0: float,
         j = same_state.get(int(states.key[i]))
         if j is None:
             continue
-        ours = mission.trajectory.update(float(states.t[i]) - t0)
+        ours = trajectory.update(float(states.t[i]) - t0)
         theirs = tg.reference(j)
         d_m = float(np.linalg.norm(np.subtract(ours.position, theirs.position)))
         d_att = (np.subtract(ours.attitude, theirs.attitude) + np.pi) % (2 * np.pi) - np.pi
@@ -230,6 +240,7 @@ def shadow(log: str | Path | FlightData, mission: str | Path | Mission | None = 
         if differs:
             notes.append(f"forced: {differs}")
     refs = _log_reference(data, index) if reference == "log" else None
+    placed = flown_reference(flown, data, index) if len(index) else flown.trajectory
     airframe = flown.airframe
     controller = make_controller(flown.controller, ControlModel(airframe))
     out_log = FlightLog()
@@ -239,7 +250,7 @@ def shadow(log: str | Path | FlightData, mission: str | Path | Mission | None = 
     for n, i in enumerate(index):
         state = states.state(int(i))
         tm = state.t - t0
-        ref = refs[n] if refs is not None else flown.trajectory.update(tm)
+        ref = refs[n] if refs is not None else placed.update(tm)
         _, out, _ = control_step(controller, airframe, tm, state, ref, out_log)
         q_norm[n] = out.q_norm
     wall = time.perf_counter() - w_start

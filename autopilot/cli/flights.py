@@ -27,7 +27,8 @@ def _flight_config(args: argparse.Namespace) -> FlightConfig:
     from autopilot.flight.failsafe import TelemetryLossConfig
 
     return FlightConfig(output=args.output, failsafe=TelemetryLossConfig(
-        telemetry_timeout_s=args.telemetry_timeout))
+        telemetry_timeout_s=args.telemetry_timeout), position_rate_hz=args.position_rate,
+        max_position_age_s=args.max_position_age, reference_wire_hz=args.reference_rate)
 
 
 def _print_summary(summary: dict, as_json: bool) -> None:
@@ -154,13 +155,17 @@ def _fly(args: argparse.Namespace) -> int:
 
 
 def _exit_code(summary: dict) -> int:
+    if summary.get("start_refused"):  # the mission pins a start the vehicle is not at
+        return EXIT_BAD_INPUT
     if summary.get("abort"):
         return EXIT_ABORTED
     return EXIT_OK if summary["passed"] else EXIT_FAILED
 
 
 def _flight_arguments(p: argparse.ArgumentParser) -> None:
+    from autopilot.flight.publish import REFERENCE_WIRE_HZ
     from autopilot.link.outputs import PROFILES
+    from autopilot.link.state_input import MAX_POSITION_AGE_S
     from autopilot.link.waits import SPIN_CHOICES, SPIN_HELP
 
     p.add_argument("mission", help="mission YAML file")
@@ -171,6 +176,16 @@ def _flight_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--telemetry-timeout", metavar="S", type=flag_number(low, high), default=0.3,
                    help="state age that triggers the telemetry-loss failsafe (default 0.3, "
                         f"{low:g}..{high:g}; it cannot be switched off)")
+    p.add_argument("--position-rate", metavar="HZ", type=flag_number(1.0, 1000.0),
+                   help="LOCAL_POSITION_NED rate to ask for (default: the control rate)")
+    p.add_argument("--max-position-age", metavar="S", type=flag_number(0.001, 1.0),
+                   default=MAX_POSITION_AGE_S,
+                   help="oldest position a state is made with, either side of the attitude's "
+                        f"stamp (default {MAX_POSITION_AGE_S:g})")
+    p.add_argument("--reference-rate", metavar="HZ", type=flag_number(0.0, 1000.0),
+                   default=REFERENCE_WIRE_HZ,
+                   help="reference and debug messages sent to the FC (all are logged; default "
+                        f"{REFERENCE_WIRE_HZ:g}, 0 none)")
     p.add_argument("--signing-key", metavar="FILE",
                    help="MAVLink 2 signing key: 32 raw bytes or a passphrase (SHA-256, as "
                         "MAVProxy); signs what we send")

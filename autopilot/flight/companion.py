@@ -31,7 +31,9 @@ from autopilot.link.commands import CommandClient
 from autopilot.link.endpoint import mavlink
 from autopilot.link.outputs import output_profile
 from autopilot.mission.schema import Mission
+from autopilot.mission.start import StartedTrajectory
 from autopilot.types import ControlOutput, Reference, VehicleState
+from autopilot.vehicle.actuators import denormalize
 
 M = mavlink
 CUT_CONTROLS = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)  # thrust cut, tilts centred (normalised)
@@ -75,10 +77,11 @@ class Companion:
         self.note = note or self._note
         self.phases = FlightPhases(mission, cfg, self.commands,
                                    offboard_mode=self.profile.uses_offboard_mode,
-                                   note=self.note)
+                                   note=self.note, say=self.send)
         self.log = FlightLog()
         self.loss_of_control = LossOfControl(mission.abort)
         self.abort: dict[str, Any] | None = None  # the loss-of-control abort: t_s, reason, action
+        self.trajectory: StartedTrajectory | None = None  # the reference placed at the start
         self.reference: Reference | None = None  # of the last control step (None: not flying)
         self.output: ControlOutput | None = None
         self.invalid_commands = 0  # controller outputs replaced by the level trim
@@ -100,7 +103,11 @@ class Companion:
         reference and controller output stay in :attr:`reference` and :attr:`output`)."""
         self._t = state.t
         self.phases.on_state(state)
-        return self._controls(state)
+        controls = self._controls(state)
+        # touchdown asks whether the vehicle holds itself up: the thrust of this answer
+        self.phases.thrust_share = sum(denormalize(controls, self.mission.airframe).thrust) / \
+            self.mission.airframe.weight
+        return controls
 
     def _controls(self, state: VehicleState) -> tuple[float, ...]:
         self.reference = self.output = None
@@ -111,7 +118,13 @@ class Companion:
         if not self.phases.flying:
             return CUT_CONTROLS
         tm = self.phases.mission_time(state)
-        ref = self.mission.trajectory.update(tm)
+        if self.trajectory is None:  # the first flying state: the mission is placed at it
+            assert self.phases.start is not None
+            self.trajectory = self.mission.flown_from(self.phases.start)
+            self.note(f"mission flown from the start, {self.trajectory.offset.describe()} from "
+                      f"initial ({self.mission.start.frame} frame, {self.mission.start.yaw} "
+                      "yaw)")
+        ref = self.trajectory.update(tm)
         controls, out, valid = control_step(self.controller, self.mission.airframe, tm, state,
                                             ref, self.log)
         if not valid:

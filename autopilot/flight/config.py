@@ -10,6 +10,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from autopilot.flight.failsafe import TelemetryLossConfig
+from autopilot.flight.publish import REFERENCE_WIRE_HZ
+from autopilot.link.state_input import MAX_POSITION_AGE_S
 
 
 @dataclass(frozen=True)
@@ -22,9 +24,12 @@ class FlightConfig:
     connect_timeout_s: float = 20.0  # s wall to wait for the flight controller
     command_retry_s: float = 0.5  # s wall between retries of an unacknowledged command
     command_retries: int = 6
+    max_position_age_s: float = MAX_POSITION_AGE_S  # s, oldest position a state is made with
+    position_rate_hz: float | None = None  # Hz, LOCAL_POSITION_NED asked for (None: control rate)
+    reference_wire_hz: float = REFERENCE_WIRE_HZ  # Hz, reference/debug messages on the link
     landed_speed_m_s: float = 0.15  # touchdown: |v| below this ...
     landed_height_m: float = 0.08  # ... within this of the start height ...
-    landed_hold_s: float = 0.5  # ... for this long
-    land_timeout_s: float = 15.0  # s after the last segment before a forced disarm
+    landed_hold_s: float = 0.5  # ... with thrust below the weight, for this long
+    land_timeout_s: float = 15.0  # s after the last segment: no touchdown is reported (no disarm)
     link_lost_s: float = 5.0  # s wall with nothing from the FC in flight: abort (FC dead)
     failsafe: TelemetryLossConfig = field(default_factory=TelemetryLossConfig)

@@ -7,19 +7,33 @@ and reads the wall clock only for its watchdog, so it is driven and tested witho
 
 The sequence (README, "Real flight controllers")::
 
-    CONNECT    -> SETUP      the flight controller's HEARTBEAT
-    SETUP      -> OFFBOARD   ATTITUDE and LOCAL_POSITION_NED streams at the control rate
+    CONNECT    -> SETUP      the flight controller's HEARTBEAT: the ATTITUDE and
+                             LOCAL_POSITION_NED streams are asked for at once (a real FC may
+                             send no position until asked), at the control rate (position at
+                             ``position_rate_hz`` when set)
+    SETUP      -> OFFBOARD   both stream requests accepted and a first state
     OFFBOARD   -> ARMING     offboard mode confirmed, after 10 answered states (PX4 wants a
-                             setpoint stream first); RC override profiles skip the mode change
-    ARMING     -> FLYING     arming accepted: mission time 0 is this state
+                             setpoint stream first); RC override profiles skip the mode change.
+                             A mission pinned to absolute coordinates is refused here
+                             (:class:`StartRefused`) when the vehicle stands too far from its
+                             ``initial``
+    ARMING     -> FLYING     arming accepted: mission time 0 is this state, and its pose is the
+                             start the mission is flown from (:mod:`autopilot.mission.start`)
     FLYING     -> LANDING    the mission's last segment is over
-    LANDING    -> DISARMING  touchdown held, or no touchdown within the land timeout (forced)
-    DISARMING  -> DONE       disarm accepted (a refused disarm is forced once)
+    LANDING    -> DISARMING  touchdown held (below)
+    DISARMING  -> DONE       disarm accepted (a refused disarm, after touchdown, is forced once)
 
     FLYING or LANDING -> ABORTING    loss of control (:mod:`autopilot.flight.abort`), action
                                      hold-trim or land; action disarm goes to DISARMING, forced
-    ABORTING   -> DISARMING  touchdown held, or none within the land timeout (forced)
+    ABORTING   -> DISARMING  touchdown held
     ABORTING   -> DONE       the flight controller disarmed itself (its AUTO.LAND)
+
+Touchdown: the flight controller's EXTENDED_SYS_STATE ``landed_state`` ON_GROUND when it
+reports one (its land detector), else the measured state: within ``landed_height_m`` of the
+start height, slower than ``landed_speed_m_s``, and commanding less thrust than the weight
+(a vehicle in the air doing that would be sinking), all held for ``landed_hold_s``. Nothing
+disarms on a timer: no touchdown ``land_timeout_s`` after the landing began is reported once
+(an event and a STATUSTEXT) while the landing or hold-trim goes on, for the pilot to take over.
 
 A refusal raises :class:`~autopilot.link.commands.CommandError` with the result and the
 firmware's own STATUSTEXT; a phase that makes no progress raises :class:`FlightError`.
@@ -43,6 +57,7 @@ from autopilot.link.protocol import (
     PX4_MAIN_OFFBOARD,
     px4_main_mode,
 )
+from autopilot.mission.references import Pose
 from autopilot.mission.schema import Mission
 from autopilot.types import VehicleState
 
@@ -50,10 +65,16 @@ M = mavlink
 PHASE_TIMEOUT_S = 15.0  # s wall for setup, mode, arming and disarming to make progress
 SETPOINTS_BEFORE_OFFBOARD = 10  # states answered before asking for offboard (PX4 wants a stream)
 _STREAMS = (M.MAVLINK_MSG_ID_ATTITUDE, M.MAVLINK_MSG_ID_LOCAL_POSITION_NED)
+_FC_LANDED = {M.MAV_LANDED_STATE_ON_GROUND: True, M.MAV_LANDED_STATE_IN_AIR: False,
+              M.MAV_LANDED_STATE_TAKEOFF: False, M.MAV_LANDED_STATE_LANDING: False}
 
 
 class FlightError(RuntimeError):
     """The flight could not start or was aborted (no link, arming refused, ...)."""
+
+
+class StartRefused(FlightError):
+    """The vehicle stands beyond the tolerance of a mission pinned to absolute coordinates."""
 
 
 class Phase(StrEnum):
@@ -90,17 +111,21 @@ class FlightPhases:
         ``note(text)`` records a flight event.
     clock : callable
         Wall clock [s] of the phase watchdog, :func:`time.monotonic` by default.
+    say : callable, optional
+        ``say(msg)`` sends a STATUSTEXT to the flight controller (no touchdown in time).
     """
 
     def __init__(self, mission: Mission, config: FlightConfig, commands: CommandClient, *,
                  offboard_mode: bool, note: Callable[[str], None],
-                 clock: Callable[[], float] = time.monotonic) -> None:
+                 clock: Callable[[], float] = time.monotonic,
+                 say: Callable[[Any], None] | None = None) -> None:
         self.mission = mission
         self.config = config
         self.commands = commands
         self.offboard_mode = offboard_mode
         self._note = note
         self._clock = clock
+        self._say = say
         self.phase = Phase.CONNECT
         self.offboard = False  # the FC's HEARTBEAT reports PX4 offboard mode
         self.armed = False  # the FC's HEARTBEAT reports armed
@@ -108,10 +133,18 @@ class FlightPhases:
         self._abort_t: float | None = None  # s, state time of the abort
         self.answered = 0  # states answered so far
         self.t_start: float | None = None  # s, state time of mission time 0
+        self.start: Pose | None = None  # the pose at mission time 0 (local NED)
+        self.thrust_share = 1.0  # commanded thrust / weight of the last answer
+        self.fc_landed: bool | None = None  # EXTENDED_SYS_STATE on the ground (None: unknown)
         self._landed_since: float | None = None  # s, state time touchdown was first seen
+        self._no_touchdown_reported = False
         self._forced_disarm = False
         self._phase_since = clock()
-        self._interval_us = int(round(1e6 / mission.controller.rate_hz))
+        rate = mission.controller.rate_hz
+        self._intervals_us = {
+            M.MAVLINK_MSG_ID_ATTITUDE: int(round(1e6 / rate)),
+            M.MAVLINK_MSG_ID_LOCAL_POSITION_NED: int(round(1e6 / (config.position_rate_hz
+                                                                  or rate)))}
         self._steps: dict[Phase, Callable[[VehicleState], None]] = {
             Phase.SETUP: self._setup, Phase.OFFBOARD: self._offboard,
             Phase.ARMING: self._arming, Phase.FLYING: self._flying,
@@ -138,6 +171,11 @@ class FlightPhases:
             self._enter(Phase.DONE, "disarmed by the flight controller")
         if self.phase is Phase.CONNECT:
             self._enter(Phase.SETUP, "flight controller found")
+            self._request_streams()
+
+    def on_extended_sys_state(self, msg: Any) -> None:
+        """Take the flight controller's EXTENDED_SYS_STATE: its land detector's verdict."""
+        self.fc_landed = _FC_LANDED.get(msg.landed_state)
 
     def on_state(self, state: VehicleState) -> None:
         """Take a new state, which the caller answers with exactly one actuator command."""
@@ -171,13 +209,16 @@ class FlightPhases:
         if event:
             self._note(event)
 
+    def _request_streams(self) -> None:
+        for msg_id in _STREAMS:
+            self.commands.send(M.MAV_CMD_SET_MESSAGE_INTERVAL, msg_id, self._intervals_us[msg_id])
+
     def _setup(self, state: VehicleState) -> None:
         interval = M.MAV_CMD_SET_MESSAGE_INTERVAL
         answers = [self.commands.answer(interval, msg_id) for msg_id in _STREAMS]
         if any(a is None for a in answers):
-            if not self.commands.waiting(interval):
-                for msg_id in _STREAMS:
-                    self.commands.send(interval, msg_id, self._interval_us)
+            if not self.commands.waiting(interval):  # every retry unanswered: ask again
+                self._request_streams()
             return
         for a in answers:
             if a is not None and not a.accepted:
@@ -190,6 +231,9 @@ class FlightPhases:
         mode, flag = M.MAV_CMD_DO_SET_MODE, M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
         answer = self.commands.answer(mode, flag)
         if not self.offboard_mode or self.offboard or (answer is not None and answer.accepted):
+            refusal = self.mission.start_refusal(Pose(state.position, state.attitude))
+            if refusal is not None:
+                raise StartRefused(refusal)
             self._enter(Phase.ARMING, "offboard" if self.offboard_mode else
                         "RC passthrough: no mode change")
             self.commands.send(M.MAV_CMD_COMPONENT_ARM_DISARM, 1)
@@ -205,6 +249,7 @@ class FlightPhases:
         if not answer.accepted:
             raise answer.refusal("arming refused")
         self.t_start = state.t
+        self.start = Pose(state.position, state.attitude)
         self._enter(Phase.FLYING, "armed: mission starts")
 
     def _flying(self, state: VehicleState) -> None:
@@ -232,23 +277,35 @@ class FlightPhases:
         assert self._abort_t is not None
         self._end_on_touchdown(state, self._abort_t - (self.t_start or 0.0))
 
-    def _end_on_touchdown(self, state: VehicleState, since: float) -> None:
-        """Disarm after touchdown held, or forced ``land_timeout_s`` after mission time
-        ``since``."""
+    def landed(self, state: VehicleState) -> bool:
+        """Touchdown at this state, before the hold (module docstring)."""
+        if self.fc_landed is not None:
+            return self.fc_landed
         cfg = self.config
+        ground = (self.start or self.mission.initial).position[2]
         speed = math.sqrt(sum(v * v for v in state.velocity))
-        near = abs(state.position[2] - self.mission.initial.position[2]) < cfg.landed_height_m
-        if near and speed < cfg.landed_speed_m_s:
+        return abs(state.position[2] - ground) < cfg.landed_height_m and \
+            speed < cfg.landed_speed_m_s and self.thrust_share < 1.0
+
+    def _end_on_touchdown(self, state: VehicleState, since: float) -> None:
+        """Disarm after touchdown held; report once when none came ``land_timeout_s`` after
+        mission time ``since`` (and go on landing: never disarm what may be in the air)."""
+        cfg = self.config
+        if self.landed(state):
             if self._landed_since is None:
                 self._landed_since = state.t
         else:
             self._landed_since = None
-        timed_out = self.mission_time(state) > since + cfg.land_timeout_s
-        held = self._landed_since is not None and \
-            state.t - self._landed_since >= cfg.landed_hold_s
-        if held or timed_out:
-            self._disarm(timed_out, "no touchdown detected: forced disarm" if timed_out
-                         else "touchdown: disarming")
+        if self._landed_since is not None and state.t - self._landed_since >= cfg.landed_hold_s:
+            self._disarm(False, "touchdown: disarming")
+        elif self.mission_time(state) > since + cfg.land_timeout_s and \
+                not self._no_touchdown_reported:
+            self._no_touchdown_reported = True
+            text = f"no touchdown {cfg.land_timeout_s:g} s after landing began: still landing"
+            self._note(f"{text}; not disarming in the air (take over, or disarm when down)")
+            if self._say is not None:
+                self._say(M.MAVLink_statustext_message(
+                    M.MAV_SEVERITY_WARNING, b"Companion: no touchdown, still landing", 0, 0))
 
     def _disarm(self, forced: bool, event: str) -> None:
         self._forced_disarm = forced

@@ -7,9 +7,13 @@ client (:mod:`autopilot.link.commands`); answers every new state with exactly on
 command, the one its :class:`~autopilot.flight.companion.Companion` decides (zero thrust before
 take-off, which also feeds PX4's offboard setpoint requirement and the SITL's lockstep clock;
 the mission's control step; the abort's hold-trim), and, while flying, publishes the reference
-and the adaptive estimate (:mod:`autopilot.flight.publish`: every step in the tlog, at 10 Hz on
-the wire; after the command has left when the command is stamped, so the flight controller's
-physics runs meanwhile). It re-sends its last answer when lockstep re-sends a state, and watches
+and the adaptive estimate (:mod:`autopilot.flight.publish`: every step in the tlog, at
+``reference_wire_hz`` on the wire; after the command has left when the command is stamped, so
+the flight controller's physics runs meanwhile). States come from the
+:class:`~autopilot.link.state_input.StateAssembler`: one per new attitude stamp. It re-sends its
+last answer when lockstep re-sends a state (an ATTITUDE with the stamp just answered: once per
+re-send, whatever the position stream does), ends the flight when the flight controller
+reboots (``time_boot_ms`` restarted), and watches
 three clocks: the connect timeout, the phase watchdog and the link-lost abort. State older than
 the telemetry timeout triggers the telemetry-loss failsafe (:mod:`autopilot.flight.failsafe`)
 until fresh state returns. The companion runs each control step through the loss-of-control
@@ -39,7 +43,6 @@ from autopilot.mission.schema import Mission
 from autopilot.types import ControlOutput, Reference, VehicleState
 
 M = mavlink
-_RESEND_GAP_S = 0.005  # s wall: ATTITUDE and LOCAL_POSITION_NED both repeat, re-send once
 
 
 @dataclass
@@ -85,7 +88,8 @@ class Flight:
         self.config = cfg = config or FlightConfig()
         self.progress = progress
         self.peer_gone = peer_gone
-        self.assembler = StateAssembler(cfg.target_system, cfg.target_component)
+        self.assembler = StateAssembler(cfg.target_system, cfg.target_component,
+                                        cfg.max_position_age_s)
         self.events: list[str] = []
         self.statustext: list[str] = []  # every STATUSTEXT of the flight controller
         # what to do with each state: the same decisions as an in-process flight
@@ -106,7 +110,6 @@ class Flight:
         self._sim_t = 0.0  # s, time of the last state
         self._last_answer: Any = None  # the actuator message answering the last state
         self._reference_sent_t: float | None = None  # s, state time of the last sent reference
-        self._last_resend = 0.0
         self.resends = 0
 
     @property
@@ -183,15 +186,21 @@ class Flight:
         """Route one message; returns a new complete state, or None."""
         mtype = msg.get_type()
         if mtype in ("ATTITUDE", "LOCAL_POSITION_NED"):
-            repeats = self.assembler.repeats
+            repeats, reboots = self.assembler.repeats, self.assembler.reboots
             state = self.assembler.add(msg)
             if self.assembler.repeats != repeats:
                 self._resend_answer()
+            if self.assembler.reboots != reboots and self.phase is not Phase.CONNECT:
+                raise FlightError(f"the flight controller rebooted in phase "
+                                  f"{self.phase.value!r} (time_boot_ms restarted at "
+                                  f"{msg.time_boot_ms} ms)")
             return state
         if (msg.get_srcSystem(), msg.get_srcComponent()) != self.commands.target:
             return None
         if mtype == "HEARTBEAT":
             self.phases.on_heartbeat(msg)
+        elif mtype == "EXTENDED_SYS_STATE":
+            self.phases.on_extended_sys_state(msg)
         elif mtype == "COMMAND_ACK":
             self.commands.on_ack(msg)
         elif mtype == "STATUSTEXT":
@@ -242,11 +251,13 @@ class Flight:
         return controls, (state.t, ref, out) if ref is not None and out is not None else None
 
     def _publish(self, t: float, ref: Reference, out: ControlOutput) -> None:
-        """The step's reference and estimate: logged every step, on the wire at 10 Hz."""
-        wire = on_the_wire(t, self._reference_sent_t)
+        """The step's reference, estimate and position age: logged every step, on the wire at
+        ``reference_wire_hz``."""
+        wire = on_the_wire(t, self._reference_sent_t, self.config.reference_wire_hz)
         if wire:
             self._reference_sent_t = t
-        for msg in reference_messages(t, ref, out, self.mission.airframe):
+        for msg in reference_messages(t, ref, out, self.mission.airframe,
+                                      self.assembler.position_age_s):
             (self.link.queue if wire else self.link.record)(msg)
 
     def _send_controls(self, controls: tuple[float, ...], t: float) -> None:
@@ -256,9 +267,7 @@ class Flight:
 
     def _resend_answer(self) -> None:
         """The flight controller re-sent the state we answered: the answer was lost."""
-        now = time.monotonic()
-        if self._last_answer is not None and now - self._last_resend > _RESEND_GAP_S:
-            self._last_resend = now
+        if self._last_answer is not None:
             self.resends += 1
             self.link.queue(self._last_answer)
 

@@ -28,7 +28,7 @@ from autopilot.config import MAX_FILE_BYTES, ConfigError
 from autopilot.flight.companion import AUTOPILOT_COMPONENT
 from autopilot.flight.config import FlightConfig
 from autopilot.flight.metrics import acceptance_verdict, tracking_metrics
-from autopilot.flight.phases import FlightError
+from autopilot.flight.phases import FlightError, StartRefused
 from autopilot.flight.process import Flight
 from autopilot.link.endpoint import MavLink
 from autopilot.link.tlog import TlogWriter
@@ -130,11 +130,13 @@ def fly(mission: Mission, endpoint: str, folder: Path, config: FlightConfig,
                        allow_unsigned=None if require_signed else (lambda _msg_id: True),
                        lock_peer=from_fc)
         flight = Flight(link, mission, config, progress, peer_gone)
+        refused = False
         try:
             result = flight.run()
             error = None
         except FlightError as exc:
             result, error = None, str(exc)
+            refused = isinstance(exc, StartRefused)
             if require_signed and link.signing_guard.rejected:
                 error += (f"; dropped {link.signing_guard.rejected} unsigned or badly signed "
                           "packets (--require-signed: does the FC sign with this key?)")
@@ -151,6 +153,8 @@ def fly(mission: Mission, endpoint: str, folder: Path, config: FlightConfig,
     if result is None:
         summary.update(completed=False, reason=error, passed=False, failures=[error],
                        events=flight.events, statustext=flight.statustext)
+        if refused:
+            summary["start_refused"] = True  # not flown: the mission's start pose is elsewhere
     else:
         metrics = tracking_metrics(mission, result.log)
         passed, failures = acceptance_verdict(mission, metrics)

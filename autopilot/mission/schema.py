@@ -17,6 +17,15 @@ Angles in degrees, NED/FRD. Segment kinds:
 
 ``abort:`` sets the loss-of-control abort (:func:`autopilot.flight.abort.abort_config`).
 
+``start: {frame, yaw, tolerance_m, tolerance_deg}`` says where the mission is flown
+(:mod:`autopilot.mission.start`): by default (``frame: relative``, ``yaw: absolute``) every
+position is an offset from where the vehicle stands when it arms (``initial`` falls on the
+measured start: north, east, and down from the ground under it) and headings are compass
+headings, reached from the measured one over the first segment; ``yaw: relative`` also turns
+the mission with the start's heading; ``frame: absolute`` flies the coordinates as written and
+refuses to arm (exit 2, naming the offset) beyond ``tolerance_m`` / ``tolerance_deg`` (default
+0.5 m / 10 deg) from ``initial``.
+
 Limits, each refused naming the field (the reason in brackets):
 
 * pitch within :data:`SINGULARITY_MARGIN_DEG` of +-90 deg, at the start pose, at every pose
@@ -52,6 +61,7 @@ from autopilot.control.trim import hover_trim
 from autopilot.flight.abort import AbortConfig, abort_config
 from autopilot.mission.plan_import import load_plan, load_waypoints
 from autopilot.mission.references import Helix, Pose, Segment, Trajectory, Transition, hold
+from autopilot.mission.start import StartedTrajectory, StartRule, start_refusal, start_rule
 from autopilot.vehicle.airframe import Airframe, load_airframe
 
 SEGMENT_KINDS = ("takeoff", "hold", "waypoints", "helix", "land")
@@ -97,10 +107,19 @@ class Mission:
     acceptance: Acceptance
     raw: dict = field(repr=False)  # the file's mapping (the SITL reads `sim` and `initial`)
     abort: AbortConfig = AbortConfig()  # the loss-of-control abort
+    start: StartRule = StartRule()  # where it is flown: relative to the start, or pinned
 
     @property
     def duration(self) -> float:
         return self.trajectory.duration
+
+    def flown_from(self, start: Pose) -> StartedTrajectory:
+        """The reference flown from the pose measured at arming (local NED)."""
+        return StartedTrajectory(self.trajectory, self.initial, start, self.start)
+
+    def start_refusal(self, start: Pose) -> str | None:
+        """Why the vehicle may not arm at ``start``, or None."""
+        return start_refusal(self.start, self.initial, start)
 
 
 def _pose(sec: Section, previous: Pose) -> Pose:
@@ -290,6 +309,7 @@ def mission_from_dict(data: Any, source: str) -> Mission:
     segs, kinds, transitions = _segments(top, airframe, initial)
     acceptance = _acceptance(top)
     abort = abort_config(top.section("abort", {}))
+    placement = start_rule(top.section("start", {}))
     top.raw("sim", None)  # validated by the SITL's scenario parser
     top.done()
     trajectory = Trajectory(segs, ground_down_m=initial.position[2])
@@ -304,7 +324,7 @@ def mission_from_dict(data: Any, source: str) -> Mission:
             if end > start:
                 windows.append((start, end))
     return Mission(name, description, source, airframe, seed, initial, controller, trajectory,
-                   tuple(kinds), tuple(windows), acceptance, data, abort)
+                   tuple(kinds), tuple(windows), acceptance, data, abort, placement)
 
 
 def load_mission(path: str | Path) -> Mission:
