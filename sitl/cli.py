@@ -19,6 +19,7 @@ from autopilot.config import flag_number
 from autopilot.link.waits import SPIN_CHOICES, SPIN_HELP, force_spin
 from autopilot.tools.processes import die_with_parent
 from sitl.firmware.failsafe import FAILSAFE_ACTIONS, FailsafeConfig
+from sitl.firmware.personalities import DEFAULT_FIRMWARE, FIRMWARES
 
 DEFAULT_COMPANION = "udpout:127.0.0.1:14540"
 
@@ -28,8 +29,16 @@ def build_parser(parser: argparse.ArgumentParser | None = None) -> argparse.Argu
     if parser is None:
         parser = argparse.ArgumentParser(
             prog="python -m sitl",
-            description="Dual-duct SITL: the plant plus a PX4-like flight controller on MAVLink.")
+            description="Dual-duct SITL: the plant plus a flight-controller personality on "
+                        "MAVLink.")
     d = FailsafeConfig()
+    parser.add_argument("--firmware", choices=FIRMWARES, default=DEFAULT_FIRMWARE,
+                        help="flight-controller personality (default "
+                             f"{DEFAULT_FIRMWARE}; 'ideal' obeys any profile, no firmware's "
+                             "rules)")
+    parser.add_argument("--start-offset", nargs=3, type=float, metavar=("N", "E", "YAW_DEG"),
+                        help="start the vehicle shifted from the mission's initial pose by N, E "
+                             "[m] and YAW_DEG [deg] (where a user put it down)")
     parser.add_argument("--mission", metavar="FILE",
                         help="mission YAML whose sim: and initial: blocks set the scenario")
     parser.add_argument("--airframe", metavar="NAME_OR_PATH",
@@ -106,8 +115,8 @@ def run(args: argparse.Namespace) -> int:
     from autopilot.link.signing import key_file_exposed, load_signing_key
     from autopilot.link.tlog import TlogWriter
     from autopilot.vehicle.airframe import load_airframe
-    from sitl.firmware.core import FlightController
     from sitl.firmware.identity import COMPONENT_ID, SYSTEM_ID
+    from sitl.firmware.personalities import firmware_class
     from sitl.plant import Plant
     from sitl.scenario import SimConfig
 
@@ -116,6 +125,8 @@ def run(args: argparse.Namespace) -> int:
     force_spin(args.spin_wait)
     try:
         config = SimConfig.from_mission(args.mission) if args.mission else SimConfig()
+        if args.start_offset:
+            config = config.shifted_start(*args.start_offset)
         airframe_name = args.airframe or (
             _mission_airframe(args.mission) if args.mission else None) or "default"
         airframe = load_airframe(airframe_name)
@@ -156,8 +167,8 @@ def run(args: argparse.Namespace) -> int:
             print("dualduct sitl: warning: remote addresses allowed (--bind-remote)",
                   file=sys.stderr)
         plant = Plant(airframe, config, seed=args.seed)
-        fc = FlightController(plant, airframe, companion, links[1:], lockstep=args.lockstep,
-                              failsafe=failsafe)
+        fc = firmware_class(args.firmware)(plant, airframe, companion, links[1:],
+                                           lockstep=args.lockstep, failsafe=failsafe)
 
         def on_signal(_signum: int, _frame: Any) -> None:
             fc.stop()

@@ -228,6 +228,19 @@ class SimConfig:
                       wind=False, disturbance=False, ground=False)
         return dataclasses.replace(cls(effects=off, source="(ideal)"), **changes)
 
+    def shifted_start(self, north_m: float, east_m: float, yaw_deg: float) -> SimConfig:
+        """The same scenario with the vehicle put down ``north_m``, ``east_m`` [m] and
+        ``yaw_deg`` [deg] away from its ``initial`` pose (``--start-offset``)."""
+        if not all(math.isfinite(v) for v in (north_m, east_m, yaw_deg)):
+            raise ValueError("start offset must be finite")
+        init = self.initial
+        n, e, d = init.position_m
+        roll, pitch, yaw = init.attitude_rad
+        yaw = math.remainder(yaw + math.radians(yaw_deg), 2.0 * math.pi)
+        moved = dataclasses.replace(init, position_m=(n + north_m, e + east_m, d),
+                                    attitude_rad=(roll, pitch, yaw))
+        return dataclasses.replace(self, initial=moved)
+
     @classmethod
     def from_mission(cls, path: str | Path) -> SimConfig:
         """Read the ``sim:`` and ``initial:`` blocks of a mission file (other keys are ignored).

@@ -253,3 +253,62 @@ def test_offboard_loss_disarms_after_the_timeout(bench: Bench) -> None:
         "Failsafe: offboard lost, thrust cut, disarmed"
     bench.answer(TRIM)
     assert not fc.status.failsafe_active  # a valid command clears it
+
+
+class _SkewedFc(FlightController):
+    """Position on its own grid, 3 ms after the attitude and at half its rate."""
+
+    stream_phases_ms = {M.MAVLINK_MSG_ID_LOCAL_POSITION_NED: 3.0}
+    companion_rates_hz = {**FlightController.companion_rates_hz,
+                          M.MAVLINK_MSG_ID_LOCAL_POSITION_NED: 25.0}
+
+
+def test_position_on_its_own_grid_keeps_its_stamps_and_the_attitude_ticks_lockstep() -> None:
+    port = free_udp_port()
+    client = MavLink(f"udpin:127.0.0.1:{port}", 1, CLIENT_COMPONENT)
+    link = MavLink(f"udpout:127.0.0.1:{port}", SYSTEM_ID, COMPONENT_ID)
+    airframe = load_airframe("default")
+    try:
+        fc = _SkewedFc(Plant(airframe, SimConfig(), seed=0), airframe, link)
+        fc.run(duration=0.0)
+        got: list[Any] = []
+        for _ in range(6):  # six lockstep periods of 20 ms
+            got += client.recv(WAIT)
+            answer = client.mav.set_actuator_control_target_encode(
+                0, 0, SYSTEM_ID, COMPONENT_ID, [0.0] * 8)
+            client.send(answer)
+            for m in link.recv(WAIT):
+                fc.handle(m, fc.peers[0])
+        got += client.recv(0.2)
+        att = sorted({m.time_boot_ms for m in got if m.get_type() == "ATTITUDE"})
+        pos = sorted({m.time_boot_ms for m in got if m.get_type() == "LOCAL_POSITION_NED"})
+        assert att == [0, 20, 40, 60, 80, 100, 120]  # the attitude grid is the clock
+        # the boot publication sends every stream at t = 0; then 25 Hz, 3 ms after the
+        # attitude of its period
+        assert pos == [0, 3, 43, 83]
+        fc.publisher.republish(heartbeat=False)  # a lockstep re-send repeats the very stamps
+        again = client.recv(WAIT)
+        assert {m.get_type(): m.time_boot_ms for m in again} == {
+            "ATTITUDE": att[-1], "LOCAL_POSITION_NED": pos[-1]}
+    finally:
+        client.close()
+        link.close()
+
+
+def test_parameters_are_listed_and_set_over_the_link(bench: Bench) -> None:
+    bench.deliver(bench.client.mav.param_request_list_encode(SYSTEM_ID, COMPONENT_ID))
+    names = {bench.expect("PARAM_VALUE").param_id for _ in range(3)}
+    assert names == {"COM_OF_LOSS_T", "COM_OBL_RC_ACT", "SIM_RATE_HZ"}
+    bench.deliver(bench.client.mav.param_set_encode(SYSTEM_ID, COMPONENT_ID, b"COM_OF_LOSS_T",
+                                                    2.5, M.MAV_PARAM_TYPE_REAL32))
+    assert bench.expect("PARAM_VALUE").param_value == 2.5
+    assert bench.fc.params["COM_OF_LOSS_T"] == 2.5
+
+
+def test_a_start_offset_moves_the_vehicle_from_the_initial_pose() -> None:
+    config = SimConfig(initial=InitialState(attitude_rad=(0.0, 0.0, math.radians(170.0))))
+    moved = config.shifted_start(2.5, -1.0, 40.0)
+    assert moved.initial.position_m == (2.5, -1.0, 0.0)
+    assert math.degrees(moved.initial.attitude_rad[2]) == pytest.approx(-150.0)  # wrapped
+    with pytest.raises(ValueError, match="finite"):
+        config.shifted_start(math.nan, 0.0, 0.0)

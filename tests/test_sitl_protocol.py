@@ -1,6 +1,7 @@
 """The SITL as a MAVLink flight controller, over real UDP, as a separate process.
 
-Each test starts ``python -m sitl`` on ephemeral loopback ports and talks to it with a
+Each test starts ``python -m sitl`` (the ``ideal`` personality unless a test names another
+``--firmware``: these are the core's rules) on ephemeral loopback ports and talks to it with a
 pymavlink client (:class:`autopilot.link.endpoint.MavLink`). Timing is checked in simulation time
 (``time_boot_ms``/``time_usec``); wall-clock waits are bounded condition waits only.
 """
@@ -45,7 +46,8 @@ class Sitl:
         env = dict(os.environ, PYTHONPATH=str(ROOT))
         self.proc = subprocess.Popen(
             [sys.executable, "-m", "sitl", "--companion", f"udpout:127.0.0.1:{port}",
-             "--exit-with-parent", *args],
+             "--exit-with-parent",
+             *(() if "--firmware" in args else ("--firmware", "ideal")), *args],
             cwd=tmp_path, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         self.received: list[Any] = []  # everything, for checks after the fact
         self._unseen: list[Any] = []  # not yet looked at by expect()
@@ -526,7 +528,8 @@ def test_sigterm_exits_cleanly_with_a_summary(sitl: Callable[..., Sitl]) -> None
     rc, out, err = s.stop()
     assert rc == 0, err
     line = out.strip().splitlines()[-1]
-    assert line.startswith("sitl: sim ") and "packets in" in line and "rejected 0" in line
+    assert line.startswith("sitl (ideal): sim ") and "packets in" in line
+    assert "rejected 0" in line
 
 
 @pytest.mark.parametrize("args, needle", [

@@ -82,6 +82,7 @@ def _signing_key(args: argparse.Namespace) -> bytes | None:
 def _sim(args: argparse.Namespace) -> int:
     from autopilot.flight.run import run_folder
     from autopilot.link.addresses import LinkError
+    from autopilot.link.outputs import PROFILE_CLASSES
     from autopilot.link.waits import force_spin
     from autopilot.mission.schema import load_mission
     from autopilot.tools.proxy import faults_from_args
@@ -89,11 +90,20 @@ def _sim(args: argparse.Namespace) -> int:
 
     force_spin(args.spin_wait)  # before any link opens; the SITL child inherits it
     try:  # the simulator is a separate package: a companion computer may not have it
+        from sitl.firmware.personalities import FIRMWARES
         from sitl.scenario import SimConfig
     except ImportError:
         print("dualduct: sim needs the simulator (the sitl package); use fly on a vehicle",
               file=sys.stderr)
         return EXIT_BAD_INPUT
+    firmware = args.firmware or PROFILE_CLASSES[args.output].firmware
+    if firmware not in FIRMWARES:
+        print(f"dualduct: unknown --firmware {firmware!r}; choose one of "
+              f"{', '.join(FIRMWARES)}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    sitl_args = ["--firmware", firmware]
+    if args.start_offset:
+        sitl_args += ["--start-offset", *(repr(v) for v in args.start_offset)]
     mission = load_mission(args.mission)
     if has_scenario(mission):
         SimConfig.from_mission(args.mission)  # the SITL's part of the file, checked first
@@ -107,7 +117,7 @@ def _sim(args: argparse.Namespace) -> int:
     progress = ProgressLine(not args.json)
     try:
         summary = sim(mission, folder, not args.realtime, args.gcs, _flight_config(args),
-                      progress, faults=faults, fault_seed=args.fault_seed,
+                      progress, sitl_args=sitl_args, faults=faults, fault_seed=args.fault_seed,
                       signing_key_file=args.signing_key, require_signed=args.require_signed,
                       report=not args.no_report)
     except StartError as exc:
@@ -187,6 +197,12 @@ def add_sim(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("sim", help="fly a mission against the SITL (lockstep by default)")
     _flight_arguments(p)
     p.add_argument("--realtime", action="store_true", help="wall-clock SITL instead of lockstep")
+    p.add_argument("--firmware", metavar="NAME",
+                   help="SITL flight-controller personality: px4-1.13, px4-1.14, "
+                        "ardupilot-copter or ideal (default: the one --output targets)")
+    p.add_argument("--start-offset", nargs=3, type=float, metavar=("N", "E", "YAW_DEG"),
+                   help="put the vehicle down N, E [m] and YAW_DEG [deg] away from the "
+                        "mission's initial pose")
     p.add_argument("--gcs", metavar="ENDPOINT", action="append", default=[],
                    help="extra GCS stream from the SITL, e.g. udpout:127.0.0.1:14550")
     from autopilot.tools.proxy import add_fault_arguments

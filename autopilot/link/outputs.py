@@ -55,6 +55,7 @@ class OutputProfile(ABC):
     message: ClassVar[str]  # MAVLink message type that carries the commands
     uses_offboard_mode: ClassVar[bool] = True  # the flight controller must be in OFFBOARD
     stamped: ClassVar[bool] = False  # the message carries the answered state's time_usec
+    firmware: ClassVar[str]  # the SITL personality of the firmware it targets (dualduct sim)
 
     def __init__(self, airframe: Airframe, target_system: int = 1,
                  target_component: int = 1) -> None:
@@ -98,6 +99,7 @@ class ActuatorTarget(OutputProfile):
     """SET_ACTUATOR_CONTROL_TARGET group 0: the normalised controls themselves."""
 
     name = "actuator-target"
+    firmware = "px4-1.13"
     message = "SET_ACTUATOR_CONTROL_TARGET"
     stamped = True
 
@@ -119,6 +121,7 @@ class Px4ActuatorSet(OutputProfile):
     """COMMAND_LONG MAV_CMD_DO_SET_ACTUATOR: PX4's -1..1 per output, actuator set 1."""
 
     name = "px4-actuator-set"
+    firmware = "px4-1.14"
     message = "COMMAND_LONG"
 
     def wire(self, controls: Controls) -> Controls:
@@ -141,6 +144,7 @@ class ArdupilotRcOverride(OutputProfile):
     """RC_CHANNELS_OVERRIDE: PWM [us] on the airframe's output channels, the rest ignored."""
 
     name = "ardupilot-rc-override"
+    firmware = "ardupilot-copter"
     message = "RC_CHANNELS_OVERRIDE"
     # RC passthrough works in any mode (and PX4's OFFBOARD custom mode would be RTL on
     # ArduCopter)

@@ -9,22 +9,25 @@ another system or component gets no ACK (that one may answer). MAV_CMD_DO_SET_AC
 actuator command (:mod:`sitl.firmware.intake`), streamed without ACK.
 
 Requests: TIMESYNC (answered with simulation time), MISSION_REQUEST_LIST (no mission: count
-0) and PARAM_REQUEST_LIST (the failsafe settings as PX4 parameters, and the physics rate).
+0) and the parameter protocol (PARAM_REQUEST_LIST, PARAM_REQUEST_READ, PARAM_SET: the
+personality's :class:`~sitl.firmware.params.ParameterTable`).
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from typing import Any
 
 from autopilot.link.endpoint import mavlink
 from sitl.clock import SimClock
 from sitl.firmware.commander import Commander
-from sitl.firmware.failsafe import PX4_OBL_RC_ACT, FailsafeConfig
 from sitl.firmware.identity import addressed_to_us
+from sitl.firmware.params import ParameterTable
 from sitl.firmware.streams import Peer, Publisher
 
 M = mavlink
+PARAM_REQUESTS = frozenset({"PARAM_REQUEST_LIST", "PARAM_REQUEST_READ", "PARAM_SET"})
 
 
 def command_params(msg: Any) -> list[float]:
@@ -46,16 +49,21 @@ class CommandHandler:
         Stream schedule and requested messages.
     clock : SimClock
         Simulation time (intervals, TIMESYNC).
-    config : FailsafeConfig
-        Settings reported as parameters.
+    params : ParameterTable
+        The flight controller's parameters.
+    interval_result : callable, optional
+        ``interval_result(msg_id, interval_us)``: a MAV_RESULT when the firmware refuses a
+        SET_MESSAGE_INTERVAL before looking at its streams (ArduPilot's rate cap), else None.
     """
 
     def __init__(self, commander: Commander, publisher: Publisher, clock: SimClock,
-                 config: FailsafeConfig) -> None:
+                 params: ParameterTable,
+                 interval_result: Callable[[float, float], int | None] | None = None) -> None:
         self.commander = commander
         self.publisher = publisher
         self.clock = clock
-        self.config = config
+        self.params = params
+        self.interval_result = interval_result or (lambda _msg_id, _interval_us: None)
 
     def command(self, msg: Any, peer: Peer, p: list[float]) -> None:
         """Handle a command (its params ``p`` from :func:`command_params`) and ACK it."""
@@ -66,7 +74,9 @@ class CommandHandler:
             self._ack(peer, msg, M.MAV_RESULT_DENIED)
             return
         if cmd == M.MAV_CMD_SET_MESSAGE_INTERVAL:
-            result = peer.set_interval(p[0], p[1], self.clock)
+            refused = self.interval_result(p[0], p[1])
+            result = refused if refused is not None else peer.set_interval(p[0], p[1],
+                                                                           self.clock)
             if result == M.MAV_RESULT_ACCEPTED:
                 self.publisher.reschedule()
         elif cmd == M.MAV_CMD_REQUEST_MESSAGE:
@@ -90,20 +100,12 @@ class CommandHandler:
                                                      msg.get_srcComponent()))
 
     def request(self, msg: Any, peer: Peer) -> None:
-        """TIMESYNC, MISSION_REQUEST_LIST or PARAM_REQUEST_LIST; other messages are ignored."""
+        """TIMESYNC, MISSION_REQUEST_LIST or a parameter message; others are ignored."""
         mtype = msg.get_type()
         if mtype == "TIMESYNC" and msg.tc1 == 0:
             peer.link.send(M.MAVLink_timesync_message(self.clock.time_usec * 1000, msg.ts1))
         elif mtype == "MISSION_REQUEST_LIST" and addressed_to_us(msg):
             peer.link.send(M.MAVLink_mission_count_message(
                 msg.get_srcSystem(), msg.get_srcComponent(), 0, msg.mission_type))
-        elif mtype == "PARAM_REQUEST_LIST" and addressed_to_us(msg):
-            self._send_params(peer)
-
-    def _send_params(self, peer: Peer) -> None:
-        params = (("COM_OF_LOSS_T", self.config.offboard_loss_timeout_s),
-                  ("COM_OBL_RC_ACT", float(PX4_OBL_RC_ACT[self.config.action])),
-                  ("SIM_RATE_HZ", float(self.clock.rate_hz)))
-        for i, (name, value) in enumerate(params):
-            peer.link.send(M.MAVLink_param_value_message(
-                name.encode(), value, M.MAV_PARAM_TYPE_REAL32, len(params), i))
+        elif mtype in PARAM_REQUESTS and addressed_to_us(msg):
+            self.params.handle(msg, peer.link.send)

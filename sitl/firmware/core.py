@@ -28,10 +28,12 @@ from autopilot.vehicle.airframe import Airframe
 from sitl.clock import SimClock
 from sitl.firmware.commander import Commander
 from sitl.firmware.commands import CommandHandler, command_params
-from sitl.firmware.failsafe import Failsafe, FailsafeConfig
+from sitl.firmware.failsafe import PX4_OBL_RC_ACT, Failsafe, FailsafeConfig
+from sitl.firmware.identity import AUTOPILOT_TYPE, VEHICLE_TYPE
 from sitl.firmware.intake import ACTUATOR_MESSAGES, ActuatorAcceptance, Setpoint, SetpointStream
 from sitl.firmware.lockstep import Answer, Due, Lockstep
 from sitl.firmware.outputs import Outputs
+from sitl.firmware.params import Parameter, ParameterTable, int_type
 from sitl.firmware.reporting import Counters, Reporter, summary_line
 from sitl.firmware.status import VehicleStatus
 from sitl.firmware.streams import COMPANION_RATES_HZ, GCS_RATES_HZ, Peer, Publisher
@@ -64,8 +66,13 @@ class FlightController:
     A firmware personality subclasses it and swaps the seams below (``sitl.firmware``'s door).
     """
 
+    name: str = "ideal"  # the --firmware choice (sitl.firmware.personalities)
+    mav_type: int = VEHICLE_TYPE  # HEARTBEAT.type
+    mav_autopilot: int = AUTOPILOT_TYPE  # HEARTBEAT.autopilot
     companion_rates_hz: dict[int, float] = COMPANION_RATES_HZ  # stream rules: default rates
     gcs_rates_hz: dict[int, float] = GCS_RATES_HZ
+    stream_phases_ms: dict[int, float] = {}  # ms, publication grid offsets per message id
+    param_encoding: str = "bytewise"  # how integer parameters travel (sitl.firmware.params)
     commander_type: type[Commander] = Commander  # arming checks and mode switches
     acceptance_type: type[ActuatorAcceptance] = ActuatorAcceptance  # actuator acceptance
 
@@ -75,9 +82,10 @@ class FlightController:
         self.plant = plant
         self.clock = clock = SimClock(plant.config.rate_hz)
         self.config = config = failsafe or FailsafeConfig()
-        self.peers = [Peer.with_rates(companion, True, self.companion_rates_hz, clock)] + [
-            Peer.with_rates(link, False, self.gcs_rates_hz, clock) for link in gcs]
-        self.status = VehicleStatus()
+        phases = self.stream_phases_ms
+        self.peers = [Peer.with_rates(companion, True, self.companion_rates_hz, clock, phases)] + [
+            Peer.with_rates(link, False, self.gcs_rates_hz, clock, phases) for link in gcs]
+        self.status = VehicleStatus(mav_type=self.mav_type, mav_autopilot=self.mav_autopilot)
         self.counters = Counters()
         self.outputs = Outputs(plant, airframe)
         self.acceptance = self.acceptance_type(airframe)
@@ -93,11 +101,34 @@ class FlightController:
         self._report_steps = clock.steps(REPORT_PERIOD_S)
         self._report_next = self._report_steps
         self.publisher = Publisher(self.peers, telemetry, plant.config.faults, clock,
-                                   idle_steps=self._report_steps)
-        self.commands = CommandHandler(self.commander, self.publisher, clock, config)
+                                   idle_steps=self._report_steps,
+                                   available=self.stream_available)
+        self.params = self.parameters()
+        self.commands = CommandHandler(self.commander, self.publisher, clock, self.params,
+                                       self.interval_result)
         self._end_step: int | None = None
         self._stop = False
         self._started_wall = time.monotonic()
+
+    # -- seams of a personality -----------------------------------------------------------
+
+    def parameters(self) -> ParameterTable:
+        """The parameters, under the firmware's names (the ideal FC reports its settings)."""
+        config = self.config
+        return ParameterTable([
+            Parameter("COM_OF_LOSS_T", config.offboard_loss_timeout_s),
+            Parameter("COM_OBL_RC_ACT", PX4_OBL_RC_ACT[config.action], int_type("int32")),
+            Parameter("SIM_RATE_HZ", float(self.clock.rate_hz)),
+        ], self.param_encoding)
+
+    def interval_result(self, msg_id: float, interval_us: float) -> int | None:
+        """A MAV_RESULT refusing a SET_MESSAGE_INTERVAL outright, or None to let the link's
+        stream table decide (the ideal FC refuses nothing up front)."""
+        return None
+
+    def stream_available(self, msg_id: int) -> bool:
+        """False while the firmware has nothing to publish for ``msg_id`` (always True here)."""
+        return True
 
     def stop(self) -> None:
         """Ask :meth:`run` to return (signal handlers call this)."""
@@ -108,7 +139,7 @@ class FlightController:
         ls = self.lockstep
         return summary_line(self.reporter.links, self.counters, self.clock.seconds,
                             time.monotonic() - self._started_wall, ls.ticks, ls.stale,
-                            ls.resends)
+                            ls.resends, self.name)
 
     # -- main loop -----------------------------------------------------------------------
 

@@ -117,7 +117,7 @@ class Reporter:
 
 
 def summary_line(links: Sequence[Any], counters: Counters, sim_s: float, wall_s: float,
-                 ticks: int, stale: int, resends: int) -> str:
+                 ticks: int, stale: int, resends: int, firmware: str = "ideal") -> str:
     """The exit summary: simulation time, packets, rejected commands, the lockstep's counts.
 
     Parameters
@@ -130,6 +130,8 @@ def summary_line(links: Sequence[Any], counters: Counters, sim_s: float, wall_s:
         Simulation time reached and wall time taken [s].
     ticks, stale, resends : int
         The lockstep's ticks, stale answers and re-sent states.
+    firmware : str
+        The personality's ``--firmware`` name.
     """
     p_in = sum(link.packets_in for link in links)
     p_out = sum(link.packets_out for link in links)
@@ -138,7 +140,7 @@ def summary_line(links: Sequence[Any], counters: Counters, sim_s: float, wall_s:
     signing = signing_rejects(links)
     c = counters
     parts = ", ".join(f"{k} {v}" for k, v in c.rejected.items() if v) or "none"
-    return (f"sitl: sim {sim_s:.3f} s in {wall_s:.1f} s wall, packets in "
+    return (f"sitl ({firmware}): sim {sim_s:.3f} s in {wall_s:.1f} s wall, packets in "
             f"{p_in} out {p_out}, bad data {bad}, unknown ids {unknown}, rejected "
             f"{c.rejected_total} ({parts}), signing rejected {sum(signing.values())} ("
             + ", ".join(f"{k} {v}" for k, v in signing.items()) + f"), "

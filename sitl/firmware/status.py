@@ -26,6 +26,8 @@ class VehicleStatus:
     mode: FlightMode = field(default=BOOT_MODE)
     failsafe_active: bool = False  # the offboard-loss failsafe has engaged
     rc_override: bool = False  # RC overrides drive the outputs (passthrough, any mode)
+    mav_type: int = VEHICLE_TYPE  # HEARTBEAT.type, set by the firmware personality
+    mav_autopilot: int = AUTOPILOT_TYPE  # HEARTBEAT.autopilot, set by the firmware personality
 
 
 def heartbeat_message(status: VehicleStatus) -> Any:
@@ -37,5 +39,6 @@ def heartbeat_message(status: VehicleStatus) -> Any:
         state = M.MAV_STATE_CRITICAL
     else:
         state = M.MAV_STATE_ACTIVE if status.armed else M.MAV_STATE_STANDBY
-    return M.MAVLink_heartbeat_message(VEHICLE_TYPE, AUTOPILOT_TYPE, base, status.mode.custom_mode,
-                                       state, 3)  # mavlink_version: 3 for MAVLink 1 and 2
+    # mavlink_version: 3 for MAVLink 1 and 2
+    return M.MAVLink_heartbeat_message(status.mav_type, status.mav_autopilot, base,
+                                       status.mode.custom_mode, state, 3)

@@ -14,7 +14,9 @@ goes to the companion, while physics, the other streams and the GCS links go on.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any
 
 from autopilot.link.endpoint import MavLink, mavlink
 from sitl.clock import SimClock
@@ -31,6 +33,7 @@ GCS_RATES_HZ = {HEARTBEAT: 1.0, M.MAVLINK_MSG_ID_SYS_STATUS: 1.0, ATTITUDE: 10.0
                 LOCAL_POSITION_NED: 10.0, M.MAVLINK_MSG_ID_ATTITUDE_QUATERNION: 5.0,
                 M.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW: 2.0,
                 M.MAVLINK_MSG_ID_ACTUATOR_OUTPUT_STATUS: 2.0}
+LOCKSTEP_IDS = (ATTITUDE, LOCAL_POSITION_NED)  # the state the companion answers
 ONE_SHOT_IDS = frozenset({M.MAVLINK_MSG_ID_AUTOPILOT_VERSION})  # requestable, never streamed
 DEFAULT_CONTROL_PERIOD_S = 0.02  # s, lockstep period with both state streams off
 
@@ -43,11 +46,13 @@ class Stream:
     default_steps: int | None  # physics steps between publications by default
     steps: int | None  # physics steps between publications now; None: disabled
     next_step: int = 0  # physics step of the next publication
+    phase_steps: int = 0  # offset of the publication grid [physics steps]
 
     def schedule(self, now: int) -> None:
-        """Next publication on the interval's grid after step ``now``."""
+        """Next publication on the interval's grid (shifted by the phase) after step ``now``."""
         if self.steps is not None:
-            self.next_step = (now // self.steps + 1) * self.steps
+            self.next_step = ((now - self.phase_steps) // self.steps + 1) * self.steps \
+                + self.phase_steps
 
 
 @dataclass
@@ -61,10 +66,16 @@ class Peer:
 
     @classmethod
     def with_rates(cls, link: MavLink, companion: bool, rates_hz: dict[int, float],
-                   clock: SimClock) -> Peer:
-        """A link streaming ``rates_hz`` ({message id: default rate [Hz]})."""
-        steps = {mid: clock.steps(1.0 / hz) for mid, hz in rates_hz.items()}
-        return cls(link, companion, {mid: Stream(mid, n, n) for mid, n in steps.items()})
+                   clock: SimClock, phases_ms: dict[int, float] | None = None) -> Peer:
+        """A link streaming ``rates_hz`` ({message id: default rate [Hz]}, 0: known but off),
+        each on its grid shifted by ``phases_ms`` ({message id: offset [ms]})."""
+        phases = phases_ms or {}
+        streams = {}
+        for mid, hz in rates_hz.items():
+            n = clock.steps(1.0 / hz) if hz > 0 else None
+            phase = round(phases.get(mid, 0.0) * 1e-3 * clock.rate_hz)
+            streams[mid] = Stream(mid, n, n, phase, phase)
+        return cls(link, companion, streams)
 
     def set_interval(self, msg_id: float, interval_us: float, clock: SimClock) -> int:
         """MAV_CMD_SET_MESSAGE_INTERVAL: interval [us], -1 off, 0 default; a MAV_RESULT."""
@@ -90,11 +101,16 @@ class Peer:
         self.one_shot.append(mid)
         return M.MAV_RESULT_ACCEPTED
 
+    @property
+    def lockstep_id(self) -> int:
+        """The state message whose publication the companion answers: ATTITUDE (the state is
+        stamped by the attitude), LOCAL_POSITION_NED while ATTITUDE is off."""
+        return ATTITUDE if self.streams[ATTITUDE].steps is not None else LOCAL_POSITION_NED
+
     def control_period(self, clock: SimClock) -> int:
-        """Lockstep control period [physics steps]: the shorter state-stream interval."""
-        steps = [s.steps for s in (self.streams[ATTITUDE], self.streams[LOCAL_POSITION_NED])
-                 if s.steps]
-        return min(steps) if steps else clock.steps(DEFAULT_CONTROL_PERIOD_S)
+        """Lockstep control period [physics steps]: the interval of :attr:`lockstep_id`."""
+        steps = self.streams[self.lockstep_id].steps
+        return steps if steps else clock.steps(DEFAULT_CONTROL_PERIOD_S)
 
 
 class Publisher:
@@ -112,16 +128,22 @@ class Publisher:
         Simulation time.
     idle_steps : int
         Steps to the next look when every stream is off.
+    available : callable, optional
+        ``available(msg_id)``: False while the firmware has nothing to send for a stream (e.g.
+        LOCAL_POSITION_NED before its estimator has an origin); the slot passes unsent.
     """
 
     def __init__(self, peers: list[Peer], telemetry: Telemetry, faults: FaultsConfig,
-                 clock: SimClock, idle_steps: int) -> None:
+                 clock: SimClock, idle_steps: int,
+                 available: Callable[[int], bool] | None = None) -> None:
         self.peers = peers
         self.telemetry = telemetry
         self.faults = faults
         self.clock = clock
         self.idle_steps = idle_steps
+        self.available = available or (lambda _msg_id: True)
         self.next_step = 0  # physics step of the next due stream over every link
+        self.last_state: dict[int, Any] = {}  # msg id -> the last state message the companion got
 
     def frozen(self, peer: Peer) -> bool:
         """True while a telemetry-freeze fault withholds state from this peer."""
@@ -143,11 +165,13 @@ class Publisher:
                 if s.steps is None or (s.next_step > step and not force):
                     continue
                 s.schedule(step)
-                if frozen and s.msg_id in STATE_IDS:
+                if (frozen and s.msg_id in STATE_IDS) or not self.available(s.msg_id):
                     continue
-                if peer.companion and s.msg_id in STATE_IDS:
-                    state_sent = True
-                peer.link.queue(self.telemetry.message(s.msg_id))
+                msg = self.telemetry.message(s.msg_id)
+                if peer.companion and s.msg_id in LOCKSTEP_IDS:
+                    self.last_state[s.msg_id] = msg
+                    state_sent = state_sent or s.msg_id == peer.lockstep_id
+                peer.link.queue(msg)
                 queued = True
             if peer.one_shot:
                 self._queue_requested(peer, frozen)
@@ -169,16 +193,18 @@ class Publisher:
         peer.one_shot.clear()
 
     def republish(self, heartbeat: bool = True) -> None:
-        """Lockstep re-send: the same state again, and with ``heartbeat`` a HEARTBEAT on
-        every link (before the first tick; without it only the companion gets the state)."""
+        """Lockstep re-send: the companion's last state messages again (the very messages,
+        stamps and all), and with ``heartbeat`` a HEARTBEAT on every link (before the first
+        tick; without it only the companion hears anything)."""
         for peer in self.peers:
             if not heartbeat and not peer.companion:
                 continue
             if heartbeat:
                 peer.link.queue(self.telemetry.message(HEARTBEAT))
-            for mid in (ATTITUDE, LOCAL_POSITION_NED):
-                if peer.streams[mid].steps is not None and not self.frozen(peer):
-                    peer.link.queue(self.telemetry.message(mid))
+            if peer.companion and not self.frozen(peer):
+                for mid in LOCKSTEP_IDS:
+                    if peer.streams[mid].steps is not None and mid in self.last_state:
+                        peer.link.queue(self.last_state[mid])
             peer.link.flush()
 
     def reschedule(self) -> None:
