@@ -51,7 +51,8 @@ def mission() -> Mission:
 class Rig:
     """A phase machine with its command client, fed and watched by the test."""
 
-    def __init__(self, mission: Mission, offboard_mode: bool = True) -> None:
+    def __init__(self, mission: Mission, offboard_mode: bool = True,
+                 config: FlightConfig | None = None) -> None:
         self.mission = mission
         self.now = 0.0  # s, wall clock
         self.t = 0.0  # s, state time
@@ -62,7 +63,7 @@ class Rig:
         self.commands = CommandClient(self.sent.append, target_system=1, target_component=1,
                                       system=1, component=M.MAV_COMP_ID_ONBOARD_COMPUTER,
                                       clock=lambda: self.now)
-        self.phases = FlightPhases(mission, FlightConfig(), self.commands,
+        self.phases = FlightPhases(mission, config or FlightConfig(), self.commands,
                                    offboard_mode=offboard_mode, note=self.events.append,
                                    clock=lambda: self.now, say=self.texts.append)
 
@@ -394,3 +395,47 @@ def test_an_abort_with_hold_trim_disarms_on_touchdown_only(mission, touchdown):
         rig.state()
         assert "no touchdown" in rig.events[-1]
         assert rig.phases.phase is Phase.ABORTING
+
+
+def _pinned(mission: Mission) -> Mission:
+    import dataclasses
+
+    from autopilot.mission.start import StartRule
+    return dataclasses.replace(mission, start=StartRule(frame="absolute"))
+
+
+def test_a_pinned_mission_is_refused_before_the_mode_change_naming_the_offset(mission) -> None:
+    from autopilot.flight.phases import StartRefused
+
+    rig = Rig(_pinned(mission))
+    rig.heartbeat()
+    rig.t += DT
+    rig.ack(INTERVAL)
+    rig.ack(INTERVAL)
+    with pytest.raises(StartRefused, match=r"^start is 2\.50 m N, 0\.00 m E, 0\.00 m D and "
+                                           r"40 deg yaw from the mission's initial pose"):
+        rig.phases.on_state(VehicleState(rig.t, (2.5, 0.0, 0.0), (0.0, 0.0, 0.0),
+                                         (0.0, 0.0, 0.7), (0.0, 0.0, 0.0)))
+    assert [c for c, _, _ in rig.sent_commands()] == [INTERVAL, INTERVAL]  # no mode, no arm
+
+
+def test_a_pinned_mission_at_its_initial_pose_arms_and_records_the_start(mission) -> None:
+    rig = Rig(_pinned(mission))
+    rig.to_flying()
+    start = mission.initial.position
+    assert rig.phases.start is not None and rig.phases.start.position == start
+
+
+def test_streams_are_asked_for_at_the_heartbeat_before_any_state(mission) -> None:
+    """A real FC may send no LOCAL_POSITION_NED until asked: the request cannot wait for a
+    state; the position may be asked for at its own rate."""
+    rig = Rig(mission, config=FlightConfig(position_rate_hz=125.0))
+    rig.heartbeat()
+    assert rig.sent_commands() == [(INTERVAL, M.MAVLINK_MSG_ID_ATTITUDE, 4000),
+                                   (INTERVAL, M.MAVLINK_MSG_ID_LOCAL_POSITION_NED, 8000)]
+    rig.heartbeat()  # not asked again
+    assert len(rig.sent) == 2
+    rig.ack(INTERVAL)
+    rig.ack(INTERVAL)
+    rig.state()
+    assert rig.phases.phase is Phase.OFFBOARD

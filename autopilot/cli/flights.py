@@ -37,7 +37,7 @@ def _print_summary(summary: dict, as_json: bool) -> None:
         return
     m = summary.get("metrics", {})
     verdict = "ABORTED" if summary.get("abort") else "PASSED" if summary.get("passed") \
-        else "FAILED"
+        else "REFUSED" if summary.get("start_refused") else "FAILED"
     print(f"{summary['mission']}: {verdict}", end="")
     if m.get("samples"):
         print(f"  RMS position {m['rms_position_m'] * 100:.2f} cm, RMS attitude "

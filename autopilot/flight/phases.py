@@ -14,9 +14,9 @@ The sequence (README, "Real flight controllers")::
     SETUP      -> OFFBOARD   both stream requests accepted and a first state
     OFFBOARD   -> ARMING     offboard mode confirmed, after 10 answered states (PX4 wants a
                              setpoint stream first); RC override profiles skip the mode change.
-                             A mission pinned to absolute coordinates is refused here
+                             A mission pinned to absolute coordinates is refused
                              (:class:`StartRefused`) when the vehicle stands too far from its
-                             ``initial``
+                             ``initial``: before the mode change, and again before arming
     ARMING     -> FLYING     arming accepted: mission time 0 is this state, and its pose is the
                              start the mission is flown from (:mod:`autopilot.mission.start`)
     FLYING     -> LANDING    the mission's last segment is over
@@ -223,6 +223,7 @@ class FlightPhases:
         for a in answers:
             if a is not None and not a.accepted:
                 raise a.refusal("flight controller refused the stream rate request")
+        self._check_start(state)  # before the flight controller's mode is touched
         self._enter(Phase.OFFBOARD, f"streams at {self.mission.controller.rate_hz:g} Hz")
 
     def _offboard(self, state: VehicleState) -> None:
@@ -231,9 +232,7 @@ class FlightPhases:
         mode, flag = M.MAV_CMD_DO_SET_MODE, M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
         answer = self.commands.answer(mode, flag)
         if not self.offboard_mode or self.offboard or (answer is not None and answer.accepted):
-            refusal = self.mission.start_refusal(Pose(state.position, state.attitude))
-            if refusal is not None:
-                raise StartRefused(refusal)
+            self._check_start(state)  # and where it stands now, just before arming
             self._enter(Phase.ARMING, "offboard" if self.offboard_mode else
                         "RC passthrough: no mode change")
             self.commands.send(M.MAV_CMD_COMPONENT_ARM_DISARM, 1)
@@ -241,6 +240,12 @@ class FlightPhases:
             raise answer.refusal("offboard mode refused")
         elif not self.commands.waiting(mode):
             self.commands.send(mode, flag, PX4_MAIN_OFFBOARD)
+
+    def _check_start(self, state: VehicleState) -> None:
+        """Raise :class:`StartRefused` where a pinned mission may not start."""
+        refusal = self.mission.start_refusal(Pose(state.position, state.attitude))
+        if refusal is not None:
+            raise StartRefused(refusal)
 
     def _arming(self, state: VehicleState) -> None:
         answer = self.commands.answer(M.MAV_CMD_COMPONENT_ARM_DISARM, 1)

@@ -88,8 +88,15 @@ class StartOffset:
 
     def describe(self) -> str:
         """``2.50 m N, 0.00 m E, 0.00 m D and 40 deg yaw``."""
-        return (f"{self.north:.2f} m N, {self.east:.2f} m E, {self.down:.2f} m D and "
-                f"{math.degrees(self.yaw):.0f} deg yaw")
+        n, e, d, y = (_rounded(v, digits) for v, digits in (
+            (self.north, 2), (self.east, 2), (self.down, 2), (math.degrees(self.yaw), 0)))
+        return f"{n} m N, {e} m E, {d} m D and {y} deg yaw"
+
+
+def _rounded(value: float, digits: int) -> str:
+    """``value`` with ``digits`` decimals, never ``-0.00``."""
+    text = f"{value:.{digits}f}"
+    return text[1:] if text.startswith("-") and float(text) == 0.0 else text
 
 
 def start_refusal(rule: StartRule, initial: Pose, start: Pose) -> str | None:
