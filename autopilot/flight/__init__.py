@@ -11,15 +11,16 @@ process     ``Flight``, the I/O loop: heartbeat, routing, answers, watchdogs, fa
 phases      ``Phase`` and ``FlightPhases``, the phase machine (connect ... done), no I/O
 config      ``FlightConfig``: output profile, flight controller ids, timeouts, touchdown
 step        ``control_step`` (shared with shadow replay) and ``FlightLog``
-publish     the reference and adaptive-estimate messages of each control step
+publish     the reference, adaptive-estimate and position-age messages of each control step
 failsafe    ``trim_controls``: level trim, thrust ramped down, while blind
 abort       ``LossOfControl`` and ``AbortConfig``: the loss-of-control abort and its action
 metrics     tracking metrics and the acceptance verdict
 =========== ==============================================================================
 
 Units: SI, NED position [m] and velocity [m/s], Euler angles [rad]; the state's time [s] is
-the flight controller's (simulation time in lockstep), mission time [s] is 0 at the first
-armed state; timeouts in :class:`~autopilot.flight.config.FlightConfig` are wall-clock [s].
+the flight controller's attitude stamp (simulation time in lockstep), mission time [s] is 0
+at the first armed state, whose pose is the start the mission is flown from; timeouts in
+:class:`~autopilot.flight.config.FlightConfig` are wall-clock [s].
 
 To change the sequence (a new phase, another arming rule): ``phases`` alone decides what to
 ask the flight controller and when to move on; ``process`` only carries messages.

@@ -10,10 +10,10 @@ it. :class:`LossOfControl` watches each control step and declares an abort when
 
 The action is one of the SITL's offboard-loss failsafe actions (PX4 COM_OBL_RC_ACT):
 ``hold-trim`` (open-loop level hover trim, thrust ramped down, as the telemetry-loss failsafe;
-then touchdown or a forced disarm), ``land`` (the flight controller's own AUTO.LAND, which
-disarms on touchdown) or ``disarm`` (forced disarm at once: thrust cut). A mission's ``abort:``
-block sets them (:func:`abort_config`); ``enabled: false`` there is the one way to switch the
-abort off, and the run says so.
+then a disarm at touchdown, never on a timer), ``land`` (the flight controller's own
+AUTO.LAND, which disarms on touchdown) or ``disarm`` (forced disarm at once: thrust cut). A
+mission's ``abort:`` block sets them (:func:`abort_config`); ``enabled: false`` there is the
+one way to switch the abort off, and the run says so.
 """
 
 from __future__ import annotations

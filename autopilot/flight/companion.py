@@ -48,7 +48,7 @@ class Companion:
     mission : Mission
         What to fly; the controller keeps the mission's (nominal) airframe model.
     config : FlightConfig, optional
-        Output profile, touchdown detection and land timeout.
+        Output profile, state pairing, touchdown detection.
     send : callable, optional
         ``send(msg)`` for the messages it has for the flight controller (commands, the abort's
         STATUSTEXT); default: :attr:`outbox`.
@@ -121,9 +121,11 @@ class Companion:
         if self.trajectory is None:  # the first flying state: the mission is placed at it
             assert self.phases.start is not None
             self.trajectory = self.mission.flown_from(self.phases.start)
-            self.note(f"mission flown from the start, {self.trajectory.offset.describe()} from "
-                      f"initial ({self.mission.start.frame} frame, {self.mission.start.yaw} "
-                      "yaw)")
+            rule, offset = self.mission.start, self.trajectory.offset.describe()
+            self.note(f"mission flown from the start, {offset} from initial ({rule.yaw} yaw)"
+                      if rule.frame == "relative" else
+                      f"mission flown as written (absolute frame), the start {offset} from "
+                      "initial")
         ref = self.trajectory.update(tm)
         controls, out, valid = control_step(self.controller, self.mission.airframe, tm, state,
                                             ref, self.log)

@@ -102,7 +102,7 @@ class FlightPhases:
     mission : Mission
         Its control rate, duration and start height.
     config : FlightConfig
-        Touchdown detection and land timeout.
+        Stream rates, touchdown detection and when to report no touchdown.
     commands : CommandClient
         Where commands go and their answers come from.
     offboard_mode : bool

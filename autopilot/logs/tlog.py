@@ -218,7 +218,7 @@ def _control_steps(marks: list[tuple[int, float]] | None,
                    commands: CommandSeries | None) -> np.ndarray | None:
     """time_boot_ms of our autopilot's control steps: its ``q_norm`` marks and, from the first
     mark to the last, every state a command answered (the flight controller's log receives the
-    marks rate-limited, at 10 Hz, but every command)."""
+    marks rate-limited, at the reference wire rate, but every command)."""
     if not marks:
         return None
     keys = {r[0] for r in marks}

@@ -6,6 +6,9 @@
 * :mod:`~autopilot.mission.references`: reference trajectories behind
   ``trajectory.update(t) -> Reference`` (minimum-jerk transitions, holds, the thesis helix,
   6-DOF waypoints) with analytic derivatives, NED and ZYX Euler angles;
+* :mod:`~autopilot.mission.start`: the ``start:`` key: the reference placed at the pose
+  measured at arming (``Mission.flown_from``), or a pinned mission refused beyond its
+  tolerance (``Mission.start_refusal``);
 * :mod:`~autopilot.mission.plan_import`: QGroundControl ``.plan`` and Mission Planner
   ``.waypoints`` files -> the same mission dictionary.
 
