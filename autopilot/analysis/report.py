@@ -10,6 +10,7 @@ computed it, the allocation's saturation flag and the adaptive estimate) and mea
 * settling: per scored segment, the time from its start until the error stays inside a band;
 * actuators: share of steps at a range limit (per channel and any), control effort;
 * rho_hat: the logged adaptive estimate and the replayed one;
+* position age: how old the position of each step's state was (our ``pos_age``);
 * loop timing: command latency (state receive -> command send) and jitter from the log's
   record times;
 * the shadow comparison of replayed and logged commands.
@@ -176,6 +177,18 @@ def rho_hat_metrics(run: ShadowRun) -> dict[str, Any]:
     return out
 
 
+def position_age_metrics(run: ShadowRun) -> dict[str, Any] | None:
+    """Age of the position each control step's state was made with (our NAMED_VALUE_FLOAT
+    ``pos_age``: attitude stamp - position stamp, :mod:`autopilot.link.state_input`), or None
+    for a log without it."""
+    logged = run.data.named.get("pos_age")
+    if logged is None or not len(logged[1]):
+        return None
+    ms = np.asarray(logged[1]) * 1000.0
+    return {"samples": len(ms), "median_ms": float(np.median(ms)),
+            "p99_ms": float(np.percentile(np.abs(ms), 99)), "max_abs_ms": float(np.abs(ms).max())}
+
+
 def report_metrics(run: ShadowRun) -> dict[str, Any]:
     """Every report number of a shadow run, JSON-ready."""
     return {
@@ -188,6 +201,7 @@ def report_metrics(run: ShadowRun) -> dict[str, Any]:
         "settling": settling_times(run),
         "actuators": actuator_metrics(run),
         "rho_hat": rho_hat_metrics(run),
+        "position_age": position_age_metrics(run),
         "timing": loop_timing(run.data),
         "shadow": compare_commands(run),
     }
