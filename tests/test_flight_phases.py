@@ -300,6 +300,32 @@ def test_the_flight_controllers_land_detector_overrules_the_measured_touchdown(
     assert rig.events[-1] == "touchdown: disarming"
 
 
+def test_an_old_or_pre_flight_land_detector_verdict_is_not_a_touchdown(mission) -> None:
+    """ON_GROUND sent before take-off, or not repeated for a few seconds, says nothing."""
+    from autopilot.flight.phases import FC_LANDED_FRESH_S
+
+    rig = Rig(mission)
+    rig.to_offboard()
+    rig.phases.on_extended_sys_state(
+        M.MAVLink_extended_sys_state_message(0, M.MAV_LANDED_STATE_ON_GROUND))
+    rig.states_while(lambda: not rig.commands.waiting(MODE))
+    rig.ack(MODE)
+    rig.state()
+    rig.ack(ARM)
+    rig.state()
+    rig.skip_to(mission.duration + DT / 2)
+    rig.state()
+    for _ in range(500):  # landing, 2 m up by our measure
+        rig.state()
+    assert rig.phases.phase is Phase.LANDING and rig.phases.fc_landed is None
+    rig.phases.on_extended_sys_state(
+        M.MAVLink_extended_sys_state_message(0, M.MAV_LANDED_STATE_IN_AIR))
+    rig.now += FC_LANDED_FRESH_S + 0.1  # then silence: the measured state decides again
+    assert rig.phases.fc_landed is None
+    rig.states_while(lambda: rig.phases.phase is Phase.LANDING, z=mission.initial.position[2])
+    assert rig.events[-1] == "touchdown: disarming"
+
+
 @pytest.mark.parametrize("phase", [Phase.SETUP, Phase.OFFBOARD, Phase.ARMING])
 def test_a_phase_without_progress_times_out(mission, phase) -> None:
     rig = Rig(mission)

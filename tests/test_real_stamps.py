@@ -124,6 +124,30 @@ def test_reference_and_debug_traffic_reaches_the_fc_at_2_hz_and_the_tlog_every_s
 
 
 
+def test_two_offset_flights_with_one_seed_fly_the_same_states_and_commands(offset_run,
+                                                                          tmp_path):
+    """Lockstep determinism on the new pairing: the same states, stamps and commands."""
+    r, again = sim(tmp_path, level_mission(tmp_path), "--start-offset", *OFFSET)
+    assert r.returncode == 0, r.stderr[-2000:]
+
+    def flown(folder: Path) -> list[tuple]:
+        out, last = [], {}
+        for m in read_tlog(folder / "autopilot.tlog"):
+            kind = m.get_type()
+            if kind in ("ATTITUDE", "LOCAL_POSITION_NED", "SET_ACTUATOR_CONTROL_TARGET"):
+                row = (kind, *m.to_dict().values())
+                if row != last.get(kind):  # less re-sends (their count follows the load)
+                    out.append(row)
+                last[kind] = row
+        return out
+
+    a, b = flown(offset_run), flown(again)
+    assert len(a) > 6000 and a == b
+    first = json.loads((offset_run / "summary.json").read_text())["metrics"]
+    assert json.loads((again / "summary.json").read_text())["metrics"]["rms_position_m"] == \
+        first["rms_position_m"]
+
+
 def test_a_mission_pinned_to_absolute_coordinates_is_refused_naming_the_offset(tmp_path):
     mission = level_mission(tmp_path, {"frame": "absolute", "tolerance_m": 0.5,
                                        "tolerance_deg": 10})

@@ -29,7 +29,8 @@ The sequence (README, "Real flight controllers")::
     ABORTING   -> DONE       the flight controller disarmed itself (its AUTO.LAND)
 
 Touchdown: the flight controller's EXTENDED_SYS_STATE ``landed_state`` ON_GROUND when it
-reports one (its land detector), else the measured state: within ``landed_height_m`` of the
+reports one (its land detector; reported since arming and within :data:`FC_LANDED_FRESH_S`),
+else the measured state: within ``landed_height_m`` of the
 start height, slower than ``landed_speed_m_s``, and commanding less thrust than the weight
 (a vehicle in the air doing that would be sinking), all held for ``landed_hold_s``. Nothing
 disarms on a timer: no touchdown ``land_timeout_s`` after the landing began is reported once
@@ -64,6 +65,7 @@ from autopilot.types import VehicleState
 M = mavlink
 PHASE_TIMEOUT_S = 15.0  # s wall for setup, mode, arming and disarming to make progress
 SETPOINTS_BEFORE_OFFBOARD = 10  # states answered before asking for offboard (PX4 wants a stream)
+FC_LANDED_FRESH_S = 3.0  # s wall: an EXTENDED_SYS_STATE older than this says nothing
 _STREAMS = (M.MAVLINK_MSG_ID_ATTITUDE, M.MAVLINK_MSG_ID_LOCAL_POSITION_NED)
 _FC_LANDED = {M.MAV_LANDED_STATE_ON_GROUND: True, M.MAV_LANDED_STATE_IN_AIR: False,
               M.MAV_LANDED_STATE_TAKEOFF: False, M.MAV_LANDED_STATE_LANDING: False}
@@ -135,7 +137,8 @@ class FlightPhases:
         self.t_start: float | None = None  # s, state time of mission time 0
         self.start: Pose | None = None  # the pose at mission time 0 (local NED)
         self.thrust_share = 1.0  # commanded thrust / weight of the last answer
-        self.fc_landed: bool | None = None  # EXTENDED_SYS_STATE on the ground (None: unknown)
+        self._fc_landed: bool | None = None  # EXTENDED_SYS_STATE on the ground (None: unknown)
+        self._fc_landed_at = 0.0  # s wall of the last EXTENDED_SYS_STATE
         self._landed_since: float | None = None  # s, state time touchdown was first seen
         self._no_touchdown_reported = False
         self._forced_disarm = False
@@ -175,7 +178,16 @@ class FlightPhases:
 
     def on_extended_sys_state(self, msg: Any) -> None:
         """Take the flight controller's EXTENDED_SYS_STATE: its land detector's verdict."""
-        self.fc_landed = _FC_LANDED.get(msg.landed_state)
+        self._fc_landed = _FC_LANDED.get(msg.landed_state)
+        self._fc_landed_at = self._clock()
+
+    @property
+    def fc_landed(self) -> bool | None:
+        """The flight controller's land detector since take-off: on the ground, in the air, or
+        None (never reported since arming, UNDEFINED, or not for :data:`FC_LANDED_FRESH_S`)."""
+        if self._clock() - self._fc_landed_at > FC_LANDED_FRESH_S:
+            return None
+        return self._fc_landed
 
     def on_state(self, state: VehicleState) -> None:
         """Take a new state, which the caller answers with exactly one actuator command."""
@@ -255,6 +267,7 @@ class FlightPhases:
             raise answer.refusal("arming refused")
         self.t_start = state.t
         self.start = Pose(state.position, state.attitude)
+        self._fc_landed = None  # an ON_GROUND from before take-off says nothing of a landing
         self._enter(Phase.FLYING, "armed: mission starts")
 
     def _flying(self, state: VehicleState) -> None:
