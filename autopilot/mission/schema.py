@@ -1,7 +1,8 @@
 """Mission files: one YAML file = one experiment.
 
-Top-level keys: ``name``, ``description``, ``airframe``, ``seed``, ``initial`` (start pose,
-also read by the SITL), ``controller`` (law, rate and gains, see
+Top-level keys: ``name``, ``description``, ``airframe``, ``seed``, ``initial`` (the
+mission's start pose: where the SITL puts the vehicle, and the pose that falls on the measured
+start, see ``start`` below), ``start``, ``controller`` (law, rate and gains, see
 :func:`autopilot.control.laws.controller_config`), ``segments`` (the reference), ``acceptance``
 (what a run must reach) and ``sim`` (disturbances, wind, noise, faults: read only by the SITL).
 Angles in degrees, NED/FRD. Segment kinds:
