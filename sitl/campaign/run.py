@@ -21,7 +21,8 @@ from sitl.plant import Plant
 from sitl.scenario import SimConfig
 
 METRICS = ("rms_position_m", "max_position_m", "rms_attitude_deg", "max_attitude_deg",
-           "saturation_share", "final_rho_hat")  # autopilot.flight.metrics, per row
+           "saturation_share", "tilt_rate_rms_share", "tilt_rate_p99_share",
+           "final_rho_hat")  # autopilot.flight.metrics, per row
 OUTCOME = ("passed", "completed", "samples", "sim_time_s", "wall_time_s", "reason")
 
 

@@ -78,7 +78,9 @@ class CampaignSpec:
 
     def fingerprint(self) -> str:
         """A hash of everything that decides the runs' results (not ``runs``)."""
-        body = json.dumps([self.mission_data, self.airframe_data, self.seed,
+        from sitl.campaign.run import METRICS  # a results table of other columns is another
+
+        body = json.dumps([METRICS, self.mission_data, self.airframe_data, self.seed,
                            [list(law) for law in self.laws],
                            [[d.name, d.kind, list(d.args)] for d in self.parameters]],
                           sort_keys=True, default=str)
