@@ -34,6 +34,14 @@ def _tune(args: argparse.Namespace) -> int:
     if campaign is None:  # the shipped campaign of the mission, when there is one
         shipped = Path("campaigns") / f"{mission.stem}.yaml"
         campaign = str(shipped) if shipped.exists() else None
+    start_block = None
+    if args.start:
+        from autopilot.config import load_yaml
+
+        start_block = load_yaml(args.start)
+        if not isinstance(start_block, dict):
+            print(f"dualduct: {args.start}: not a controller block", file=sys.stderr)
+            return EXIT_BAD_INPUT
     status = StatusLine(enabled=not args.json)
 
     def progress(k: int, c: float, best: float) -> None:
@@ -42,7 +50,8 @@ def _tune(args: argparse.Namespace) -> int:
 
     try:
         result = tune(mission, args.law, runs=args.runs, seed=args.seed, campaign=campaign,
-                      budget=args.budget, workers=args.workers, progress=progress)
+                      budget=args.budget, workers=args.workers, start_block=start_block,
+                      progress=progress)
     finally:
         status.close()
     out = Path(args.out or f"runs/tune-{mission.stem}-{args.law}")
@@ -50,6 +59,7 @@ def _tune(args: argparse.Namespace) -> int:
     header = (f"# dualduct tune {mission} --law {args.law} --runs {args.runs} --seed "
               f"{args.seed} --budget {args.budget}"
               + (f" --campaign {campaign}" if campaign else "")
+              + (f" --start {args.start}" if args.start else "")
               + f"\n# cost {result.start_cost:.3f} at the start, {result.best_cost:.3f} tuned; "
               "factors on the starting gains: "
               + ", ".join(f"{k} x{v:.2f}" for k, v in result.factors.items()) + "\n")
@@ -92,6 +102,9 @@ def add_tune(sub: argparse._SubParsersAction) -> None:
                    metavar="N", help="cost evaluations (default 30)")
     p.add_argument("--workers", type=flag_number(1, 256, integer=True), metavar="N",
                    help="local worker processes (default: every core)")
+    p.add_argument("--start", metavar="BLOCK",
+                   help="controller.yaml of an earlier tuning to start from (keys over the "
+                        "mission's controller:)")
     p.add_argument("--out", metavar="DIR", help="default runs/tune-MISSION-LAW")
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(func=_tune)

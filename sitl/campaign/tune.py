@@ -128,6 +128,7 @@ def tuning_spec(mission: str | Path, runs: int, seed: int,
 
 def tune(mission: str | Path, law: str, *, runs: int = 12, seed: int = 7,
          campaign: str | Path | None = None, budget: int = 40, workers: int | None = None,
+         start_block: dict[str, Any] | None = None,
          progress: Callable[[int, float, float], None] | None = None) -> TuneResult:
     """Tune ``law``'s gains on ``mission`` (module docstring).
 
@@ -145,6 +146,8 @@ def tune(mission: str | Path, law: str, *, runs: int = 12, seed: int = 7,
         Cost evaluations (each flies ``runs`` flights).
     workers : int, optional
         Local worker processes.
+    start_block : dict, optional
+        Controller keys over the mission's to start from (a previous tuning's block).
     progress : callable, optional
         ``progress(evaluation, cost, best_cost)`` after every evaluation.
     """
@@ -153,6 +156,10 @@ def tune(mission: str | Path, law: str, *, runs: int = 12, seed: int = 7,
     if law not in TUNABLE:
         raise ValueError(f"law must be one of {', '.join(TUNABLE)}, got {law!r}")
     spec = tuning_spec(mission, runs, seed, campaign)
+    if start_block:
+        data = copy.deepcopy(spec.mission_data)
+        data["controller"] = {**(data.get("controller") or {}), **start_block}
+        spec = replace(spec, mission_data=data)
     acc = mission_from_dict(spec.mission_data, spec.mission_source).acceptance
     limits = {k: float(getattr(acc, k)) for k in ("rms_position_m", "rms_attitude_deg",
                                                   "tilt_rate_rms_share", "tilt_rate_p99_share")}
