@@ -85,6 +85,9 @@ PINNED = {
     ("actuator-target", "default"):
         "fd2b00000001bf8b000015cd5b07000000000000803e0000403f000000bf0000003e0000803f000080bf"
         "0000000000000000000101f48d",
+    ("ardupilot-lua", "default"):  # the same message as actuator-target, for dualduct.lua
+        "fd2b00000001bf8b000015cd5b07000000000000803e0000403f000000bf0000003e0000803f000080bf"
+        "0000000000000000000101f48d",
     ("px4-actuator-set", "default"):
         "fd2000000001bf4c0000000000bf0000003f000000bf0000003e0000803f000080bf00000000bb000101"
         "365e",
@@ -112,15 +115,17 @@ def test_decode_ignores_other_messages_of_the_same_type():
 
 
 def test_registry_and_factory():
-    assert PROFILES == ("actuator-target", "px4-actuator-set", "ardupilot-rc-override")
+    assert PROFILES == ("actuator-target", "px4-actuator-set", "ardupilot-rc-override",
+                        "ardupilot-lua")
     for name in PROFILES:
         profile = output_profile(name, DEFAULT, target_system=7, target_component=9)
         assert isinstance(profile, PROFILE_CLASSES[name]) and profile.name == name
         _, msg = round_trip(profile, (0.0, 0.0, 0.0, 0.0, 0.0, 0.0))
         assert (msg.target_system, msg.target_component) == (7, 9)
     # RC passthrough flies in any mode; PX4's OFFBOARD custom mode would be RTL on ArduCopter
+    # and dualduct.lua on ArduPilot drives its outputs in the mode the vehicle armed in
     assert [output_profile(n, DEFAULT).uses_offboard_mode for n in PROFILES] == [True, True,
-                                                                                 False]
+                                                                                 False, False]
 
 
 def test_unknown_profile_names_the_choices():

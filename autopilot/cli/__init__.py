@@ -2,7 +2,8 @@
 
 Each sub-command lives with its kind: :mod:`autopilot.cli.flights` (sim, fly, sitl, proxy),
 :mod:`autopilot.cli.logs` (replay, report), :mod:`autopilot.cli.thesis` (trim, reproduce),
-:mod:`autopilot.cli.bench`; :mod:`autopilot.cli.console` holds the exit codes and what the
+:mod:`autopilot.cli.bench`, :mod:`autopilot.cli.firmware` (the flight controller's side of an
+output profile); :mod:`autopilot.cli.console` holds the exit codes and what the
 commands print in common. Exit codes: 0 ok, 1 a mission failed its acceptance, 2 bad input,
 3 a loss-of-control abort (``sim``, ``fly``).
 """
@@ -14,14 +15,14 @@ import sys
 from collections.abc import Callable
 
 from autopilot import __version__
-from autopilot.cli import bench, campaign, flights, logs, thesis
+from autopilot.cli import bench, campaign, firmware, flights, logs, thesis
 from autopilot.cli.console import EXIT_BAD_INPUT
 from autopilot.config import ConfigError
 
 _COMMANDS: tuple[Callable[[argparse._SubParsersAction], None], ...] = (
     flights.add_sim, flights.add_fly, flights.add_sitl, logs.add_replay, logs.add_report,
     flights.add_proxy, thesis.add_trim, thesis.add_reproduce, bench.add_bench,
-    campaign.add_campaign)
+    campaign.add_campaign, firmware.add_firmware)
 
 
 def build_parser() -> argparse.ArgumentParser:

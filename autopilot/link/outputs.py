@@ -12,6 +12,10 @@ the six normalised outputs of :mod:`autopilot.vehicle.actuators`.
   PX4 v1.14+, which removed SET_ACTUATOR_CONTROL_TARGET.
 * ``ardupilot-rc-override``: RC_CHANNELS_OVERRIDE with PWM from the airframe's output mapping
   (ArduPilot SERVOn_FUNCTION = RCINx passthrough).
+* ``ardupilot-lua``: SET_ACTUATOR_CONTROL_TARGET as ``actuator-target``, for ArduPilot running
+  the shipped ``dualduct.lua`` (autopilot/firmware), which drives Script1..6 outputs with its
+  own timeout; no mode change. Its messages are the same bytes as ``actuator-target``'s, so a
+  log reader names them ``actuator-target``.
 
 A new profile is a subclass registered in :data:`PROFILE_CLASSES`; the CLI choices
 (:data:`PROFILES`), the log reader and replay pick it up from there.
@@ -164,8 +168,17 @@ class ArdupilotRcOverride(OutputProfile):
         return tuple(float(pwm[ch]) for ch in mapped), controls
 
 
+class ArdupilotLua(ActuatorTarget):
+    """SET_ACTUATOR_CONTROL_TARGET group 0 for ``dualduct.lua`` on ArduPilot 4.4+."""
+
+    name = "ardupilot-lua"
+    # the script drives its outputs while armed, in any mode: the mode the vehicle armed in
+    # stays (ArduCopter custom mode 6 would be RTL, not OFFBOARD)
+    uses_offboard_mode = False
+
+
 PROFILE_CLASSES: dict[str, type[OutputProfile]] = {
-    cls.name: cls for cls in (ActuatorTarget, Px4ActuatorSet, ArdupilotRcOverride)}
+    cls.name: cls for cls in (ActuatorTarget, Px4ActuatorSet, ArdupilotRcOverride, ArdupilotLua)}
 PROFILES = tuple(PROFILE_CLASSES)  # the profile names, in the order the CLI offers them
 
 
