@@ -165,8 +165,9 @@ _PRELUDE = b"""
 local py, steps_limit = ...
 local NUM_SERVO_CHANNELS, COMM_BUFFERS, MAX_FUNCTION, MAX_MOTORS = 32, 8, 199, 32
 
+-- errors raised in C bindings carry no position (luaL_where of a C function is empty)
 local function fail(i, name, what)
-  error(string.format("bad argument #%d to '%s' (%s)", i, name, what), 3)
+  error(string.format("bad argument #%d to '%s' (%s)", i, name, what), 0)
 end
 local function argcheck(name, n, want)
   if n > want then fail(n, name, "too many arguments") end
@@ -279,13 +280,13 @@ env.mavlink = {
     argcheck("register_rx_msgid", select("#", ...), 2)
     local _, id = ...
     local r = py.register(int("register_rx_msgid", 2, raw(id), 0, (1 << 24) - 1))
-    if r == nil then error("no registrations free", 2) end
+    if r == nil then error("no registrations free", 0) end
     return r
   end,
   receive_chan = function(...)
     argcheck("receive_chan", select("#", ...), 1)
     local msg, chan, stamp = py.receive()
-    if msg == false then error("RX not initialized", 2) end
+    if msg == false then error("RX not initialized", 0) end
     if msg == nil then return end
     return msg, chan, u32(stamp)
   end,
@@ -296,7 +297,7 @@ env.mavlink = {
     id = int("send_chan", 3, id, 0, (1 << 24) - 1)
     payload = str("send_chan", 4, payload)
     local r = py.send(chan, id, payload)
-    if r == 0 then error(string.format("Unknown MAVLink message ID (%d)", id), 2) end
+    if r == 0 then error(string.format("Unknown MAVLink message ID (%d)", id), 0) end
     if r == nil then return end
     return r
   end,
@@ -314,15 +315,22 @@ env.MotorsMatrix = {init = function(...)
   return py.motors_init(int("init", 2, n, 0, MAX_MOTORS))
 end}
 
--- lua_scripts::hook: over the limit, error out and keep erroring so pcall cannot hold on
+-- lua_scripts::hook: over the limit, error out and keep erroring so pcall cannot hold on;
+-- back in the runner (ArduPilot's C side) the hook is done
 local overtime = false
+local run
 local function hook()
+  local where = debug.getinfo(2, "f")
+  if where ~= nil and where.func == run then
+    debug.sethook()
+    return
+  end
   overtime = true
   debug.sethook(hook, "", 1)
   error("Exceeded CPU time", 2)
 end
 
-local function run(fn)
+function run(fn)
   overtime = false
   debug.sethook(hook, "", steps_limit)
   local r = table.pack(pcall(fn))

@@ -70,12 +70,18 @@ class SrvChannels:
         0-based channel -> its SERVOn_* parameters (channels left out have no function).
     loop_period_us : int
         The main loop period [us] (AP::scheduler().get_loop_period_us(); 2500 at 400 Hz).
+    release_after_override : bool
+        True (the stored master): an override of a channel without raw PWM leaves none behind;
+        False: older firmware, whose set_output_pwm_chan_timeout leaves have_pwm_mask set, so
+        the channel holds the override's PWM after it expires.
     """
 
-    def __init__(self, channels: Mapping[int, ServoChannel], loop_period_us: int = 2500) -> None:
+    def __init__(self, channels: Mapping[int, ServoChannel], loop_period_us: int = 2500,
+                 release_after_override: bool = True) -> None:
         if loop_period_us <= 0:
             raise ValueError("loop_period_us must be positive")
         self.loop_period_us = loop_period_us
+        self.release_after_override = release_after_override
         self.emergency_stop = False  # SRV_Channels::get_emergency_stop()
         self._outputs = {ch: _Output(p) for ch, p in sorted(channels.items())
                          if 0 <= ch < NUM_SERVO_CHANNELS}
@@ -98,7 +104,8 @@ class SrvChannels:
         out.override_active = True
         had_pwm = out.have_pwm
         out.pwm = pwm & 0xFFFF
-        out.have_pwm = had_pwm  # set, then cleared again when it was clear before
+        # set_output_pwm sets the bit; the master clears it again when it was clear before
+        out.have_pwm = had_pwm if self.release_after_override else True
 
     def set_output_scaled(self, function: int, value: float) -> None:
         """The function's scaled output; its channels leave any raw PWM they held."""

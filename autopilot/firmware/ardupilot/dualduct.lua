@@ -266,7 +266,7 @@ local command_chan = 0       -- the companion's MAVLink channel
 local rejected = 0           -- rejected commands since boot
 local reported_rejected = -1
 local last_report_ms = 0
-local last_reject_text_ms = 0
+local last_reject_text_ms = nil -- nil: none sent yet
 local live = false           -- outputs follow the companion
 
 local function elapsed_ms(now, since)
@@ -312,7 +312,7 @@ local function update()
       command, command_ms, command_chan = controls, stamp:toint(), chan
     else
       rejected = rejected + 1
-      if elapsed_ms(now, last_reject_text_ms) >= REPORT_MS then
+      if last_reject_text_ms == nil or elapsed_ms(now, last_reject_text_ms) >= REPORT_MS then
         gcs:send_text(MAV_SEVERITY_WARNING,
                       string.format("DD: rejected %s (%d in all)", why, rejected))
         last_reject_text_ms = now
