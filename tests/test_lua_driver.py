@@ -248,11 +248,11 @@ def test_a_dead_script_leaves_overrides_that_expire_to_the_safe_values(release):
     rig.command(VALID)
     rig.host.running = False  # the script no longer runs (as after an error)
     limit = math.ceil(TIMEOUT_MS * 1000 / LOOP_US) + 1  # set_output_pwm_chan_timeout's loops
-    for loops in range(limit + 10):
-        if rig.pwm() == rig.safe():
-            break
+    loops = 0
+    while rig.pwm() != rig.safe() and loops <= limit + 10:
         assert rig.pwm() == rig.expected(VALID)
         rig.srv.calc_pwm()
+        loops += 1
     assert rig.pwm() == rig.safe()
     assert loops <= limit  # ceil(20 ms / 2.5 ms) loops, counted from the last refresh
 

@@ -111,7 +111,7 @@ def frames_to_structs(data: bytes, own: tuple[int, int]) -> list[tuple[int, byte
     list of (int, bytes)
         Message id and its 291-byte structure, in wire order.
     """
-    out = []
+    out: list[tuple[int, bytes]] = []
     i = 0
     while True:
         starts = [k for k in (data.find(b"\xfd", i), data.find(b"\xfe", i)) if k >= 0]
