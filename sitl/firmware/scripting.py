@@ -39,6 +39,7 @@ sandbox has the base functions, ``math``, ``string``, ``table`` and ``utf8``; Ar
 
 from __future__ import annotations
 
+import functools
 import struct
 from collections import deque
 from collections.abc import Callable
@@ -72,6 +73,7 @@ class ServoOutputs(Protocol):
     def set_angle(self, function: int, high: int) -> None: ...
 
 
+@functools.cache
 def _field_offsets(cls: Any) -> dict[str, int]:
     """Byte offset of each field of a pymavlink message class in its wire payload."""
     offsets, at = {}, 0
@@ -448,7 +450,7 @@ class ScriptHost:
             return
         for msgid, msg in frames_to_structs(bytes(frame), self._own):
             if msgid in self._accept and len(self._queue) < self._queue_size:
-                self._queue.append((msg, chan, self._millis() & 0xFFFFFFFF))
+                self._queue.append((msg, chan, int(self._millis()) & 0xFFFFFFFF))
 
     def run_due(self, now_ms: int) -> None:
         """Run the script once if it is due at ``now_ms`` (the flight controller's millis)."""
@@ -502,7 +504,7 @@ class ScriptHost:
             (srv.set_angle if angle else srv.set_range)(function, high)
 
         return self._lua.table_from({
-            b"millis": lambda: self._millis() & 0xFFFFFFFF,
+            b"millis": lambda: int(self._millis()) & 0xFFFFFFFF,
             b"armed": lambda: bool(self._armed()),
             b"find_channel": srv.find_channel,
             b"set_output": srv.set_output_pwm_chan_timeout,
