@@ -33,7 +33,11 @@ Modules, one job each:
 * :mod:`~sitl.firmware.status`: ``VehicleStatus`` and its HEARTBEAT;
 * :mod:`~sitl.firmware.failsafe`: ``FailsafeConfig``, offboard loss, the own hold/land loop;
 * :mod:`~sitl.firmware.reporting`: counters, rejection and signing reports, the exit summary;
-* :mod:`~sitl.firmware.identity`: system and component ids, addressing.
+* :mod:`~sitl.firmware.identity`: system and component ids, addressing;
+* :mod:`~sitl.firmware.scripting`: ArduPilot's Lua scripting (``ScriptHost``), which runs the
+  shipped ``dualduct.lua`` for an ArduPilot personality;
+* :mod:`~sitl.firmware.srv_channels`: ArduPilot's servo outputs (``SrvChannels``): functions,
+  timed overrides and what a channel shows when one expires.
 
 How to add a personality (e.g. ``px4.py``, ``ardupilot.py``): subclass
 :class:`~sitl.firmware.core.FlightController`, keep its loop, the lockstep and the

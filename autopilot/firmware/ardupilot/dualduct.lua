@@ -14,8 +14,9 @@
 --   stop) thrust to minimum and tilts to trim;
 -- * counts rejected commands, reports them as NAMED_VALUE_INT "DD_REJECT" and STATUSTEXT.
 --
--- Why SET_ACTUATOR_CONTROL_TARGET: ArduPilot's GCS_MAVLINK::handle_message has no case for it
--- (GCS_Common.cpp, GCS_MAVLink of the stored ArduPilot master), so nothing else acts on it;
+-- Why SET_ACTUATOR_CONTROL_TARGET: neither GCS_MAVLINK::handle_message (GCS_Common.cpp) nor
+-- GCS_MAVLINK_Copter::handle_message (ArduCopter/GCS_Mavlink.cpp) has a case for it (the stored
+-- ArduPilot master), so nothing else acts on it;
 -- it carries the six normalised floats as the autopilot computes them (no PWM quantisation
 -- on the wire), the answered state's time_usec, and target_system/target_component, by which
 -- ArduPilot's router (MAVLink_routing::check_and_forward) keeps commands for other vehicles
