@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import re
 import struct
 from pathlib import Path
 from typing import Any
@@ -61,9 +62,7 @@ class Rig:
         self.airframe = airframe
         self.params = {p.name: float(p.value) for p in lua_parameters(airframe)}
         self.params["SYSID_THISMAV"] = 1.0
-        self.srv = SrvChannels({ch.channel - 1: ServoChannel(
-            int(self.params[f"SERVO{ch.channel}_FUNCTION"]), ch.pwm_min, ch.pwm_max, ch.pwm_trim,
-            ch.reversed) for ch in airframe.outputs}, LOOP_US)
+        self.srv = SrvChannels.from_parameters(self.params.get, LOOP_US)
         self.t_us = 0
         self.armed = False
         self.texts: list[tuple[int, str]] = []
@@ -257,6 +256,14 @@ def test_a_dead_script_leaves_overrides_that_expire_to_the_safe_values(release):
     assert loops <= limit  # ceil(20 ms / 2.5 ms) loops, counted from the last refresh
 
 
+def test_the_servo_outputs_come_from_the_printed_parameters():
+    params = {p.name: float(p.value) for p in lua_parameters(HIGH_REVERSED)}
+    srv = SrvChannels.from_parameters(params.get)
+    for fn, ch in zip(range(94, 100), HIGH_REVERSED.outputs, strict=True):
+        assert srv.find_channel(fn) == ch.channel - 1
+    assert srv.find_channel(33) is None  # no Motor1 anywhere
+
+
 def test_older_firmware_would_hold_the_last_pwm_without_set_output_scaled():
     srv = SrvChannels({0: ServoChannel(94, 1000, 2000, 1000)}, LOOP_US)
     srv.set_output_pwm_chan_timeout(0, 1700, 20)  # the have_pwm_mask bit is still set at boot
@@ -356,6 +363,25 @@ def test_fuzzed_bytes_never_stop_the_script(rig, frames):
         assert rig.host.running, rig.host.error
         assert all(isinstance(p, int) and 800 <= p <= 2200 for p in out), out
     assert rig.host.error is None
+
+
+# Every method the script calls, as docs.lua (libraries/AP_Scripting/docs/docs.lua, ArduPilot
+# master as stored) documents it; a new call must be checked there and added here.
+DOCUMENTED = {"MotorsMatrix:init", "SRV_Channels:find_channel", "SRV_Channels:get_emergency_stop",
+              "SRV_Channels:set_angle", "SRV_Channels:set_output_pwm_chan_timeout",
+              "SRV_Channels:set_output_scaled", "SRV_Channels:set_range", "arming:is_armed",
+              "gcs:send_text", "mavlink:init", "mavlink:receive_chan", "mavlink:register_rx_msgid",
+              "mavlink:send_chan", "param:add_param", "param:add_table", "param:get",
+              "uint32_t_ud:toint"}
+UINT32_VALUES = {"stamp", "millis()"}  # uint32_t_ud values in the script: receive_chan, millis
+
+
+def test_the_script_calls_only_documented_bindings():
+    code = "\n".join(line.split("--")[0] for line in SCRIPT.read_text().splitlines())
+    calls = set(re.findall(r"([A-Za-z_]+(?:\(\))?):([a-z_]+)\(", code))
+    named = {f"uint32_t_ud:{m}" if obj in UINT32_VALUES else f"{obj}:{m}" for obj, m in calls}
+    assert named == DOCUMENTED
+    assert set(re.findall(r"\b(millis|micros)\(\)", code)) == {"millis"}
 
 
 def test_the_parameter_list_follows_the_airframe():

@@ -27,7 +27,7 @@ main loop and reads :meth:`output_pwm`. Channels are 0-based, as in the bindings
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 
 NUM_SERVO_CHANNELS = 32  # the bindings' channel range 0..NUM_SERVO_CHANNELS-1 (bindings.desc)
@@ -86,6 +86,33 @@ class SrvChannels:
         self._outputs = {ch: _Output(p) for ch, p in sorted(channels.items())
                          if 0 <= ch < NUM_SERVO_CHANNELS}
         self._functions: dict[int, _FunctionOutput] = {}
+
+    @classmethod
+    def from_parameters(cls, get_param: Callable[[str], float | None],
+                        loop_period_us: int = 2500) -> SrvChannels:
+        """The outputs whose SERVOn_FUNCTION is set (not 0), from SERVOn_* parameters.
+
+        Parameters
+        ----------
+        get_param : callable (str) -> float or None
+            The flight controller's parameters; a missing SERVOn_MIN/MAX/TRIM/REVERSED takes
+            ArduPilot's default (1100, 1900, 1500, 0: SRV_Channel var_info).
+        loop_period_us : int
+            The main loop period [us].
+        """
+        channels = {}
+        for n in range(1, NUM_SERVO_CHANNELS + 1):
+            function = get_param(f"SERVO{n}_FUNCTION")
+            if not function:
+                continue
+
+            def value(name: str, default: float, n: int = n) -> int:
+                v = get_param(f"SERVO{n}_{name}")
+                return int(default if v is None else v)
+
+            channels[n - 1] = ServoChannel(int(function), value("MIN", 1100), value("MAX", 1900),
+                                           value("TRIM", 1500), bool(value("REVERSED", 0)))
+        return cls(channels, loop_period_us)
 
     def find_channel(self, function: int) -> int | None:
         """The lowest 0-based channel with ``function``, None when no channel has it."""
