@@ -55,6 +55,7 @@ DEFAULT_HEAP_BYTES = 204_800  # SCR_HEAP_SIZE we ask for (the dualduct firmware 
 STRUCT_PAYLOAD = 264  # payload64[(MAVLINK_MAX_PAYLOAD_LEN + 2 + 7) / 8] bytes
 STRUCT_SIGNATURE = 13  # MAVLINK_SIGNATURE_BLOCK_LEN
 COMM_BUFFERS = 8  # MAVLINK_COMM_NUM_BUFFERS: send_chan's channel range
+MAVLINK_IFLAG_SIGNED = 0x01  # the one incompatibility flag of ArduPilot 4.4..4.6's MAVLink
 ERROR_REPRINTS = 10  # lua_scripts::run re-prints the last error 10 times ...
 ERROR_REPRINT_MS = 10_000  # ... every 10 s
 MAV_SEVERITY_CRITICAL, MAV_SEVERITY_DEBUG = 2, 7
@@ -127,8 +128,11 @@ def frames_to_structs(data: bytes, own: tuple[int, int]) -> list[tuple[int, byte
         n = data[i + 1]
         if v2:
             incompat, compat, seq, sysid, compid = data[i + 2:i + 7]
+            if incompat & ~MAVLINK_IFLAG_SIGNED:  # mavlink_frame_char_buffer: unknown flag,
+                i += 1                            # not a frame start
+                continue
             msgid = int.from_bytes(data[i + 7:i + 10], "little")
-            signed = bool(incompat & 0x01)
+            signed = bool(incompat & MAVLINK_IFLAG_SIGNED)
         else:
             incompat = compat = 0
             seq, sysid, compid, msgid = data[i + 2:i + 6]

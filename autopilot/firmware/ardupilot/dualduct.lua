@@ -105,7 +105,7 @@ if companion_sysid == nil or companion_compid == nil or timeout_ms == nil
     or timeout_ms < 1 or timeout_ms > 1000 then
   error("DD: DD_SYSID, DD_COMPID must be integers, DD_TIMEOUT_MS 1..1000")
 end
--- SYSID_THISMAV was renamed MAV_SYSID in ArduPilot 4.7
+-- SYSID_THISMAV (ArduPilot 4.4..4.6); MAV_SYSID for firmware that renamed it
 local own_sysid = param:get("SYSID_THISMAV") or get_param("MAV_SYSID")
 local OWN_COMPID = 1 -- MAV_COMP_ID_AUTOPILOT1, ArduPilot's component
 
