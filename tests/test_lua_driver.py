@@ -308,6 +308,15 @@ def test_a_script_error_stops_the_script_and_is_reported(name):
     assert r.host.arming_failure == f"Scripting: {r.host.error}"
 
 
+def test_a_heap_too_small_for_lua_runs_nothing_and_says_so():
+    r = Rig(heap_bytes=4096)
+    assert not r.host.running
+    assert r.texts == [(2, "Lua: Couldn't allocate a lua state")]
+    r.host.deliver(command_frame(VALID), 0)  # nothing registered: dropped
+    r.advance(10)
+    assert r.pwm() == [0] * 6  # no script ever set them: no pulses
+
+
 def test_a_script_that_returns_nothing_ends_quietly():
     r = Rig(source="gcs:send_text(6, 'once')")
     assert not r.host.running and r.host.error is None and r.texts == [(6, "once")]

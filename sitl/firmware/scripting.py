@@ -429,8 +429,12 @@ class ScriptHost:
         self._lua = lua53.LuaRuntime(encoding=None, max_memory=heap_bytes,
                                      unpack_returned_tuples=True, register_eval=False,
                                      register_builtins=False)
-        self._run, load = self._lua.execute(_PRELUDE, self._bindings(), max(vm_steps, 1000))
-        chunk, err = load(self.script_bytes, b"@" + self.name.encode())
+        try:
+            self._run, load = self._lua.execute(_PRELUDE, self._bindings(), max(vm_steps, 1000))
+            chunk, err = load(self.script_bytes, b"@" + self.name.encode())
+        except lua53.LuaError:  # lua_scripts::run: the heap cannot hold a Lua state
+            self._send_text(MAV_SEVERITY_CRITICAL, "Lua: Couldn't allocate a lua state")
+            return
         if chunk is None:  # lua_scripts::load_script, LUA_ERRSYNTAX
             self._fail(f"Error: {_text(err)}")
             return
