@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 from processes import dualduct
 
@@ -136,6 +136,8 @@ def test_the_host_runs_the_file_the_command_installs(tmp_path):
 @settings(max_examples=40, deadline=None, derandomize=True,
           suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(c=controls, v1=st.booleans())
+# thrust PWM exactly halfway (1062.5, 1187.5 us): Python's round() goes to the even one
+@example(c=(0.0625, 0.1875, 0.0625, -0.0625, 0.1875, -0.1875), v1=False)
 def test_commands_drive_the_outputs_by_the_airframe_mapping(name, c, v1):
     r = Rig(AIRFRAMES[name])
     r.armed = True
