@@ -176,6 +176,7 @@ class ArdupilotLua(ActuatorTarget):
     """SET_ACTUATOR_CONTROL_TARGET group 0 for ``dualduct.lua`` on ArduPilot 4.4+."""
 
     name = "ardupilot-lua"
+    firmware = "ardupilot-copter"
     # the script drives its outputs while armed, in any mode: the mode the vehicle armed in
     # stays (ArduCopter custom mode 6 would be RTL, not OFFBOARD)
     uses_offboard_mode = False
