@@ -25,12 +25,15 @@ from sitl.scenario import FaultsConfig
 
 M = mavlink
 HEARTBEAT = M.MAVLINK_MSG_ID_HEARTBEAT
-COMPANION_RATES_HZ = {HEARTBEAT: 1.0, M.MAVLINK_MSG_ID_SYS_STATUS: 1.0, ATTITUDE: 50.0,
-                      LOCAL_POSITION_NED: 50.0, M.MAVLINK_MSG_ID_ATTITUDE_QUATERNION: 10.0,
+# LOCAL_POSITION_NED before ATTITUDE: published at one step, the companion's state of that
+# step (made on the attitude) then holds the position of the same step
+COMPANION_RATES_HZ = {HEARTBEAT: 1.0, M.MAVLINK_MSG_ID_SYS_STATUS: 1.0,
+                      LOCAL_POSITION_NED: 50.0, ATTITUDE: 50.0,
+                      M.MAVLINK_MSG_ID_ATTITUDE_QUATERNION: 10.0,
                       M.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW: 10.0,
                       M.MAVLINK_MSG_ID_ACTUATOR_OUTPUT_STATUS: 10.0}
-GCS_RATES_HZ = {HEARTBEAT: 1.0, M.MAVLINK_MSG_ID_SYS_STATUS: 1.0, ATTITUDE: 10.0,
-                LOCAL_POSITION_NED: 10.0, M.MAVLINK_MSG_ID_ATTITUDE_QUATERNION: 5.0,
+GCS_RATES_HZ = {HEARTBEAT: 1.0, M.MAVLINK_MSG_ID_SYS_STATUS: 1.0, LOCAL_POSITION_NED: 10.0,
+                ATTITUDE: 10.0, M.MAVLINK_MSG_ID_ATTITUDE_QUATERNION: 5.0,
                 M.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW: 2.0,
                 M.MAVLINK_MSG_ID_ACTUATOR_OUTPUT_STATUS: 2.0}
 LOCKSTEP_IDS = (ATTITUDE, LOCAL_POSITION_NED)  # the state the companion answers
@@ -202,7 +205,7 @@ class Publisher:
             if heartbeat:
                 peer.link.queue(self.telemetry.message(HEARTBEAT))
             if peer.companion and not self.frozen(peer):
-                for mid in LOCKSTEP_IDS:
+                for mid in (LOCAL_POSITION_NED, ATTITUDE):  # the publication's order
                     if peer.streams[mid].steps is not None and mid in self.last_state:
                         peer.link.queue(self.last_state[mid])
             peer.link.flush()
