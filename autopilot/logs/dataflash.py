@@ -1,11 +1,26 @@
-"""ArduPilot DataFlash ``.bin`` flight logs read into series (pymavlink ``DFReader``).
+"""ArduPilot DataFlash ``.bin`` flight logs of every generation, read into series (pymavlink
+``DFReader`` parses the messages; the layouts per era come from ArduPilot's source).
 
-Attitude from ATT (degrees), position and velocity from the first EKF core (XKF1, or NKF1 on
-older firmware: PN, PE, PD, VN, VE, VD) or else from POS (latitude, longitude, altitude, made
-local NED about the first fix), body rates from the first IMU. DFReader skips broken messages
-itself and says so, one line per bad byte, on stdout and stderr (its Cython indexer writes
-straight to file descriptor 2); those lines are caught and counted into the damage, so a file
-of garbage gives one line with a count, not one per byte.
+* Time [s since boot]: ``TimeUS`` [us] (ArduPilot since 2015,
+  ``libraries/DataFlash/LogStructure.h`` at 21c60dbe) or ``TimeMS`` [ms] before it
+  (``ArduCopter/Log.pde`` at 021485ff, ``libraries/DataFlash/DataFlash.h`` of that era). A
+  TimeMS-era GPS message stamps boot time in ``T`` [ms]; its ``TimeMS`` is the GPS time of
+  week (``log_GPS``: ``gps_week_ms`` then ``apm_time``).
+* Attitude: ATT, else AHR2 (the backup AHRS); Roll, Pitch, Yaw. Units follow the field's
+  format character (:func:`_degrees`).
+* Position and velocity: the EKF's NED solution PN, PE, PD [m] and VN, VE, VD [m/s], core 0:
+  XKF1 (EKF3), NKF1 (EKF2) or EKF1 (the first EKF; ``TimeMS,Roll,Pitch,Yaw,VN,VE,VD,PN,PE,PD``).
+  The filter ``AHRS_EKF_TYPE`` names (2: EKF2, 3: EKF3, ``libraries/AP_AHRS/AP_AHRS.cpp``
+  ``var_info``) when logged, else the newest logged. Failing those, POS, else GPS with a 3-D
+  fix (Status >= 3, ``AP_GPS::GPS_OK_FIX_3D``): Lat, Lng [deg], Alt [m] made local NED about
+  the first fix (:mod:`autopilot.geodesy`), velocity differentiated.
+* Body rates: the first IMU's GyrX, GyrY, GyrZ [rad/s].
+
+Damage is read around and counted, never fatal: DFReader skips broken messages itself and says
+so, one line per bad byte, on stdout and stderr (its Cython indexer writes straight to file
+descriptor 2); those lines are caught and counted, so a file of garbage gives one line with a
+count. A message DFReader cannot decode is stepped over byte by byte; a message whose fields
+do not read as numbers (a corrupted FMT) is counted and dropped, the rest of the log kept.
 """
 
 from __future__ import annotations
@@ -19,6 +34,7 @@ import tempfile
 from collections import Counter
 from collections.abc import Iterator
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -27,9 +43,24 @@ from autopilot.geodesy import geodetic_to_local_ned
 from autopilot.logs.resample import increasing, interpolated_states, rows
 from autopilot.logs.series import Damage, FlightData, LogError, lacks
 
+ATTITUDE = ("ATT", "AHR2")  # in order of preference
+EKF = ("XKF1", "NKF1", "EKF1")  # EKF3, EKF2, the first EKF: newest first
+GEODETIC = ("POS", "GPS")
+_EKF_TYPE = {2: "NKF1", 3: "XKF1"}  # AHRS_EKF_TYPE value -> its EKF's message
+_FIELDS = {  # the fields of a row, after its time
+    **{name: ("Roll", "Pitch", "Yaw") for name in ATTITUDE},  # angles
+    **{name: ("PN", "PE", "PD", "VN", "VE", "VD") for name in EKF},  # m NED, m/s NED
+    **{name: ("Lat", "Lng", "Alt") for name in GEODETIC},  # deg (DFReader scales 'L'), m
+    "IMU": ("GyrX", "GyrY", "GyrZ"),  # rad/s body
+}
+_INSTANCE = {"IMU": "I", "GPS": "I", **{name: "C" for name in EKF}}  # sensor or core index
+_GPS_FIX_3D = 3  # AP_GPS::GPS_Status GPS_OK_FIX_3D (libraries/AP_GPS/AP_GPS.h)
+_RAW_INTEGERS = frozenset("bBhHiIqQ")  # format characters DFReader hands over unscaled
+_READ_ERRORS = (AttributeError, IndexError, KeyError, OverflowError, TypeError, ValueError)
+
 
 def read_dataflash(path: Path) -> FlightData:
-    """Read a DataFlash log (see the module docstring).
+    """Read a DataFlash log of any generation (see the module docstring).
 
     Parameters
     ----------
@@ -43,92 +74,190 @@ def read_dataflash(path: Path) -> FlightData:
     Raises
     ------
     LogError
-        Unreadable header, or no attitude or position messages.
+        Unreadable header, or no attitude or position messages that can be read.
     """
-    streams, counts, damage = _scan(path)
-    att, imu, ekf, pos_msgs = (streams[k] for k in ("ATT", "IMU", "EKF", "POS"))
-    present = ("ATT", "XKF1", "NKF1", "POS")
-    if not att:
-        raise lacks(path, "attitude: no ATT messages", counts, present, damage)
-    a = rows(att, 4)
-    a = a[increasing(a[:, 0])]
-    t_att = a[:, 0] * 1e-6
+    scan = _Scan(path)
+    scan.run()
+    streams, counts, damage = scan.streams, scan.counts, scan.damage
+    att_name = next((n for n in ATTITUDE if streams[n]), None)
+    if att_name is None:
+        raise lacks(path, "attitude: the log has none of ATT, AHR2" + scan.unusable(ATTITUDE),
+                    counts, (*ATTITUDE, *EKF, *GEODETIC), damage)
+    a = _in_time_order(streams[att_name], 4)
+    t_att = a[:, 0]
     euler = np.column_stack([np.radians(a[:, 1]), np.radians(a[:, 2]),
                              [wrap_angle(math.radians(y)) for y in a[:, 3]]])
     rates = None
-    if len(imu) >= 2:
-        g = rows(imu, 4)
-        g = g[increasing(g[:, 0])]
-        rates = np.column_stack([np.interp(t_att, g[:, 0] * 1e-6, g[:, i]) for i in (1, 2, 3)])
-    if ekf:
-        e = rows(ekf, 7)
-        e = e[increasing(e[:, 0])]
-        t_pos, position, velocity = e[:, 0] * 1e-6, e[:, 1:4], e[:, 4:7]
-    elif pos_msgs:
-        p = rows(pos_msgs, 4)
-        p = p[increasing(p[:, 0])]
-        t_pos = p[:, 0] * 1e-6
-        first_fix = (float(p[0, 1]), float(p[0, 2]), float(p[0, 3]))
-        position = np.column_stack(geodetic_to_local_ned(p[:, 1], p[:, 2], p[:, 3], first_fix))
-        velocity = np.gradient(position, t_pos, axis=0) if len(t_pos) > 1 else \
-            np.zeros_like(position)
+    if len(streams["IMU"]) >= 2:
+        g = _in_time_order(streams["IMU"], 4)
+        rates = np.column_stack([np.interp(t_att, g[:, 0], g[:, i]) for i in (1, 2, 3)])
+    pos_name = _position_source(streams, scan.ekf_type)
+    if pos_name is None:
+        raise lacks(path, "position: the log has none of XKF1, NKF1, EKF1, POS, GPS"
+                    + scan.unusable((*EKF, *GEODETIC)), counts, (*ATTITUDE, *EKF, *GEODETIC),
+                    damage)
+    if pos_name in EKF:
+        e = _in_time_order(streams[pos_name], 7)
+        t_pos, position, velocity = e[:, 0], e[:, 1:4], e[:, 4:7]
     else:
-        raise lacks(path, "position: no XKF1, NKF1 or POS messages", counts, present, damage)
+        t_pos, position, velocity = _local_track(_in_time_order(streams[pos_name], 4))
     states = interpolated_states(t_att, euler, rates, t_pos, position, velocity)
+    sources = {"attitude": att_name, "position": pos_name}
+    if rates is not None:
+        sources["rates"] = "IMU"
     return FlightData(path, "dataflash", states, False, None, None, {}, None, [], dict(counts),
-                      damage)
+                      damage, sources)
 
 
-def _scan(path: Path) -> tuple[dict[str, list[tuple]], Counter[str], Damage]:
-    """The ATT, IMU, EKF (XKF1 or NKF1) and POS rows, messages by type, and the damage."""
-    from pymavlink import DFReader
+def _in_time_order(values: list[tuple], width: int) -> np.ndarray:
+    """Rows in time order (time resets and impossible times dropped)."""
+    r = rows(values, width)
+    return r[increasing(r[:, 0])]
 
-    sink = io.StringIO()
-    damage = Damage()
-    counts: Counter[str] = Counter()
-    streams: dict[str, list[tuple]] = {"ATT": [], "IMU": [], "EKF": [], "POS": []}
-    consumed = 0
-    with _native_output_to(sink), contextlib.redirect_stdout(sink), \
-            contextlib.redirect_stderr(sink):
-        try:
-            reader = DFReader.DFReader_binary(str(path), zero_time_base=False)
-        except Exception as exc:  # noqa: BLE001 - DFReader raises anything on a broken header
-            raise LogError(f"{path}: not a readable DataFlash log ({exc})") from None
-        ekf_name = None
-        while True:
+
+def _position_source(streams: dict[str, list[tuple]], ekf_type: int | None) -> str | None:
+    """The message position comes from: the EKF AHRS_EKF_TYPE names, the newest EKF logged,
+    POS, GPS; None when none has a row."""
+    named = _EKF_TYPE.get(ekf_type) if ekf_type is not None else None
+    if named is not None and streams[named]:
+        return named
+    return next((n for n in (*EKF, *GEODETIC) if streams[n]), None)
+
+
+def _local_track(p: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Times, local NED positions about the first fix and differentiated velocities of
+    (t, lat, lon, alt) rows."""
+    finite = np.isfinite(p).all(axis=1)
+    p = p[finite]
+    t = p[:, 0]
+    if not len(p):
+        return t, np.zeros((0, 3)), np.zeros((0, 3))
+    origin = (float(p[0, 1]), float(p[0, 2]), float(p[0, 3]))
+    position = np.column_stack(geodetic_to_local_ned(p[:, 1], p[:, 2], p[:, 3], origin))
+    velocity = np.gradient(position, t, axis=0) if len(t) > 1 else np.zeros_like(position)
+    return t, position, velocity
+
+
+def boot_time_s(m: Any) -> float | None:
+    """A message's time since boot [s]: TimeUS, else (TimeMS-era GPS) T, else TimeMS; None
+    when it has neither (the oldest logs)."""
+    columns = m.fmt.colhash
+    if "TimeUS" in columns:
+        return float(m.TimeUS) * 1e-6
+    if m.get_type() == "GPS" and "T" in columns:  # its TimeMS is GPS time of week
+        return float(m.T) * 1e-3
+    if "TimeMS" in columns:
+        return float(m.TimeMS) * 1e-3
+    return None
+
+
+def _degrees(m: Any, field: str) -> float:
+    """An angle field in degrees whatever the era: DFReader scales the centi-unit format
+    characters c, C, e, E itself (``FORMAT_TO_STRUCT``), floats are degrees, and a plain
+    integer angle is ArduPilot's centidegrees (``int16_t roll`` of ``log_Attitude``)."""
+    value = float(getattr(m, field))
+    return value * 0.01 if m.fmt.format[m.fmt.colhash[field]] in _RAW_INTEGERS else value
+
+
+class _Scan:
+    """One pass over a DataFlash log: the rows of the messages read, counts and damage."""
+
+    def __init__(self, path: Path) -> None:
+        self.path = path
+        self.damage = Damage()
+        self.counts: Counter[str] = Counter()
+        self.streams: dict[str, list[tuple]] = {name: [] for name in _FIELDS}
+        self.dropped: Counter[str] = Counter()  # messages whose fields did not read
+        self.ekf_type: int | None = None  # AHRS_EKF_TYPE, when logged
+
+    def run(self) -> None:
+        """Read the whole log (DFReader's output caught and counted)."""
+        from pymavlink import DFReader
+
+        sink = io.StringIO()
+        consumed = stepped = 0
+        with _native_output_to(sink), contextlib.redirect_stdout(sink), \
+                contextlib.redirect_stderr(sink):
             try:
-                m = reader.recv_msg()
-            except Exception:  # noqa: BLE001 - a broken message mid-file: stop reading there
-                damage.notes.append(f"reading stopped at byte {reader.offset}")
-                break
-            if m is None:
-                break
-            mtype = m.get_type()
-            counts[mtype] += 1
-            consumed += m.fmt.len
-            if mtype == "ATT":
-                streams["ATT"].append((m.TimeUS, m.Roll, m.Pitch, m.Yaw))
-            elif mtype == "IMU" and getattr(m, "I", 0) == 0:
-                streams["IMU"].append((m.TimeUS, m.GyrX, m.GyrY, m.GyrZ))
-            elif mtype in ("XKF1", "NKF1") and getattr(m, "C", 0) == 0:
-                ekf_name = ekf_name or mtype  # the first EKF generation logged, core 0
-                if mtype == ekf_name:
-                    streams["EKF"].append((m.TimeUS, m.PN, m.PE, m.PD, m.VN, m.VE, m.VD))
-            elif mtype == "POS":
-                streams["POS"].append((m.TimeUS, m.Lat, m.Lng, m.Alt))
-        end = reader.offset
-        size = reader.data_len
-    skipped = max(0, min(end, size) - consumed)
-    lines = sink.getvalue().splitlines()
-    if skipped:
-        damage.skipped_bytes = skipped
-        damage.skipped_regions = sum(1 for line in lines if line.startswith("Skipped")) or 1
-    bad = sum(1 for line in lines if line.startswith(("bad header", "unknown msg type")))
-    if bad:
-        damage.notes.append(f"DFReader: {bad} bad headers or unknown message types")
-    if size - end > 0:
-        damage.truncated_bytes = size - end
-    return streams, counts, damage
+                reader = DFReader.DFReader_binary(str(self.path), zero_time_base=False)
+            except Exception as exc:  # noqa: BLE001 - DFReader raises anything on a broken header
+                raise LogError(f"{self.path}: not a readable DataFlash log ({exc})") from None
+            while True:
+                start = reader.offset
+                try:
+                    m = reader.recv_msg()
+                except Exception:  # noqa: BLE001 - a message DFReader cannot decode: step over
+                    stepped += 1
+                    reader.offset = max(start, min(reader.offset, reader.data_len)) + 1
+                    reader.remaining = reader.data_len - reader.offset
+                    continue
+                if m is None:
+                    break
+                consumed += m.fmt.len
+                self.add(m)
+            end, size = reader.offset, reader.data_len
+        self._count_damage(sink.getvalue().splitlines(), end, size, consumed, stepped)
+        if sum(self.dropped.values()):
+            self.damage.notes.append("unreadable fields: " + ", ".join(
+                f"{k} {n}" for k, n in self.dropped.most_common()))
+
+    def add(self, m: Any) -> None:
+        """Count one message and keep its row when it is one of ours."""
+        mtype = m.get_type()
+        self.counts[mtype] += 1
+        if mtype == "PARM":
+            self._parameter(m)
+        fields = _FIELDS.get(mtype)
+        if fields is None:
+            return
+        try:
+            instance = _INSTANCE.get(mtype)
+            if instance is not None and getattr(m, instance, 0) != 0:
+                return  # a second sensor or EKF core
+            if mtype == "GPS" and int(m.Status) < _GPS_FIX_3D:
+                return
+            t = boot_time_s(m)
+            if t is None:
+                self.dropped[f"{mtype} without TimeUS/TimeMS"] += 1
+                return
+            if mtype in ATTITUDE:
+                values = tuple(_degrees(m, f) for f in fields)
+            else:
+                values = tuple(float(getattr(m, f)) for f in fields)
+        except _READ_ERRORS:
+            self.dropped[mtype] += 1
+            return
+        if mtype in GEODETIC and values[0] == 0.0 and values[1] == 0.0:
+            return  # no position yet (ArduPilot logs 0, 0 before the first fix)
+        self.streams[mtype].append((t, *values))
+
+    def _parameter(self, m: Any) -> None:
+        try:
+            if m.Name == "AHRS_EKF_TYPE":
+                self.ekf_type = int(m.Value)
+        except _READ_ERRORS:
+            pass  # a damaged parameter: the EKF is then chosen by generation
+
+    def unusable(self, names: tuple[str, ...]) -> str:
+        """'' or why messages of ``names`` that are there gave no rows."""
+        bad = [f"{n} {self.counts[n]}" for n in names if self.counts.get(n)
+               and not self.streams[n]]
+        return f" that can be read ({', '.join(bad)} unreadable)" if bad else ""
+
+    def _count_damage(self, lines: list[str], end: int, size: int, consumed: int,
+                      stepped: int) -> None:
+        damage = self.damage
+        skipped = max(0, min(end, size) - consumed)
+        if skipped:
+            damage.skipped_bytes = skipped
+            damage.skipped_regions = sum(1 for ln in lines if ln.startswith("Skipped")) or 1
+        bad = sum(1 for ln in lines if ln.startswith(("bad header", "unknown msg type")))
+        if bad:
+            damage.notes.append(f"DFReader: {bad} bad headers or unknown message types")
+        if stepped:
+            damage.notes.append(f"{stepped} messages DFReader could not decode, stepped over")
+        if size - end > 0:
+            damage.truncated_bytes = size - end
 
 
 @contextlib.contextmanager

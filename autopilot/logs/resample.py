@@ -3,10 +3,12 @@
 Our autopilot flies on exact ATTITUDE + LOCAL_POSITION_NED pairs; foreign tlogs, DataFlash and
 ULog logs sample attitude and position at their own rates. Those are resampled here onto the
 attitude times (position and velocity linearly interpolated, never extrapolated), after
-dropping time resets and non-finite samples.
+dropping samples out of time order (:func:`increasing`) and non-finite samples.
 """
 
 from __future__ import annotations
+
+import bisect
 
 import numpy as np
 
@@ -20,11 +22,37 @@ def rows(values: list, width: int = 3) -> np.ndarray:
 
 
 def increasing(t: np.ndarray) -> np.ndarray:
-    """Mask keeping samples whose time is later than every earlier one (drops resets/dupes)."""
-    if len(t) == 0:
-        return np.zeros(0, dtype=bool)
-    prior = np.maximum.accumulate(np.concatenate(([-np.inf], t[:-1])))
-    return t > prior
+    """Mask keeping the longest run of samples in strictly increasing time order.
+
+    Duplicates and non-finite times are dropped; a lone impossible time (a flipped bit in a
+    timestamp) drops only itself, not everything after it; after a time reset the longer
+    part of the log is kept. O(n log n) (patience sorting).
+    """
+    n = len(t)
+    keep = np.zeros(n, dtype=bool)
+    finite = np.flatnonzero(np.isfinite(t))
+    if not len(finite):
+        return keep
+    tails: list[float] = []  # smallest last time of a run of each length
+    tail_at: list[int] = []  # index of that last sample
+    before = np.full(n, -1, dtype=np.int64)  # previous sample of the run ending at i
+    for i in finite.tolist():
+        v = float(t[i])
+        k = bisect.bisect_left(tails, v)
+        if k < len(tails) and tails[k] == v:
+            continue  # a duplicate time: the first sample stays
+        if k:
+            before[i] = tail_at[k - 1]
+        if k == len(tails):
+            tails.append(v)
+            tail_at.append(i)
+        else:
+            tails[k], tail_at[k] = v, i
+    j = tail_at[-1]
+    while j >= 0:
+        keep[j] = True
+        j = int(before[j])
+    return keep
 
 
 def interpolated_states(t_att: np.ndarray, attitude: np.ndarray, rates: np.ndarray | None,

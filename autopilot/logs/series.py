@@ -148,6 +148,7 @@ class FlightData:
     records: list[tuple[int, bytes]]  # tlog: (timestamp us, raw packet) in file order
     counts: dict[str, int]  # messages by type
     damage: Damage
+    sources: dict[str, str] = field(default_factory=dict)  # state part -> message read for it
 
     @property
     def duration(self) -> float:
@@ -162,4 +163,4 @@ class FlightData:
                 "commands": len(self.commands) if self.commands is not None else 0,
                 "command_profile": self.commands.profile if self.commands is not None else None,
                 "records": len(self.records) or sum(self.counts.values()),
-                "damage": self.damage.as_dict()}
+                "sources": self.sources, "damage": self.damage.as_dict()}

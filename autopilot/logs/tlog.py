@@ -211,7 +211,8 @@ def read_tlog(path: Path, airframe: Airframe | None) -> FlightData:
         {k: (np.array([r[0] for r in v], dtype=np.int64), np.array([r[1] for r in v]))
          for k, v in streams.named.items()},
         _control_steps(streams.named.get("q_norm"), commands),
-        [(s, raw) for s, _, raw in records], dict(counts), damage)
+        [(s, raw) for s, _, raw in records], dict(counts), damage,
+        {"attitude": "ATTITUDE", "position": "LOCAL_POSITION_NED", "rates": "ATTITUDE"})
 
 
 def _control_steps(marks: list[tuple[int, float]] | None,

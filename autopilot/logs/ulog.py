@@ -41,10 +41,14 @@ def read_ulog(path: Path) -> FlightData:
     """
     from pyulog import ULog
 
+    try:
+        raw = path.read_bytes()
+    except OSError as exc:
+        raise LogError(f"{path}: cannot read log ({exc.strerror})") from None
     sink = io.StringIO()
     with contextlib.redirect_stdout(sink), contextlib.redirect_stderr(sink):
         try:
-            ulog = ULog(str(path), _TOPICS)
+            ulog = ULog(_CompleteReads(raw), _TOPICS)
         except Exception as exc:  # noqa: BLE001 - pyulog raises anything on a broken file
             raise LogError(f"{path}: not a readable ULog file ({exc})") from None
     damage = Damage()
@@ -79,4 +83,32 @@ def read_ulog(path: Path) -> FlightData:
     finite = np.isfinite(position).all(axis=1) & np.isfinite(velocity).all(axis=1)
     states = interpolated_states(t_att, euler, rates, t_pos[finite], position[finite],
                                  velocity[finite])
-    return FlightData(path, "ulog", states, False, None, None, {}, None, [], counts, damage)
+    sources = {"attitude": "vehicle_attitude", "position": "vehicle_local_position"}
+    if rates is not None:
+        sources["rates"] = "vehicle_angular_velocity"
+    return FlightData(path, "ulog", states, False, None, None, {}, None, [], counts, damage,
+                      sources)
+
+
+class _CompleteReads(io.BytesIO):
+    """A file for pyulog whose relative seeks count from where a complete read would have
+    ended: after a read cut short by the end of the file, ``seek(-2 - size, 1)`` (pyulog's
+    "advance one byte past a corrupt header") lands one byte after that header, not before it.
+    """
+
+    def __init__(self, data: bytes) -> None:
+        super().__init__(data)
+        self._believed: int | None = None  # where pyulog thinks it is after a short read
+
+    def read(self, size: int | None = -1, /) -> bytes:
+        start = self.tell()
+        out = super().read(size)
+        short = size is not None and size >= 0 and len(out) < size
+        self._believed = start + size if short and size is not None else None
+        return out
+
+    def seek(self, offset: int, whence: int = io.SEEK_SET, /) -> int:
+        if whence == io.SEEK_CUR and self._believed is not None:
+            offset, whence = self._believed + offset, io.SEEK_SET
+        self._believed = None
+        return super().seek(offset, whence)

@@ -1,0 +1,128 @@
+"""Foreign logs never crash replay or report: truncated and bit-flipped copies of every real
+log in ``../shared/logs`` (tlog, DataFlash, ULog) go through the CLI's own code.
+
+Hypothesis draws the damage (bit flips, overwritten blocks, a cut end; seeded, a bounded count
+per log) and hands the copy to ``dualduct replay`` and ``dualduct report`` as the command line
+runs them (:func:`autopilot.cli.logs.replay_command`, :func:`~autopilot.cli.logs.report_command`):
+each must exit 0 or 2 (a one-line reason on stderr), never raise. A process test per format runs
+``python -m autopilot replay`` / ``report`` on one damaged copy and checks for no traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import io
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from processes import SHARED_LOG_NAMES, dualduct, shared_log
+
+from autopilot.cli.logs import replay_command, report_command
+
+EXAMPLES = 40  # damaged copies per log and run (Hypothesis, derandomized)
+
+
+def damaged(blob: bytes, flips: list[tuple[int, int]], blocks: list[tuple[int, int, int]],
+            keep: float) -> bytes:
+    """``blob`` with bits flipped, blocks overwritten and its end cut.
+
+    Parameters
+    ----------
+    flips : list of (position share in 1e-6, bit)
+        Bits to flip, each at ``share * len(blob)``.
+    blocks : list of (position share in 1e-6, length, fill byte or -1 for noise)
+        Blocks overwritten (zeros or 0xFF as erased flash leaves them, or seeded noise).
+    keep : float
+        Share of the damaged bytes kept (1.0: no cut).
+    """
+    out = bytearray(blob)
+    n = len(out)
+    for share, bit in flips:
+        out[share * n // 1_000_000] ^= 1 << bit
+    for share, length, fill in blocks:
+        at = share * n // 1_000_000
+        end = min(n, at + length)
+        if fill < 0:
+            out[at:end] = np.random.default_rng(at).integers(0, 256, end - at,
+                                                             dtype=np.uint8).tobytes()
+        else:
+            out[at:end] = bytes([fill]) * (end - at)
+    return bytes(out[:int(round(keep * n))])
+
+
+_SHARE = st.integers(0, 999_999)
+DAMAGE = st.fixed_dictionaries({
+    "flips": st.lists(st.tuples(_SHARE, st.integers(0, 7)), max_size=12),
+    "blocks": st.lists(st.tuples(_SHARE, st.integers(1, 600), st.sampled_from([0, 0xFF, -1])),
+                       max_size=2),
+    "keep": st.one_of(st.just(1.0), st.floats(0.0, 1.0)),
+})
+
+
+def run_cli(command: str, path: Path, as_json: bool) -> tuple[int, str, str]:
+    """``dualduct replay|report PATH [--json]`` in this process: exit code, stdout, stderr."""
+    args = argparse.Namespace(log=str(path), mission=None, json=as_json, reference="auto",
+                              force=False, to=None, out=None)
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        code = (replay_command if command == "replay" else report_command)(args)
+    return code, out.getvalue(), err.getvalue()
+
+
+def check_cli(path: Path, as_json: bool) -> None:
+    """Replay and report exit 0 (printing their result) or 2 (one line naming why)."""
+    for command in ("replay", "report"):
+        code, out, err = run_cli(command, path, as_json)
+        assert code in (0, 2), (command, code, err)
+        if code == 2:
+            assert err.startswith("dualduct: ") and err.count("\n") == 1, err
+        elif as_json:
+            assert json.loads(out)["log"]["states"] >= 10
+
+
+@pytest.mark.parametrize("name", SHARED_LOG_NAMES)
+def test_every_shared_log_itself_replays_and_reports_or_says_why(name):
+    check_cli(shared_log(name), as_json=True)
+
+
+@pytest.mark.parametrize("name", SHARED_LOG_NAMES)
+def test_damaged_copies_of_every_shared_log_never_crash_replay_or_report(name, tmp_path):
+    blob = shared_log(name).read_bytes()
+    copy = tmp_path / name
+
+    @settings(max_examples=EXAMPLES, deadline=None, derandomize=True, database=None,
+              suppress_health_check=[HealthCheck.function_scoped_fixture,
+                                     HealthCheck.too_slow])
+    @given(damage=DAMAGE, as_json=st.booleans())
+    def check(damage: dict, as_json: bool) -> None:
+        copy.write_bytes(damaged(blob, **damage))
+        check_cli(copy, as_json)
+
+    check()
+
+
+def test_damage_helper_flips_cuts_and_overwrites():
+    blob = bytes(range(200))
+    assert damaged(blob, [(0, 0), (500_000, 7)], [], 1.0)[:1] == b"\x01"
+    assert damaged(blob, [(500_000, 7)], [], 1.0)[100] == 100 ^ 0x80
+    assert damaged(blob, [], [(100_000, 5, 0)], 0.5) == blob[:20] + bytes(5) + blob[25:100]
+
+
+@pytest.mark.process
+@pytest.mark.parametrize("name", SHARED_LOG_NAMES)
+def test_the_command_line_on_a_damaged_copy_prints_no_traceback(name, tmp_path):
+    blob = shared_log(name).read_bytes()
+    rng = np.random.default_rng(15)
+    flips = [(int(s), int(b)) for s, b in zip(rng.integers(0, 1_000_000, 40),
+                                              rng.integers(0, 8, 40), strict=True)]
+    copy = tmp_path / name
+    copy.write_bytes(damaged(blob, flips, [(600_000, 300, -1)], 0.93))
+    for command in ("replay", "report"):
+        r = dualduct(command, str(copy), timeout=120)
+        assert r.returncode in (0, 2), r.stderr[-2000:]
+        assert "Traceback" not in r.stderr and "Traceback" not in r.stdout
