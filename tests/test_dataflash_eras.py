@@ -309,3 +309,19 @@ def test_the_command_line_replays_and_reports_an_arducopter_32_log(tmp_path):
     assert r.returncode == 0 and "Traceback" not in r.stderr, r.stderr[-2000:]
     assert json.loads((tmp_path / "report" / "report.json").read_text())["log"]["states"] \
         == len(ATT_TIMES)
+
+
+def test_a_definition_dfreader_refuses_loses_only_its_own_messages(tmp_path):
+    path = timems_log(tmp_path / "copter32.bin")
+    intact = read_log(path)
+    blob = path.read_bytes()
+    assert blob.count(b"IffffffII\0") == 1
+    path.write_bytes(blob.replace(b"IffffffII\0", b"IffXfffII\0"))  # IMU: no such character
+    with pytest.raises(Exception, match="Unsupported format char"):
+        DFReader.DFReader_binary(str(path))
+    data = read_log(path)
+    assert "rates" not in data.sources and data.counts.get("IMU", 0) == 0
+    assert any("FMT definitions DFReader refuses (IMU)" in n for n in data.damage.notes)
+    assert np.array_equal(data.states.t, intact.states.t)
+    assert np.array_equal(data.states.attitude, intact.states.attitude)
+    assert np.array_equal(data.states.position, intact.states.position)

@@ -20,7 +20,9 @@ Damage is read around and counted, never fatal: DFReader skips broken messages i
 so, one line per bad byte, on stdout and stderr (its Cython indexer writes straight to file
 descriptor 2); those lines are caught and counted, so a file of garbage gives one line with a
 count. A message DFReader cannot decode is stepped over byte by byte; a message whose fields
-do not read as numbers (a corrupted FMT) is counted and dropped, the rest of the log kept.
+do not read as numbers (a corrupted FMT) is counted and dropped; an FMT definition DFReader
+refuses outright (its indexer would give up on the whole log) is taken out of a copy, and only
+that type's messages are lost (:func:`refuse_bad_formats`).
 """
 
 from __future__ import annotations
@@ -29,6 +31,7 @@ import contextlib
 import io
 import math
 import os
+import struct
 import sys
 import tempfile
 from collections import Counter
@@ -56,6 +59,10 @@ _FIELDS = {  # the fields of a row, after its time
 _INSTANCE = {"IMU": "I", "GPS": "I", **{name: "C" for name in EKF}}  # sensor or core index
 _GPS_FIX_3D = 3  # AP_GPS::GPS_Status GPS_OK_FIX_3D (libraries/AP_GPS/AP_GPS.h)
 _RAW_INTEGERS = frozenset("bBhHiIqQ")  # format characters DFReader hands over unscaled
+_HEAD = (0xA3, 0x95)  # HEAD_BYTE1, HEAD_BYTE2 of every record (AP_Logger)
+_FMT_TYPE = 0x80  # LOG_FORMAT_MSG
+_FMT_BODY = struct.Struct("<BB4s16s64s")  # log_Format: type, length, name, format, labels
+_FMT_LENGTH = 3 + _FMT_BODY.size
 _READ_ERRORS = (AttributeError, IndexError, KeyError, OverflowError, TypeError, ValueError)
 
 
@@ -172,16 +179,11 @@ class _Scan:
 
     def run(self) -> None:
         """Read the whole log (DFReader's output caught and counted)."""
-        from pymavlink import DFReader
-
         sink = io.StringIO()
         consumed = stepped = 0
         with _native_output_to(sink), contextlib.redirect_stdout(sink), \
-                contextlib.redirect_stderr(sink):
-            try:
-                reader = DFReader.DFReader_binary(str(self.path), zero_time_base=False)
-            except Exception as exc:  # noqa: BLE001 - DFReader raises anything on a broken header
-                raise LogError(f"{self.path}: not a readable DataFlash log ({exc})") from None
+                contextlib.redirect_stderr(sink), contextlib.ExitStack() as keep:
+            reader = self._open(keep)
             while True:
                 start = reader.offset
                 try:
@@ -200,6 +202,36 @@ class _Scan:
         if sum(self.dropped.values()):
             self.damage.notes.append("unreadable fields: " + ", ".join(
                 f"{k} {n}" for k, n in self.dropped.most_common()))
+
+    def _open(self, keep: contextlib.ExitStack) -> Any:
+        """DFReader on the log; if it refuses the log (a damaged FMT definition stops its
+        indexer), on a copy without the definitions it refuses (:func:`refuse_bad_formats`),
+        which lives as long as ``keep``."""
+        from pymavlink import DFReader
+
+        try:
+            return DFReader.DFReader_binary(str(self.path), zero_time_base=False)
+        except Exception as exc:  # noqa: BLE001 - DFReader raises anything on a broken header
+            first = exc
+        try:
+            data = bytearray(self.path.read_bytes())
+        except OSError as exc:
+            raise LogError(f"{self.path}: cannot read log ({exc.strerror})") from None
+        refused = refuse_bad_formats(data)
+        if refused:
+            copy = keep.enter_context(tempfile.NamedTemporaryFile(suffix=".bin"))
+            copy.write(data)
+            copy.flush()
+            try:
+                reader = DFReader.DFReader_binary(copy.name, zero_time_base=False)
+            except Exception:  # noqa: BLE001 - still refused: say why it was first
+                pass
+            else:
+                self.damage.notes.append(
+                    f"{len(refused)} FMT definitions DFReader refuses ({', '.join(refused[:5])})"
+                    ": their messages skipped")
+                return reader
+        raise LogError(f"{self.path}: not a readable DataFlash log ({first})")
 
     def add(self, m: Any) -> None:
         """Count one message and keep its row when it is one of ours."""
@@ -258,6 +290,39 @@ class _Scan:
             damage.notes.append(f"{stepped} messages DFReader could not decode, stepped over")
         if size - end > 0:
             damage.truncated_bytes = size - end
+
+
+def refuse_bad_formats(data: bytearray) -> list[str]:
+    """Break the header of every FMT definition DFReader cannot take (``DFFormat`` raises on
+    an unknown format character, and its indexer stops the whole log there), walking the
+    records as DFReader's indexer does; those types' messages then read as unknown and are
+    skipped. Returns the names of the refused definitions."""
+    from pymavlink.DFReader import DFFormat, null_term
+
+    lengths = {_FMT_TYPE: _FMT_LENGTH}  # message type -> record length, as defined so far
+    refused: list[str] = []
+    ofs, n = 0, len(data)
+    while ofs + 3 <= n:
+        mtype = data[ofs + 2]
+        if data[ofs] != _HEAD[0] or data[ofs + 1] != _HEAD[1] or mtype not in lengths:
+            ofs += 1
+            continue
+        if mtype == _FMT_TYPE:
+            if ofs + _FMT_LENGTH > n:
+                break
+            ftype, flen, name, fmt, columns = _FMT_BODY.unpack_from(data, ofs + 3)
+            try:
+                if flen < 3:
+                    raise ValueError(f"length {flen}")
+                DFFormat(ftype, null_term(name), flen, null_term(fmt), null_term(columns))
+            except Exception:  # noqa: BLE001 - whatever DFReader would raise on it
+                data[ofs] = 0  # no longer a record start: DFReader skips it as bad bytes
+                refused.append(null_term(name) or f"type {ftype}")
+                ofs += 1
+                continue
+            lengths[ftype] = flen
+        ofs += lengths[mtype]
+    return refused
 
 
 @contextlib.contextmanager
