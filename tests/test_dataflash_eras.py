@@ -290,6 +290,8 @@ def test_replay_and_report_run_on_the_timems_era_log(tmp_path):
         assert r["log"]["sources"]["position"] == "EKF1"
         assert r["reference"] == "hold" and r["tracking"]["samples"] > 0
         assert r["log"]["duration_s"] == pytest.approx(19.98)
+        code, out, err = run_cli(command, path, as_json=False)
+        assert code == 0 and "states from: attitude ATT, position EKF1, rates IMU" in out
 
 
 def test_a_lone_impossible_time_drops_only_itself():

@@ -23,8 +23,16 @@ from autopilot.logs import LogError
 from autopilot.tools.republish import republish
 
 
+def _print_states_from(r: dict[str, Any]) -> None:
+    """Which messages the states were read from (a DataFlash log's era shows here)."""
+    sources = r["log"].get("sources")
+    if sources:
+        print("states from: " + ", ".join(f"{k} {v}" for k, v in sources.items()))
+
+
 def _print_result(r: dict[str, Any]) -> None:
     print_source("replay", r)
+    _print_states_from(r)
     c = r["commands"]
     print(f"shadow: {r['steps']} steps re-run, {c['compared']} logged commands compared"
           + (f" ({c['profile']})" if c.get("profile") else ""))
@@ -93,6 +101,7 @@ def replay_command(args: Any) -> int:
 
 def _print_report(r: dict[str, Any], out_dir: str | None) -> None:
     print_source("report", r)
+    _print_states_from(r)
     m = r["tracking"]
     if m.get("samples"):
         print(f"  tracking: RMS position {m['rms_position_m'] * 100:.2f} cm (max "
