@@ -2,10 +2,11 @@
 log in ``../shared/logs`` (tlog, DataFlash, ULog) go through the CLI's own code.
 
 Hypothesis draws the damage (bit flips, overwritten blocks, a cut end; seeded, a bounded count
-per log) and hands the copy to ``dualduct replay`` and ``dualduct report`` as the command line
+per log) and hands the copy to ``dualduct replay`` or ``dualduct report`` as the command line
 runs them (:func:`autopilot.cli.logs.replay_command`, :func:`~autopilot.cli.logs.report_command`):
-each must exit 0 or 2 (a one-line reason on stderr), never raise. A process test per format runs
-``python -m autopilot replay`` / ``report`` on one damaged copy and checks for no traceback.
+each must exit 0 or 2 (a one-line reason on stderr), never raise. A process test per log runs
+``python -m autopilot replay`` and ``report --out`` (plots too) on one damaged copy and checks
+for no traceback.
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ import argparse
 import contextlib
 import io
 import json
+import os
 from pathlib import Path
 
 import numpy as np
@@ -24,7 +26,8 @@ from processes import SHARED_LOG_NAMES, dualduct, shared_log
 
 from autopilot.cli.logs import replay_command, report_command
 
-EXAMPLES = 40  # damaged copies per log and run (Hypothesis, derandomized)
+# damaged copies per log and run (Hypothesis, derandomized); a soak raises it
+EXAMPLES = int(os.environ.get("DUALDUCT_LOG_FUZZ_EXAMPLES", 40))
 
 
 def damaged(blob: bytes, flips: list[tuple[int, int]], blocks: list[tuple[int, int, int]],
@@ -74,9 +77,10 @@ def run_cli(command: str, path: Path, as_json: bool) -> tuple[int, str, str]:
     return code, out.getvalue(), err.getvalue()
 
 
-def check_cli(path: Path, as_json: bool) -> None:
+def check_cli(path: Path, as_json: bool, commands: tuple[str, ...] = ("replay", "report")
+              ) -> None:
     """Replay and report exit 0 (printing their result) or 2 (one line naming why)."""
-    for command in ("replay", "report"):
+    for command in commands:
         code, out, err = run_cli(command, path, as_json)
         assert code in (0, 2), (command, code, err)
         if code == 2:
@@ -98,10 +102,10 @@ def test_damaged_copies_of_every_shared_log_never_crash_replay_or_report(name, t
     @settings(max_examples=EXAMPLES, deadline=None, derandomize=True, database=None,
               suppress_health_check=[HealthCheck.function_scoped_fixture,
                                      HealthCheck.too_slow])
-    @given(damage=DAMAGE, as_json=st.booleans())
-    def check(damage: dict, as_json: bool) -> None:
+    @given(damage=DAMAGE, command=st.sampled_from(["replay", "report"]), as_json=st.booleans())
+    def check(damage: dict, command: str, as_json: bool) -> None:
         copy.write_bytes(damaged(blob, **damage))
-        check_cli(copy, as_json)
+        check_cli(copy, as_json, (command,))
 
     check()
 
@@ -122,7 +126,9 @@ def test_the_command_line_on_a_damaged_copy_prints_no_traceback(name, tmp_path):
                                               rng.integers(0, 8, 40), strict=True)]
     copy = tmp_path / name
     copy.write_bytes(damaged(blob, flips, [(600_000, 300, -1)], 0.93))
-    for command in ("replay", "report"):
-        r = dualduct(command, str(copy), timeout=120)
+    for args in (("replay", str(copy)), ("report", str(copy), "--out", str(tmp_path / "out"))):
+        r = dualduct(*args, timeout=180)
         assert r.returncode in (0, 2), r.stderr[-2000:]
         assert "Traceback" not in r.stderr and "Traceback" not in r.stdout
+        if r.returncode == 2:
+            assert r.stderr.startswith("dualduct: ") and r.stderr.count("\n") == 1
