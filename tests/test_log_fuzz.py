@@ -25,6 +25,7 @@ from hypothesis import strategies as st
 from processes import SHARED_LOG_NAMES, dualduct, shared_log
 
 from autopilot.cli.logs import replay_command, report_command
+from autopilot.logs.ulog import CompleteReads
 
 # damaged copies per log and run (Hypothesis, derandomized); a soak raises it
 EXAMPLES = int(os.environ.get("DUALDUCT_LOG_FUZZ_EXAMPLES", 40))
@@ -132,3 +133,19 @@ def test_the_command_line_on_a_damaged_copy_prints_no_traceback(name, tmp_path):
         assert "Traceback" not in r.stderr and "Traceback" not in r.stdout
         if r.returncode == 2:
             assert r.stderr.startswith("dualduct: ") and r.stderr.count("\n") == 1
+
+
+def test_pyulog_seeks_after_a_read_cut_by_the_end_count_from_a_complete_read():
+    # pyulog steps one byte past a corrupt header with seek(-2 - size, 1) after reading
+    # 3 + size bytes; cut by the end of the file, that went back before the header, forever
+    # (pyulog 1.3 _read_file_definitions, found by the damaged .ulg copies above)
+    f = CompleteReads(bytes(100))
+    f.seek(90)
+    f.read(3)
+    assert len(f.read(50)) == 7  # cut short by the end
+    f.seek(-2 - 50, 1)
+    assert f.tell() == 91  # one past the header, as pyulog means (BytesIO: 48)
+    f.seek(10)
+    f.read(5)
+    f.seek(-2, 1)  # after a complete read, relative seeks are the plain ones
+    assert f.tell() == 13

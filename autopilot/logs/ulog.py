@@ -48,7 +48,7 @@ def read_ulog(path: Path) -> FlightData:
     sink = io.StringIO()
     with contextlib.redirect_stdout(sink), contextlib.redirect_stderr(sink):
         try:
-            ulog = ULog(_CompleteReads(raw), _TOPICS)
+            ulog = ULog(CompleteReads(raw), _TOPICS)
         except Exception as exc:  # noqa: BLE001 - pyulog raises anything on a broken file
             raise LogError(f"{path}: not a readable ULog file ({exc})") from None
     damage = Damage()
@@ -90,7 +90,7 @@ def read_ulog(path: Path) -> FlightData:
                       sources)
 
 
-class _CompleteReads(io.BytesIO):
+class CompleteReads(io.BytesIO):
     """A file for pyulog whose relative seeks count from where a complete read would have
     ended: after a read cut short by the end of the file, ``seek(-2 - size, 1)`` (pyulog's
     "advance one byte past a corrupt header") lands one byte after that header, not before it.
