@@ -327,3 +327,16 @@ def test_a_definition_dfreader_refuses_loses_only_its_own_messages(tmp_path):
     assert np.array_equal(data.states.t, intact.states.t)
     assert np.array_equal(data.states.attitude, intact.states.attitude)
     assert np.array_equal(data.states.position, intact.states.position)
+
+
+def test_damaged_gyro_samples_drop_no_attitude_state(tmp_path):
+    path = timems_log(tmp_path / "copter32.bin")
+    intact = read_log(path)
+    blob = bytearray(path.read_bytes())
+    imu = [i for i in range(len(blob) - 2) if blob[i:i + 3] == HEAD + bytes([131])]
+    for i in imu[100:110]:  # GyrY of ten IMU samples: NaN
+        struct.pack_into("<f", blob, i + 3 + 4 + 4, math.nan)
+    path.write_bytes(bytes(blob))
+    data = read_log(path)
+    assert np.array_equal(data.states.t, intact.states.t)
+    assert np.isfinite(data.states.rates).all()

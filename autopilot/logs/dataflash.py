@@ -95,8 +95,9 @@ def read_dataflash(path: Path) -> FlightData:
     euler = np.column_stack([np.radians(a[:, 1]), np.radians(a[:, 2]),
                              [wrap_angle(math.radians(y)) for y in a[:, 3]]])
     rates = None
-    if len(streams["IMU"]) >= 2:
-        g = _in_time_order(streams["IMU"], 4)
+    g = _in_time_order(streams["IMU"], 4)
+    g = g[np.isfinite(g).all(axis=1)]  # a damaged gyro sample must not drop attitude states
+    if len(g) >= 2:
         rates = np.column_stack([np.interp(t_att, g[:, 0], g[:, i]) for i in (1, 2, 3)])
     pos_name = _position_source(streams, scan.ekf_type)
     if pos_name is None:
