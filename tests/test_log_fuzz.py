@@ -1,10 +1,11 @@
 """Foreign logs never crash replay or report: truncated and bit-flipped copies of every real
 log in ``../shared/logs`` (tlog, DataFlash, ULog) go through the CLI's own code.
 
-Hypothesis draws the damage (bit flips, overwritten blocks, a cut end; seeded, a bounded count
-per log) and hands the copy to ``dualduct replay`` or ``dualduct report`` as the command line
-runs them (:func:`autopilot.cli.logs.replay_command`, :func:`~autopilot.cli.logs.report_command`):
-each must exit 0 or 2 (a one-line reason on stderr), never raise. A process test per log runs
+Hypothesis draws the damage (bit flips anywhere or among the definitions at the start,
+overwritten blocks, a cut end; derandomized, a bounded count per log) and hands the copy to
+``dualduct replay`` or ``dualduct report`` as the command line runs them
+(:func:`autopilot.cli.logs.replay_command`, :func:`~autopilot.cli.logs.report_command`): each
+must exit 0 or 2 (a one-line reason on stderr), never raise. A process test per log runs
 ``python -m autopilot replay`` and ``report --out`` (plots too) on one damaged copy and checks
 for no traceback.
 """
@@ -32,13 +33,14 @@ EXAMPLES = int(os.environ.get("DUALDUCT_LOG_FUZZ_EXAMPLES", 40))
 
 
 def damaged(blob: bytes, flips: list[tuple[int, int]], blocks: list[tuple[int, int, int]],
-            keep: float) -> bytes:
+            keep: float, head: bool = False) -> bytes:
     """``blob`` with bits flipped, blocks overwritten and its end cut.
 
     Parameters
     ----------
     flips : list of (position share in 1e-6, bit)
-        Bits to flip, each at ``share * len(blob)``.
+        Bits to flip, each at ``share * len(blob)`` (``head``: of its first eighth, where the
+        definitions of a DataFlash or ULog file are).
     blocks : list of (position share in 1e-6, length, fill byte or -1 for noise)
         Blocks overwritten (zeros or 0xFF as erased flash leaves them, or seeded noise).
     keep : float
@@ -46,8 +48,9 @@ def damaged(blob: bytes, flips: list[tuple[int, int]], blocks: list[tuple[int, i
     """
     out = bytearray(blob)
     n = len(out)
+    span = max(1, n // 8) if head else n
     for share, bit in flips:
-        out[share * n // 1_000_000] ^= 1 << bit
+        out[share * span // 1_000_000] ^= 1 << bit
     for share, length, fill in blocks:
         at = share * n // 1_000_000
         end = min(n, at + length)
@@ -65,6 +68,7 @@ DAMAGE = st.fixed_dictionaries({
     "blocks": st.lists(st.tuples(_SHARE, st.integers(1, 600), st.sampled_from([0, 0xFF, -1])),
                        max_size=2),
     "keep": st.one_of(st.just(1.0), st.floats(0.0, 1.0)),
+    "head": st.booleans(),
 })
 
 
@@ -116,6 +120,7 @@ def test_damage_helper_flips_cuts_and_overwrites():
     assert damaged(blob, [(0, 0), (500_000, 7)], [], 1.0)[:1] == b"\x01"
     assert damaged(blob, [(500_000, 7)], [], 1.0)[100] == 100 ^ 0x80
     assert damaged(blob, [], [(100_000, 5, 0)], 0.5) == blob[:20] + bytes(5) + blob[25:100]
+    assert damaged(blob, [(500_000, 0)], [], 1.0, head=True)[12] == 13  # 200 // 8 * 0.5
 
 
 @pytest.mark.process
