@@ -245,14 +245,18 @@ def test_ahr2_stands_in_for_a_missing_att(tmp_path):
 
 
 def test_unreadable_att_fields_are_counted_and_ahr2_used(tmp_path):
-    # a damaged FMT gives ATT's Roll a string format (same length) and drops Yaw's
+    # damaged FMTs: ATT's Roll gets a string format (same length) and Yaw none (ValueError,
+    # IndexError before), IMU's GyrY column another name (AttributeError before)
     path = timems_log(tmp_path / "badfmt.bin")
     blob = path.read_bytes()
-    assert blob.count(b"IccccCC\0") == 1
-    path.write_bytes(blob.replace(b"IccccCC\0", b"IcnnC\0\0\0"))
+    assert blob.count(b"IccccCC\0") == 1 and blob.count(b"GyrX,GyrY") == 1
+    path.write_bytes(blob.replace(b"IccccCC\0", b"IcnnC\0\0\0")
+                     .replace(b"GyrX,GyrY", b"GyrX,GyrQ"))
     data = read_log(path)
-    assert data.sources["attitude"] == "AHR2"
-    assert any(f"ATT {len(ATT_TIMES)}" in note for note in data.damage.notes)
+    assert data.sources == {"attitude": "AHR2", "position": "EKF1"}
+    assert any(f"ATT {len(ATT_TIMES)}" in note and f"IMU {len(ATT_TIMES)}" in note
+               for note in data.damage.notes)
+    assert len(data.states) == len(ATT_TIMES)
 
 
 def test_modern_log_float_degrees_core_0_and_the_ekf_ahrs_names(tmp_path):
