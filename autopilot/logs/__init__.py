@@ -15,14 +15,17 @@ Modules, one per format around one series model:
 * :mod:`~autopilot.logs.tlog`: tlogs (ours, MAVProxy's, QGroundControl's): ATTITUDE +
   LOCAL_POSITION_NED states, POSITION_TARGET_LOCAL_NED + ATTITUDE_TARGET references, commands
   of every output profile (:mod:`autopilot.link.outputs`).
-* :mod:`~autopilot.logs.dataflash`: ArduPilot DataFlash ``.bin`` (pymavlink ``DFReader``).
+* :mod:`~autopilot.logs.dataflash`: ArduPilot DataFlash ``.bin`` of every generation, TimeUS
+  or TimeMS (pymavlink ``DFReader``; the messages read per era are in its docstring).
 * :mod:`~autopilot.logs.ulog`: PX4 ULog ``.ulg`` (``pyulog``).
 * :mod:`~autopilot.logs.resample`: attitude and position streams put on one time base.
 
 Damage is read around, never fatal: a tlog cut inside a packet keeps every whole record before
 the cut; garbage spliced into a tlog is skipped up to the next record that decodes and counted
-in :class:`Damage`, as are DFReader's skips and pyulog's corruption flag. A log that lacks what
-replay and reports need raises :class:`LogError` naming what is missing (and what it has).
+in :class:`Damage`, as are DFReader's skips, DataFlash messages whose fields do not read and
+FMT definitions DFReader refuses, and pyulog's corruption flag. A log that lacks what replay
+and reports need raises :class:`LogError` naming what is missing (and what it has). Which
+messages the states came from is ``FlightData.sources``.
 
 To add a format: a module with ``read_<format>(path) -> FlightData`` that raises
 :class:`LogError` and fills :class:`Damage`, its first bytes in
