@@ -344,3 +344,31 @@ def test_damaged_gyro_samples_drop_no_attitude_state(tmp_path):
     data = read_log(path)
     assert np.array_equal(data.states.t, intact.states.t)
     assert np.isfinite(data.states.rates).all()
+
+
+def test_a_burst_of_messages_of_a_wrong_length_loses_only_that_type(tmp_path):
+    # a flipped FMT Length: none of ATT's 3000 messages in a row unpacks, and DFReader retries
+    # each failure recursively (RecursionError, the whole log refused, before)
+    w = DataFlashWriter()
+    w.define(163, "ATT", "QffffffB", "TimeUS,DesRoll,Roll,DesPitch,Pitch,DesYaw,Yaw,AEKF")
+    w.define(141, "AHR2", "QccCfLLffff", "TimeUS,Roll,Pitch,Yaw,Alt,Lat,Lng,Q1,Q2,Q3,Q4")
+    w.define(212, "XKF1", "QBccCfffffffccce",
+             "TimeUS,C,Roll,Pitch,Yaw,VN,VE,VD,dPD,PN,PE,PD,GX,GY,GZ,OH")
+    for k in range(3000):
+        w.write("ATT", 5_000_000 + 1000 * k, 0.0, 1.0, 0.0, 2.0, 0.0, 3.0, 3)
+    for t in ATT_TIMES:
+        us = int(round(t * 1e6))
+        w.write("AHR2", us, int(round(roll_deg(t) * 100)), 0, 0, 0.0, 0, 0, 1.0, 0.0, 0.0, 0.0)
+        w.write("XKF1", us, 0, 0, 0, 0, 0.5, 0.0, -0.1, 0.0, *ned(t), 0, 0, 0, 0)
+    blob = bytearray(w.data)
+    at = blob.find(b"ATT\0QffffffB") - 1  # the definition's Length byte
+    assert blob[at] == 36
+    blob[at] = 35
+    path = tmp_path / "burst.bin"
+    path.write_bytes(bytes(blob))
+    data = read_log(path)
+    assert data.sources == {"attitude": "AHR2", "position": "XKF1"}
+    assert any("FMT definitions DFReader refuses (ATT)" in n for n in data.damage.notes)
+    assert len(data.states) == len(ATT_TIMES)
+    i = state_at(data, 17.3)
+    assert data.states.attitude[i, 0] == pytest.approx(math.radians(roll_deg(17.3)), abs=1e-4)

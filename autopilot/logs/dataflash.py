@@ -294,10 +294,12 @@ class _Scan:
 
 
 def refuse_bad_formats(data: bytearray) -> list[str]:
-    """Break the header of every FMT definition DFReader cannot take (``DFFormat`` raises on
-    an unknown format character, and its indexer stops the whole log there), walking the
-    records as DFReader's indexer does; those types' messages then read as unknown and are
-    skipped. Returns the names of the refused definitions."""
+    """Break the header of every FMT definition DFReader cannot take, walking the records as
+    DFReader's indexer does: ``DFFormat`` raises on an unknown format character (its indexer
+    then stops the whole log), and a length that is not the format's makes every message of
+    the type fail to unpack (a run of them exhausts the recursion ``DFReader._parse_next``
+    retries with). Those types' messages then read as unknown and are skipped. Returns the
+    names of the refused definitions."""
     from pymavlink.DFReader import DFFormat, null_term
 
     lengths = {_FMT_TYPE: _FMT_LENGTH}  # message type -> record length, as defined so far
@@ -313,9 +315,9 @@ def refuse_bad_formats(data: bytearray) -> list[str]:
                 break
             ftype, flen, name, fmt, columns = _FMT_BODY.unpack_from(data, ofs + 3)
             try:
-                if flen < 3:
+                body = DFFormat(ftype, null_term(name), flen, null_term(fmt), null_term(columns))
+                if flen != 3 + struct.calcsize(body.msg_struct):  # no message of it unpacks
                     raise ValueError(f"length {flen}")
-                DFFormat(ftype, null_term(name), flen, null_term(fmt), null_term(columns))
             except Exception:  # noqa: BLE001 - whatever DFReader would raise on it
                 data[ofs] = 0  # no longer a record start: DFReader skips it as bad bytes
                 refused.append(null_term(name) or f"type {ftype}")
