@@ -71,7 +71,7 @@ class CommandHandler:
         if not addressed_to_us(msg):
             return
         if not all(math.isfinite(v) for v in p[:2]) and cmd != M.MAV_CMD_DO_SET_MODE:
-            self._ack(peer, msg, M.MAV_RESULT_DENIED)
+            self.ack(peer, msg, M.MAV_RESULT_DENIED)
             return
         if cmd == M.MAV_CMD_SET_MESSAGE_INTERVAL:
             refused = self.interval_result(p[0], p[1])
@@ -89,12 +89,13 @@ class CommandHandler:
             result = self.commander.set_mode(p[0], p[1], p[2])
         else:
             result = M.MAV_RESULT_UNSUPPORTED
-        self._ack(peer, msg, result)
+        self.ack(peer, msg, result)
         if peer.one_shot:
             self.publisher.publish_requested(peer)
 
     @staticmethod
-    def _ack(peer: Peer, msg: Any, result: int) -> None:
+    def ack(peer: Peer, msg: Any, result: int) -> None:
+        """COMMAND_ACK of ``msg`` with ``result``, on the link it came on."""
         peer.link.send(M.MAVLink_command_ack_message(msg.command, result, 0, 0,
                                                      msg.get_srcSystem(),
                                                      msg.get_srcComponent()))

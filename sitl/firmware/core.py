@@ -75,6 +75,8 @@ class FlightController:
     param_encoding: str = "bytewise"  # how integer parameters travel (sitl.firmware.params)
     commander_type: type[Commander] = Commander  # arming checks and mode switches
     acceptance_type: type[ActuatorAcceptance] = ActuatorAcceptance  # actuator acceptance
+    stream_type: type[SetpointStream] = SetpointStream  # what counts as the offboard signal
+    failsafe_type: type[Failsafe] = Failsafe  # offboard loss and the own hold/land loop
 
     def __init__(self, plant: Plant, airframe: Airframe, companion: MavLink,
                  gcs: Sequence[MavLink] = (), *, lockstep: bool = True,
@@ -89,14 +91,14 @@ class FlightController:
         self.counters = Counters()
         self.outputs = Outputs(plant, airframe)
         self.acceptance = self.acceptance_type(airframe)
-        self.stream = SetpointStream(clock.steps(config.offboard_loss_timeout_s))
+        self.stream = self.stream_type(clock.steps(config.offboard_loss_timeout_s))
         self.lockstep = Lockstep(clock.rate_hz, config.lockstep_resend_s,
                                  config.lockstep_timeout_s, enabled=lockstep)
         self.reporter = Reporter([p.link for p in self.peers], self.counters)
         self.commander = self.commander_type(self.status, plant, self.outputs, self.stream,
                                              clock, self.reporter, config.max_arm_tilt_deg)
-        self.failsafe = Failsafe(config, self.commander, self.stream, self.outputs, plant,
-                                 airframe, clock, self.counters)
+        self.failsafe = self.failsafe_type(config, self.commander, self.stream, self.outputs,
+                                           plant, airframe, clock, self.counters)
         telemetry = Telemetry(plant, airframe, clock, self.status, self.outputs, self.counters)
         self._report_steps = clock.steps(REPORT_PERIOD_S)
         self._report_next = self._report_steps
