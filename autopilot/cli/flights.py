@@ -164,6 +164,8 @@ def _fly(args: argparse.Namespace) -> int:
 
 
 def _exit_code(summary: dict) -> int:
+    if summary.get("refused"):  # the flight controller refused a command: change its setup
+        return EXIT_BAD_INPUT
     if summary.get("abort"):
         return EXIT_ABORTED
     return EXIT_OK if summary["passed"] else EXIT_FAILED

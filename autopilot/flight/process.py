@@ -197,7 +197,7 @@ class Flight:
         elif mtype == "STATUSTEXT":
             self._event(f"FC: {msg.text}")
             self.statustext.append(f"t={self._sim_t:7.3f} [{msg.severity}] {msg.text}")
-            self.commands.on_text(msg.text)
+            self.commands.on_text(msg.text, getattr(msg, "id", 0), getattr(msg, "chunk_seq", 0))
         return None
 
     def _heartbeat(self) -> None:
@@ -250,7 +250,10 @@ class Flight:
             (self.link.queue if wire else self.link.record)(msg)
 
     def _send_controls(self, controls: tuple[float, ...], t: float) -> None:
-        msg = self.profile.encode(self.link.mav, controls, int(round(t * 1e6)))
+        time_usec = int(round(t * 1e6))
+        for extra in self.profile.keepalive(self.link.mav, time_usec):  # before the answer
+            self.link.queue(extra)
+        msg = self.profile.encode(self.link.mav, controls, time_usec)
         self._last_answer = msg
         self.link.queue(msg)
 

@@ -30,6 +30,7 @@ from autopilot.flight.config import FlightConfig
 from autopilot.flight.metrics import acceptance_verdict, tracking_metrics
 from autopilot.flight.phases import FlightError
 from autopilot.flight.process import Flight
+from autopilot.link.commands import CommandError, CommandResult, command_name
 from autopilot.link.endpoint import MavLink
 from autopilot.link.tlog import TlogWriter
 from autopilot.mission.schema import Mission
@@ -130,11 +131,15 @@ def fly(mission: Mission, endpoint: str, folder: Path, config: FlightConfig,
                        allow_unsigned=None if require_signed else (lambda _msg_id: True),
                        lock_peer=from_fc)
         flight = Flight(link, mission, config, progress, peer_gone)
+        refusal: CommandError | None = None  # the FC refused a command: exit 2
         try:
             result = flight.run()
             error = None
         except FlightError as exc:
             result, error = None, str(exc)
+            if isinstance(exc.__cause__, CommandError) and \
+                    exc.__cause__.result is not CommandResult.NO_ACK:
+                refusal = exc.__cause__
             if require_signed and link.signing_guard.rejected:
                 error += (f"; dropped {link.signing_guard.rejected} unsigned or badly signed "
                           "packets (--require-signed: does the FC sign with this key?)")
@@ -151,6 +156,10 @@ def fly(mission: Mission, endpoint: str, folder: Path, config: FlightConfig,
     if result is None:
         summary.update(completed=False, reason=error, passed=False, failures=[error],
                        events=flight.events, statustext=flight.statustext)
+        if refusal is not None:
+            summary["refused"] = {"command": command_name(refusal.command),
+                                  "result": refusal.result.name, "fc": refusal.text,
+                                  "remedy": refusal.remedy}
     else:
         metrics = tracking_metrics(mission, result.log)
         passed, failures = acceptance_verdict(mission, metrics)

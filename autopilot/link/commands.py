@@ -7,6 +7,12 @@ retransmissions, as the MAVLink command protocol asks) and keeps the answer as a
 the command was pending, which is where PX4 and ArduPilot say *why* they refused. A refusal or a
 command that is never answered becomes a :class:`CommandError` naming both.
 
+The reason is every STATUSTEXT heard while the command was pending (the last
+:data:`REASON_TEXTS`, joined by "; "; PX4 v1.14 names the failing check, then "Arming denied:
+Resolve system health failures first"), chunked STATUSTEXTs (MAVLink 2 ``id``/``chunk_seq``,
+PX4's texts over 50 characters) joined back into one. Where the reason is one a user fixes on
+the flight controller, :func:`remedy` says what to change, and the error carries it.
+
 A command is known by ``(command, param1)``: SET_MESSAGE_INTERVAL of ATTITUDE and of
 LOCAL_POSITION_NED are two commands, arm and disarm too. COMMAND_ACK carries no param1, so an
 ACK answers the oldest unanswered command of its id (flight controllers answer in order). ACKs
@@ -21,11 +27,36 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from enum import IntEnum
 from typing import Any
 
 from autopilot.link.endpoint import mavlink
+
+REASON_TEXTS = 4  # STATUSTEXTs kept as a command's reason, the latest
+# What to change for a firmware's refusal, by a fragment of its STATUSTEXT (PX4 v1.13/v1.14:
+# notes/px4-rules.md; the texts are PX4's own).
+REMEDIES = (
+    ("No connection to the ground control station",
+     "PX4 arms only with a GCS link or RC: connect QGroundControl, or set COM_RC_IN_MODE=4 "
+     "(no RC) and NAV_DLL_ACT=0"),
+    ("No offboard signal",
+     "PX4 v1.14+ needs a setpoint stream in OFFBOARD: fly --output px4-actuator-set (it "
+     "streams the SET_POSITION_TARGET_LOCAL_NED keepalive); actuator-target needs PX4 <= 1.13"),
+    ("Switching to Offboard is currently not available",
+     "PX4 sees no offboard setpoint stream: on PX4 v1.14+ fly --output px4-actuator-set, on "
+     "v1.13 --output actuator-target; COM_OF_LOSS_T must exceed the stream's period"),
+    ("Resolve system health failures first",
+     "PX4's health checks failed: QGroundControl lists which (PX4 reports them as events)"),
+)
+
+
+def remedy(text: str | None) -> str | None:
+    """What to change on the flight controller for a refusal whose reason is ``text``."""
+    for fragment, advice in REMEDIES:
+        if text and fragment in text:
+            return advice
+    return None
 
 
 class CommandResult(IntEnum):
@@ -70,8 +101,10 @@ class CommandError(RuntimeError):
         self.result = result
         self.command = command
         self.text = text
+        self.remedy = remedy(text)  # what to change on the FC, None when not known
         reason = f" (FC: {text})" if text else ""
-        super().__init__(f"{action or command_name(command)}: {result.name}{reason}")
+        fix = f"; to fix: {self.remedy}" if self.remedy else ""
+        super().__init__(f"{action or command_name(command)}: {result.name}{reason}{fix}")
 
 
 def command_name(command: int) -> str:
@@ -105,7 +138,13 @@ class _Pending:
     msg: Any  # the COMMAND_LONG, re-sent as it is but for ``confirmation``
     sent: float  # s, clock() of the last transmission
     tries: int  # transmissions so far
-    text: str | None = None  # the FC's last STATUSTEXT since the first transmission
+    texts: list[str] = field(default_factory=list)  # the FC's STATUSTEXTs since then
+    chunk: int = 0  # STATUSTEXT.id of the last text, 0 when not chunked
+
+    @property
+    def text(self) -> str | None:
+        """The reason: the latest STATUSTEXTs, joined; None when there was none."""
+        return "; ".join(self.texts[-REASON_TEXTS:]) or None
 
 
 class CommandClient:
@@ -170,10 +209,18 @@ class CommandClient:
                                                    pending.text)
                 return
 
-    def on_text(self, text: str) -> None:
-        """Take a STATUSTEXT from the flight controller: the reason of what it answers next."""
+    def on_text(self, text: str, chunk_id: int = 0, chunk_seq: int = 0) -> None:
+        """Take a STATUSTEXT from the flight controller: the reason of what it answers next.
+
+        ``chunk_id`` and ``chunk_seq`` are STATUSTEXT's ``id`` and ``chunk_seq``: a chunk after
+        the first of the same id continues the previous text.
+        """
         for pending in self._pending.values():
-            pending.text = text
+            if chunk_id and chunk_seq > 0 and pending.chunk == chunk_id and pending.texts:
+                pending.texts[-1] += text
+            else:
+                pending.texts.append(text)
+            pending.chunk = chunk_id
 
     def retry(self) -> None:
         """Send again every command unanswered for ``retry_s``.

@@ -9,7 +9,12 @@ the six normalised outputs of :mod:`autopilot.vehicle.actuators`.
   alpha2, beta1, beta2] normalised. Our SITL and PX4 up to v1.13.
 * ``px4-actuator-set``: COMMAND_LONG MAV_CMD_DO_SET_ACTUATOR, params 1..6 the six outputs in
   PX4's -1..1 (zero thrust is -1), param 7 = 0 (outputs "Peripheral via Actuator Set 1-6").
-  PX4 v1.14+, which removed SET_ACTUATOR_CONTROL_TARGET.
+  PX4 v1.14+, which removed SET_ACTUATOR_CONTROL_TARGET. DO_SET_ACTUATOR publishes no
+  ``offboard_control_mode``, so alongside it goes a SET_POSITION_TARGET_LOCAL_NED keepalive
+  (:meth:`OutputProfile.keepalive`): a zero velocity setpoint, which PX4 counts as the offboard
+  signal (``handle_message_set_position_target_local_ned``) and whose control output reaches
+  no output of an all-actuator-set vehicle. With COM_OBL_RC_ACT = 7 (Disarm) the outputs go to
+  their disarmed values COM_OF_LOSS_T after the companion stops (notes/px4-rules.md).
 * ``ardupilot-rc-override``: RC_CHANNELS_OVERRIDE with PWM from the airframe's output mapping
   (ArduPilot SERVOn_FUNCTION = RCINx passthrough).
 
@@ -85,6 +90,10 @@ class OutputProfile(ABC):
         MAVLink_message
         """
 
+    def keepalive(self, mav: Any, time_usec: int) -> list[Any]:
+        """Messages to send before this answer besides the actuator message (none here)."""
+        return []
+
     @abstractmethod
     def decode(self, msg: Any) -> tuple[Controls, Controls] | None:
         """(wire values, normalised controls) of a logged message, None if it is not ours."""
@@ -123,6 +132,38 @@ class Px4ActuatorSet(OutputProfile):
     name = "px4-actuator-set"
     firmware = "px4-1.14"
     message = "COMMAND_LONG"
+    keepalive_period_us = 100_000  # 10 Hz: PX4 wants > 2 Hz and COM_OF_LOSS_T is 0.5..1 s
+    keepalive_every = 25  # answers: the keepalive goes on while the state time stands still
+    # SET_POSITION_TARGET_LOCAL_NED.type_mask: position, acceleration, yaw and yaw rate
+    # ignored, the velocity (zero) used: ocm.velocity in PX4
+    KEEPALIVE_MASK = (mavlink.POSITION_TARGET_TYPEMASK_X_IGNORE
+                      | mavlink.POSITION_TARGET_TYPEMASK_Y_IGNORE
+                      | mavlink.POSITION_TARGET_TYPEMASK_Z_IGNORE
+                      | mavlink.POSITION_TARGET_TYPEMASK_AX_IGNORE
+                      | mavlink.POSITION_TARGET_TYPEMASK_AY_IGNORE
+                      | mavlink.POSITION_TARGET_TYPEMASK_AZ_IGNORE
+                      | mavlink.POSITION_TARGET_TYPEMASK_YAW_IGNORE
+                      | mavlink.POSITION_TARGET_TYPEMASK_YAW_RATE_IGNORE)
+
+    def __init__(self, airframe: Airframe, target_system: int = 1,
+                 target_component: int = 1) -> None:
+        super().__init__(airframe, target_system, target_component)
+        self._keepalive_usec: int | None = None  # state time of the last keepalive
+        self._answers = 0  # answers since the last keepalive
+
+    def keepalive(self, mav: Any, time_usec: int) -> list[Any]:
+        """The SET_POSITION_TARGET_LOCAL_NED keepalive, every 0.1 s of state time or every
+        :attr:`keepalive_every` answers, whichever comes first."""
+        self._answers += 1
+        last = self._keepalive_usec
+        if last is not None and time_usec - last < self.keepalive_period_us and \
+                self._answers < self.keepalive_every:
+            return []
+        self._keepalive_usec, self._answers = time_usec, 0
+        return [mav.set_position_target_local_ned_encode(
+            (time_usec // 1000) & 0xFFFFFFFF, self.target_system, self.target_component,
+            mavlink.MAV_FRAME_LOCAL_NED, self.KEEPALIVE_MASK,
+            0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)]
 
     def wire(self, controls: Controls) -> Controls:
         return to_actuator_set(controls)
