@@ -84,11 +84,13 @@ def test_a_refused_arm_prints_and_keeps_the_flight_controllers_reason(tmp_path):
                                 "segments": [{"takeoff": {"altitude_m": 1, "duration_s": 2}}]})
     r = dualduct("sim", str(mission), "--log", str(tmp_path / "run"), "--no-report",
                  timeout=60)
-    assert r.returncode == 1
-    assert "arming refused: DENIED (FC: Arming denied: vehicle not level (25 deg))" in r.stdout
+    assert r.returncode == 2  # the flight controller refused: its setup, not the mission
+    # sim flies px4-1.13 for actuator-target: PX4's result and wording
+    assert "arming refused: TEMPORARILY_REJECTED (FC: Arming denied! vehicle not level (25 " \
+           "deg))" in r.stdout
     assert "FC STATUSTEXT" in r.stdout
     summary = json.loads((tmp_path / "run" / "summary.json").read_text())
-    assert any("Arming denied: vehicle not level" in s for s in summary["statustext"])
+    assert any("Arming denied! vehicle not level" in s for s in summary["statustext"])
     assert any("Mode OFFBOARD" in s for s in summary["statustext"])  # every one, not the last
 
 

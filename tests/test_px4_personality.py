@@ -229,7 +229,8 @@ def test_v114_ignores_set_actuator_control_target(v114: Bench) -> None:
     v114.client.send(v114.target(TRIM))
     for m in v114.link.recv(WAIT):
         v114.fc.handle(m, v114.fc.peers[0])
-    assert v114.fc.counters.ignored == 1 and v114.fc.lockstep.ticks == 0
+    assert v114.fc.counters.ignored == 1 and v114.fc.counters.obeyed == 0
+    assert v114.fc.outputs.applied == CUT
     assert v114.offboard() == M.MAV_RESULT_TEMPORARILY_REJECTED  # it is no offboard signal
     assert v114.texts() == ["Switching to Offboard is currently not available"]
 

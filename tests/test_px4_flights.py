@@ -1,0 +1,113 @@
+"""Each PX4 output profile flown end to end against the personality of its firmware, and the
+refusals of the profiles a firmware does not take (separate processes over UDP).
+
+The position stamps are not skewed yet (the personalities' ``stream_phases_ms`` is 0 until the
+autopilot pairs states by age); the lead switches the skew on after merging.
+"""
+
+from __future__ import annotations
+
+import json
+import struct
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from processes import ENV, ROOT, dualduct, fly_short, read_tlog, short_mission, stop
+from pymavlink import mavutil
+
+from autopilot.link.addresses import free_udp_port
+
+pytestmark = pytest.mark.process
+M = mavutil.mavlink
+
+
+def summary(folder: Path) -> dict:
+    return json.loads((folder / "summary.json").read_text())
+
+
+def test_actuator_target_flies_px4_113(tmp_path: Path) -> None:
+    s = summary(fly_short(tmp_path, "--firmware", "px4-1.13", "--output", "actuator-target",
+                          "--no-report"))
+    assert s["passed"], s["failures"]
+    assert "(px4-1.13)" in s["sitl"]
+
+
+def test_px4_actuator_set_flies_px4_114_with_the_keepalive(tmp_path: Path) -> None:
+    folder = fly_short(tmp_path, "--firmware", "px4-1.14", "--output", "px4-actuator-set",
+                       "--no-report")
+    s = summary(folder)
+    assert s["passed"], s["failures"]
+    sent = [m for m in read_tlog(folder / "autopilot.tlog")
+            if m.get_type() in ("SET_POSITION_TARGET_LOCAL_NED", "COMMAND_LONG")]
+    keepalives = [m.time_boot_ms for m in sent if m.get_type() == "SET_POSITION_TARGET_LOCAL_NED"]
+    commands = [m for m in sent if m.get_type() == "COMMAND_LONG"
+                and m.command == M.MAV_CMD_DO_SET_ACTUATOR]
+    assert len(commands) > 1000
+    gaps = [b - a for a, b in zip(keepalives, keepalives[1:], strict=False)]
+    assert keepalives and max(gaps) <= 100  # ms of state time: 10 Hz, PX4 wants > 2 Hz
+
+
+def test_actuator_target_on_px4_114_is_refused_with_exit_2_and_what_to_change(tmp_path: Path
+                                                                              ) -> None:
+    r = dualduct("sim", str(short_mission(tmp_path)), "--firmware", "px4-1.14", "--output",
+                 "actuator-target", "--log", str(tmp_path / "run"), "--no-report", timeout=120)
+    assert r.returncode == 2, r.stdout[-2000:] + r.stderr[-2000:]
+    assert "offboard mode refused: TEMPORARILY_REJECTED (FC: Switching to Offboard is " \
+           "currently not available); to fix: PX4 sees no offboard setpoint stream: on PX4 " \
+           "v1.14+ fly --output px4-actuator-set" in r.stdout
+    s = summary(tmp_path / "run")
+    assert s["refused"] == {"command": "MAV_CMD_DO_SET_MODE", "result": "TEMPORARILY_REJECTED",
+                            "fc": "Switching to Offboard is currently not available",
+                            "remedy": s["refused"]["remedy"]}
+
+
+def test_px4_actuator_set_on_px4_113_never_moves_the_outputs(tmp_path: Path) -> None:
+    """v1.13 takes the keepalive as the offboard signal and arms, but DO_SET_ACTUATOR drives
+    AUX1-3 of control group 3 there, not the six outputs: the vehicle stays down and the
+    autopilot aborts on saturation (the README says: this profile needs v1.14+)."""
+    r = dualduct("sim", str(short_mission(tmp_path)), "--firmware", "px4-1.13", "--output",
+                 "px4-actuator-set", "--log", str(tmp_path / "run"), "--no-report", timeout=120)
+    assert r.returncode == 3, r.stdout[-2000:]
+    s = summary(tmp_path / "run")
+    assert "allocation saturated" in s["abort"]["reason"]
+    servo = [m for m in read_tlog(tmp_path / "run" / "sitl.tlog")
+             if m.get_type() == "SERVO_OUTPUT_RAW"]
+    assert servo and all(m.servo1_raw == m.servo2_raw == 1000 for m in servo)  # thrust cut
+
+
+def test_a_parameter_set_by_a_gcs_changes_what_px4_114_arms_with(tmp_path: Path) -> None:
+    """COM_RC_IN_MODE set back to PX4's default (3) over MAVLink, the way a GCS does it
+    (pymavlink param_set_send, bytewise int32): arming then needs a GCS link, and one GCS
+    HEARTBEAT gives it."""
+    mission = short_mission(tmp_path)
+    companion, ground = free_udp_port(), free_udp_port()
+    sitl = subprocess.Popen(
+        [sys.executable, "-m", "autopilot", "sitl", "--firmware", "px4-1.14", "--mission",
+         str(mission), "--companion", f"udpout:127.0.0.1:{companion}", "--gcs",
+         f"udpout:127.0.0.1:{ground}", "--lockstep", "--exit-with-parent", "--quiet"],
+        env=ENV, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    gcs = mavutil.mavlink_connection(f"udpin:127.0.0.1:{ground}", source_system=255,
+                                     source_component=M.MAV_COMP_ID_MISSIONPLANNER)
+    try:
+        assert gcs.wait_heartbeat(timeout=20) is not None
+        three = struct.unpack("<f", struct.pack("<i", 3))[0]
+        gcs.param_set_send("COM_RC_IN_MODE", three, M.MAV_PARAM_TYPE_INT32)
+        value = gcs.recv_match(type="PARAM_VALUE", blocking=True, timeout=10,
+                               condition="PARAM_VALUE.param_id=='COM_RC_IN_MODE'")
+        assert value is not None and value.param_value == three
+        fly = ("fly", str(mission), "--connect", f"udpin:127.0.0.1:{companion}", "--output",
+               "px4-actuator-set", "--no-report")
+        r = dualduct(*fly, "--log", str(tmp_path / "refused"), timeout=120)
+        assert r.returncode == 2, r.stdout[-2000:]
+        assert "arming refused: TEMPORARILY_REJECTED (FC: Preflight Fail: No connection to the " \
+               "ground control station; Arming denied: Resolve system health failures first)" \
+               in r.stdout
+        assert "set COM_RC_IN_MODE=4 (no RC) and NAV_DLL_ACT=0" in r.stdout
+        gcs.mav.heartbeat_send(M.MAV_TYPE_GCS, M.MAV_AUTOPILOT_INVALID, 0, 0, 0)
+        r = dualduct(*fly, "--log", str(tmp_path / "flown"), timeout=120)
+        assert r.returncode == 0, r.stdout[-2000:]
+    finally:
+        gcs.close()
+        stop(sitl)
