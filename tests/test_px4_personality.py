@@ -187,8 +187,10 @@ def test_v113_offboard_needs_the_actuator_target_stream(v113: Bench) -> None:
     v113.deliver(v113.target(CUT))  # publishes offboard_control_mode (actuator = true)
     assert v113.offboard() == M.MAV_RESULT_ACCEPTED
     assert v113.arm() == M.MAV_RESULT_ACCEPTED
-    v113.deliver(v113.target((0.5, 0.5, 2.0, -0.25, 0.0, 0.0)))  # the mixer clamps
-    assert applied(v113) == (0.5, 0.5, 1.0, -0.25, 0.0, 0.0)
+    v113.deliver(v113.target(TRIM))
+    assert applied(v113) == TRIM  # group 0 drives the outputs in OFFBOARD
+    v113.deliver(v113.target((0.5, 0.5, 2.0, -0.25, 0.0, 0.0)))  # PX4's mixer would clamp;
+    assert applied(v113) == TRIM and v113.fc.counters.rejected["range"] == 1  # the SITL refuses
 
 
 def test_v113_do_set_actuator_is_acked_but_drives_none_of_the_six_outputs(v113: Bench) -> None:

@@ -25,7 +25,9 @@ Rules, each from the PX4/PX4-Autopilot source (notes/px4-rules.md has the readin
 Per version, how the six outputs follow the companion:
 
 * v1.13: SET_ACTUATOR_CONTROL_TARGET group 0 in OFFBOARD (``actuator_controls_0`` through the
-  vehicle's mixer, which clamps); DO_SET_ACTUATOR is ACKed and drives AUX1-3 of control group 3
+  vehicle's mixer). PX4's mixer clamps out-of-range values; the SITL rejects and counts them
+  (:mod:`~sitl.firmware.intake`, as for every profile: its fuzz figures rely on it), and NaN
+  too. DO_SET_ACTUATOR is ACKed and drives AUX1-3 of control group 3
   (v1.13 ``handle_message_command_both``), none of the six. Offboard loss: COM_OBL_ACT.
 * v1.14: SET_ACTUATOR_CONTROL_TARGET is gone (PR #20837); DO_SET_ACTUATOR is ACKed ACCEPTED
   (``Commander::handle_command``) and latched onto the outputs whose PWM_MAIN_FUNCn is an
@@ -41,13 +43,11 @@ from collections.abc import Sequence
 from typing import Any
 
 from autopilot.link.endpoint import MavLink, mavlink
-from autopilot.vehicle.actuators import N_CONTROLS
 from autopilot.vehicle.airframe import Airframe
 from sitl.firmware.commands import CommandHandler, command_params
 from sitl.firmware.core import FlightController
 from sitl.firmware.failsafe import FailsafeConfig
 from sitl.firmware.identity import COMPONENT_ID, SYSTEM_ID, addressed_to_us
-from sitl.firmware.intake import ActuatorAcceptance, Setpoint, checked
 from sitl.firmware.lockstep import Answer
 from sitl.firmware.params import ParameterTable
 from sitl.firmware.px4_commander import Px4Commander, Px4v113Commander, Px4v114Commander
@@ -83,19 +83,6 @@ def px4_command_params(msg: Any) -> list[float]:
     return p
 
 
-class Px4Acceptance(ActuatorAcceptance):
-    """SET_ACTUATOR_CONTROL_TARGET as v1.13's mixer takes it: finite values are clamped to
-    their range (the mixer's output limits), NaN is rejected (the SITL never commands NaN)."""
-
-    def from_message(self, msg: Any) -> Setpoint:
-        if msg.get_type() != "SET_ACTUATOR_CONTROL_TARGET" or not addressed_to_us(msg):
-            return super().from_message(msg)
-        c = [float(v) for v in msg.controls[:N_CONTROLS]]
-        clamped = [min(1.0, max(0.0 if i < 2 else -1.0, v)) if v == v else v
-                   for i, v in enumerate(c)]
-        return checked(clamped, "group" if msg.group_mlx != 0 else None, stamp=msg.time_usec)
-
-
 class Px4(FlightController):
     """What both PX4 versions share (see the module docstring)."""
 
@@ -103,7 +90,6 @@ class Px4(FlightController):
     companion_rates_hz = ONBOARD_RATES_HZ
     stream_phases_ms = {M.MAVLINK_MSG_ID_LOCAL_POSITION_NED: 0.0}  # PX4: PX4_POSITION_PHASE_MS
     position_interval_min_us = 0.0  # PX4: PX4_POSITION_INTERVAL_MIN_US
-    acceptance_type = Px4Acceptance
     stream_type = OffboardSignal
     commander: Px4Commander
     stream: OffboardSignal
