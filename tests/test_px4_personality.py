@@ -179,6 +179,21 @@ def test_heartbeat_is_px4s_and_parameters_use_px4_names(cls: type[Px4]) -> None:
         bench.close()
 
 
+@pytest.mark.parametrize("cls", [Px4v113, Px4v114])
+def test_the_onboard_instance_streams_attitude_at_100_hz_and_position_at_30_hz(
+        cls: type[Px4]) -> None:
+    bench = Bench(cls)
+    try:
+        bench.silent_for(1.0)
+        got = bench.client.recv(0.2)
+        got += bench.client.recv(0.2)
+        count = {t: sum(m.get_type() == t for m in got)
+                 for t in ("ATTITUDE", "LOCAL_POSITION_NED")}
+        assert count == {"ATTITUDE": 100, "LOCAL_POSITION_NED": 30}
+    finally:
+        bench.close()
+
+
 # -- v1.13 -----------------------------------------------------------------------------------
 
 def test_v113_offboard_needs_the_actuator_target_stream(v113: Bench) -> None:
@@ -305,6 +320,12 @@ def test_v114_prearm_always_drives_actuator_set_outputs_while_disarmed(v114: Ben
     assert applied(v114) == CUT
     v114.param_set("COM_PREARM_MODE", 2)  # Always
     assert applied(v114) == (0.5, 0.5, 0.5, 0.5, 0.5, 0.5)
+    # ... and a Disarm failsafe does not stop them
+    v114.param_set("COM_OBL_RC_ACT", 7)
+    v114.deliver(v114.keepalive())
+    assert v114.offboard() == M.MAV_RESULT_ACCEPTED and v114.arm() == M.MAV_RESULT_ACCEPTED
+    v114.silent_for(0.6)
+    assert not v114.fc.status.armed and applied(v114) == (0.5, 0.5, 0.5, 0.5, 0.5, 0.5)
 
 
 def test_v114_companion_loss_keeps_the_outputs_latched_unless_the_action_disarms(v114: Bench
