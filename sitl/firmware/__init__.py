@@ -33,7 +33,9 @@ Modules, one job each:
 * :mod:`~sitl.firmware.status`: ``VehicleStatus`` and its HEARTBEAT;
 * :mod:`~sitl.firmware.failsafe`: ``FailsafeConfig``, offboard loss, the own hold/land loop;
 * :mod:`~sitl.firmware.reporting`: counters, rejection and signing reports, the exit summary;
-* :mod:`~sitl.firmware.identity`: system and component ids, addressing.
+* :mod:`~sitl.firmware.identity`: system and component ids, addressing;
+* :mod:`~sitl.firmware.px4` (with ``px4_params``, ``px4_commander``, ``px4_outputs``): the
+  PX4 v1.13 and v1.14 personalities.
 
 How to add a personality (e.g. ``px4.py``, ``ardupilot.py``): subclass
 :class:`~sitl.firmware.core.FlightController`, keep its loop, the lockstep and the
@@ -47,7 +49,12 @@ publication, and swap the seams it names as class attributes:
   ``custom_mode``, ``base_mode``) and its own ``decode_mode_request``;
 * actuator acceptance: ``acceptance_type``, an
   :class:`~sitl.firmware.intake.ActuatorAcceptance` subclass (``from_message``,
-  ``from_do_set_actuator``, ``obeys``).
+  ``from_do_set_actuator``, ``obeys``);
+* the offboard signal: ``stream_type``, a :class:`~sitl.firmware.intake.SetpointStream`
+  subclass whose ``fresh``/``loss_deadline`` say what keeps OFFBOARD alive (PX4's
+  ``offboard_control_mode``: :class:`sitl.firmware.px4_outputs.OffboardSignal`);
+* the offboard-loss failsafe: ``failsafe_type``, a :class:`~sitl.firmware.failsafe.Failsafe`
+  subclass (its action, and whether the SITL flies the vehicle itself).
 
 This package's door imports nothing, so :mod:`sitl.scenario` can import
 :mod:`sitl.firmware.failsafe` without a circle.
