@@ -156,12 +156,17 @@ class Px4(FlightController):
         if msg.target_system != SYSTEM_ID or msg.target_component not in (0, COMPONENT_ID):
             CommandHandler.ack(peer, msg, M.MAV_RESULT_FAILED)
             return
-        CommandHandler.ack(peer, msg, M.MAV_RESULT_ACCEPTED)
+        # queued: it leaves with the state the tick publishes (one datagram per control
+        # period, as PX4's MAVLink thread sends), or at once when nothing was published
+        peer.link.queue(M.MAVLink_command_ack_message(msg.command, M.MAV_RESULT_ACCEPTED, 0, 0,
+                                                      msg.get_srcSystem(),
+                                                      msg.get_srcComponent()))
         if self.actuator_set(px4_command_params(msg)):
             self.counters.obeyed += 1
             self.answered(peer, 0)
         else:
             self.ignored_answer(peer, 0)
+        peer.link.flush()
 
     def answered(self, peer: Peer, stamp: int) -> None:
         """The companion answered the published state (``stamp`` us, 0: unstamped): tick the
