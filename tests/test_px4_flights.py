@@ -47,6 +47,14 @@ def test_px4_actuator_set_flies_px4_114_with_the_keepalive(tmp_path: Path) -> No
     assert len(commands) > 1000
     gaps = [b - a for a, b in zip(keepalives, keepalives[1:], strict=False)]
     assert keepalives and max(gaps) <= 100  # ms of state time: 10 Hz, PX4 wants > 2 Hz
+    # lockstep stays deterministic on this personality: the same flight again
+    (tmp_path / "again").mkdir()
+    again = summary(fly_short(tmp_path / "again", "--firmware", "px4-1.14", "--output",
+                              "px4-actuator-set", "--no-report"))
+    def flown(metrics: dict) -> dict:  # less the controller's wall-clock step time
+        return {k: v for k, v in metrics.items() if not k.endswith("_us")}
+
+    assert flown(again["metrics"]) == flown(s["metrics"]) and len(flown(s["metrics"])) > 10
 
 
 def test_actuator_target_on_px4_114_is_refused_with_exit_2_and_what_to_change(tmp_path: Path
