@@ -91,7 +91,8 @@ class SignedSitl:
                             signing_key=load_signing_key(key_file))
         self.proc = subprocess.Popen(
             [sys.executable, "-m", "sitl", "--companion", f"udpout:127.0.0.1:{port}",
-             "--signing-key", str(key_file), "--exit-with-parent"],
+             "--signing-key", str(key_file), "--exit-with-parent",
+             "--firmware", "ideal"],  # the core's rules (50 Hz ATTITUDE, arming anywhere)
             cwd=tmp_path, env=ENV, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         self.received: list[Any] = []
         self._seen = 0
