@@ -175,6 +175,11 @@ def test_heartbeat_is_px4s_and_parameters_use_px4_names(cls: type[Px4]) -> None:
         assert bench.expect("PARAM_VALUE").param_value == pytest.approx(0.5)  # sim.failsafe
         answer = bench.param_set("MAV_SYS_ID", 1)
         assert answer.param_type == M.MAV_PARAM_TYPE_INT32 and answer.param_value == bytewise(1)
+        bench.deliver(bench.command(M.MAV_CMD_REQUEST_MESSAGE,
+                                    M.MAVLINK_MSG_ID_AUTOPILOT_VERSION))
+        version = bench.expect("AUTOPILOT_VERSION")
+        assert version.capabilities & M.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE
+        assert version.flight_sw_version >> 16 == {Px4v113: 0x010D, Px4v114: 0x010E}[cls]
     finally:
         bench.close()
 

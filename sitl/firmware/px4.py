@@ -91,6 +91,9 @@ class Px4(FlightController):
     stream_phases_ms = {M.MAVLINK_MSG_ID_LOCAL_POSITION_NED: 0.0}  # PX4: PX4_POSITION_PHASE_MS
     position_interval_min_us = 0.0  # PX4: PX4_POSITION_INTERVAL_MIN_US
     stream_type = OffboardSignal
+    # AUTOPILOT_VERSION.flight_sw_version: major << 24 | minor << 16 | patch << 8 | type
+    # (255 = FIRMWARE_VERSION_TYPE_OFFICIAL), as px4_firmware_version() packs it
+    flight_sw_version = 0
     commander: Px4Commander
     stream: OffboardSignal
     failsafe: Px4v113Failsafe | Px4v114Failsafe
@@ -100,6 +103,9 @@ class Px4(FlightController):
                  failsafe: FailsafeConfig | None = None) -> None:
         self.airframe = airframe
         super().__init__(plant, airframe, companion, gcs, lockstep=lockstep, failsafe=failsafe)
+        telemetry = self.publisher.telemetry
+        telemetry.flight_sw_version = self.flight_sw_version
+        telemetry.capabilities |= M.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE
         params = self.params
         self.commander.params = params
         self.failsafe.params = params
@@ -189,6 +195,7 @@ class Px4v113(Px4):
     """PX4 v1.13 (legacy mixer, actuator_controls groups)."""
 
     name = "px4-1.13"
+    flight_sw_version = 0x010D03FF  # v1.13.3
     commander_type = Px4v113Commander
     failsafe_type = Px4v113Failsafe
 
@@ -208,6 +215,7 @@ class Px4v114(Px4):
     """PX4 v1.14 (control allocation, output functions, HealthAndArmingChecks)."""
 
     name = "px4-1.14"
+    flight_sw_version = 0x010E00FF  # v1.14.0
     commander_type = Px4v114Commander
     failsafe_type = Px4v114Failsafe
     failsafe: Px4v114Failsafe

@@ -66,6 +66,11 @@ class Telemetry:
         self.status = status
         self.outputs = outputs
         self.counters = counters
+        # AUTOPILOT_VERSION: MAV_PROTOCOL_CAPABILITY flags and the firmware version (a
+        # personality sets its own: GCSs pick the parameter encoding from the flags)
+        self.capabilities = M.MAV_PROTOCOL_CAPABILITY_MAVLINK2 | \
+            M.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
+        self.flight_sw_version = _VERSION
         self._state_step = -1  # step of the cached measurement
         self._state_msgs: dict[int, Any] = {}
         self._measured: Any = None
@@ -89,8 +94,9 @@ class Telemetry:
             values += [0.0] * (_ACTUATOR_STATUS_SIZE - len(values))
             return M.MAVLink_actuator_output_status_message(self.clock.time_usec, 0x3F, values)
         if msg_id == M.MAVLINK_MSG_ID_AUTOPILOT_VERSION:
-            caps = M.MAV_PROTOCOL_CAPABILITY_MAVLINK2 | M.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
-            return M.MAVLink_autopilot_version_message(caps, _VERSION, 0, 0, 0, [0] * 8,
+            caps = self.capabilities
+            return M.MAVLink_autopilot_version_message(caps, self.flight_sw_version, 0, 0, 0,
+                                                       [0] * 8,
                                                        [0] * 8, [0] * 8, 0, 0, 0)
         raise KeyError(msg_id)
 
