@@ -245,6 +245,29 @@ def test_v113_offboard_loss_takes_the_com_obl_act_action_after_com_of_loss_t(v11
     assert not v113.fc.status.armed and applied(v113) == CUT
 
 
+@pytest.mark.parametrize(("value", "armed", "outputs"), [
+    (-1, True, TRIM),  # Disabled: no failsafe, the last command stays
+    (0, False, CUT),  # Land: the descent loop, on the ground at once: landed, disarmed
+    (1, True, "trim"),  # Hold: the level hover trim
+    (3, False, CUT),  # Terminate
+    (4, False, CUT),  # Lockdown
+])
+def test_v113_each_com_obl_act_value(v113: Bench, value: int, armed: bool,
+                                     outputs: object) -> None:
+    v113.param_set("COM_OBL_ACT", value)
+    v113.deliver(v113.target(CUT))
+    assert v113.offboard() == M.MAV_RESULT_ACCEPTED and v113.arm() == M.MAV_RESULT_ACCEPTED
+    v113.deliver(v113.target(TRIM))
+    v113.silent_for(0.6)
+    assert v113.fc.status.failsafe_active == (value != -1)
+    assert v113.fc.status.armed == armed
+    if outputs == "trim":
+        hover = v113.fc.failsafe.hover
+        assert applied(v113) == tuple(round(v, 6) for v in (hover, hover, 0, 0, 0, 0))
+    else:
+        assert applied(v113) == outputs
+
+
 # -- v1.14 -----------------------------------------------------------------------------------
 
 def test_v114_ignores_set_actuator_control_target(v114: Bench) -> None:
