@@ -376,3 +376,21 @@ def test_v114_companion_loss_keeps_the_outputs_latched_unless_the_action_disarms
     v114.silent_for(0.1)
     assert not v114.fc.status.armed and applied(v114) == CUT  # every output disarmed
     assert "Failsafe: no offboard signal, Disarm" in v114.texts()
+
+
+@pytest.mark.parametrize(("value", "mode"), [
+    (0, "POSCTL"), (1, "ALTCTL"), (2, "STABILIZED"), (3, "AUTO.RTL"), (4, "AUTO.LAND"),
+    (5, "AUTO.LOITER"), (6, None), (7, None)])
+def test_v114_each_com_obl_rc_act_value(v114: Bench, value: int, mode: str | None) -> None:
+    v114.param_set("COM_OBL_RC_ACT", value)
+    v114.deliver(v114.keepalive())
+    assert v114.offboard() == M.MAV_RESULT_ACCEPTED and v114.arm() == M.MAV_RESULT_ACCEPTED
+    v114.deliver(v114.actuator_set((0.2, 0.2, 0.5, 0.5, 0.0, 0.0)))
+    latched = applied(v114)
+    v114.silent_for(0.6)
+    assert v114.fc.status.failsafe_active
+    if mode is None:  # Terminate, Disarm: every output to its disarmed value
+        assert not v114.fc.status.armed and applied(v114) == CUT
+    else:  # another navigation mode; the actuator-set outputs keep the last command
+        assert v114.fc.status.armed and v114.fc.status.mode.name == mode
+        assert applied(v114) == latched
