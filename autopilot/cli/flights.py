@@ -27,7 +27,8 @@ def _flight_config(args: argparse.Namespace) -> FlightConfig:
     from autopilot.flight.failsafe import TelemetryLossConfig
 
     return FlightConfig(output=args.output, failsafe=TelemetryLossConfig(
-        telemetry_timeout_s=args.telemetry_timeout))
+        telemetry_timeout_s=args.telemetry_timeout), position_rate_hz=args.position_rate,
+        max_position_age_s=args.max_position_age, reference_wire_hz=args.reference_rate)
 
 
 def _print_summary(summary: dict, as_json: bool) -> None:
@@ -36,7 +37,7 @@ def _print_summary(summary: dict, as_json: bool) -> None:
         return
     m = summary.get("metrics", {})
     verdict = "ABORTED" if summary.get("abort") else "PASSED" if summary.get("passed") \
-        else "FAILED"
+        else "REFUSED" if summary.get("start_refused") else "FAILED"
     print(f"{summary['mission']}: {verdict}", end="")
     if m.get("samples"):
         print(f"  RMS position {m['rms_position_m'] * 100:.2f} cm, RMS attitude "
@@ -164,7 +165,9 @@ def _fly(args: argparse.Namespace) -> int:
 
 
 def _exit_code(summary: dict) -> int:
-    if summary.get("refused"):  # the flight controller refused a command: change its setup
+    # the flight controller refused a command (its setup), or the mission pins a start the
+    # vehicle is not at
+    if summary.get("refused") or summary.get("start_refused"):
         return EXIT_BAD_INPUT
     if summary.get("abort"):
         return EXIT_ABORTED
@@ -172,7 +175,9 @@ def _exit_code(summary: dict) -> int:
 
 
 def _flight_arguments(p: argparse.ArgumentParser) -> None:
+    from autopilot.flight.publish import REFERENCE_WIRE_HZ
     from autopilot.link.outputs import PROFILES
+    from autopilot.link.state_input import MAX_POSITION_AGE_S
     from autopilot.link.waits import SPIN_CHOICES, SPIN_HELP
 
     p.add_argument("mission", help="mission YAML file")
@@ -183,6 +188,16 @@ def _flight_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--telemetry-timeout", metavar="S", type=flag_number(low, high), default=0.3,
                    help="state age that triggers the telemetry-loss failsafe (default 0.3, "
                         f"{low:g}..{high:g}; it cannot be switched off)")
+    p.add_argument("--position-rate", metavar="HZ", type=flag_number(1.0, 1000.0),
+                   help="LOCAL_POSITION_NED rate to ask for (default: the control rate)")
+    p.add_argument("--max-position-age", metavar="S", type=flag_number(0.001, 1.0),
+                   default=MAX_POSITION_AGE_S,
+                   help="oldest position a state is made with, either side of the attitude's "
+                        f"stamp (default {MAX_POSITION_AGE_S:g})")
+    p.add_argument("--reference-rate", metavar="HZ", type=flag_number(0.0, 1000.0),
+                   default=REFERENCE_WIRE_HZ,
+                   help="reference and debug messages sent to the FC (all are logged; default "
+                        f"{REFERENCE_WIRE_HZ:g}, 0 none)")
     p.add_argument("--signing-key", metavar="FILE",
                    help="MAVLink 2 signing key: 32 raw bytes or a passphrase (SHA-256, as "
                         "MAVProxy); signs what we send")

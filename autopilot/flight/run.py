@@ -28,7 +28,7 @@ from autopilot.config import MAX_FILE_BYTES, ConfigError
 from autopilot.flight.companion import AUTOPILOT_COMPONENT
 from autopilot.flight.config import FlightConfig
 from autopilot.flight.metrics import acceptance_verdict, tracking_metrics
-from autopilot.flight.phases import FlightError
+from autopilot.flight.phases import FlightError, StartRefused
 from autopilot.flight.process import Flight
 from autopilot.link.commands import CommandError, CommandResult, command_name
 from autopilot.link.endpoint import MavLink
@@ -132,6 +132,7 @@ def fly(mission: Mission, endpoint: str, folder: Path, config: FlightConfig,
                        lock_peer=from_fc)
         flight = Flight(link, mission, config, progress, peer_gone)
         refusal: CommandError | None = None  # the FC refused a command: exit 2
+        refused = False
         try:
             result = flight.run()
             error = None
@@ -140,6 +141,7 @@ def fly(mission: Mission, endpoint: str, folder: Path, config: FlightConfig,
             if isinstance(exc.__cause__, CommandError) and \
                     exc.__cause__.result is not CommandResult.NO_ACK:
                 refusal = exc.__cause__
+            refused = isinstance(exc, StartRefused)
             if require_signed and link.signing_guard.rejected:
                 error += (f"; dropped {link.signing_guard.rejected} unsigned or badly signed "
                           "packets (--require-signed: does the FC sign with this key?)")
@@ -160,6 +162,8 @@ def fly(mission: Mission, endpoint: str, folder: Path, config: FlightConfig,
             summary["refused"] = {"command": command_name(refusal.command),
                                   "result": refusal.result.name, "fc": refusal.text,
                                   "remedy": refusal.remedy}
+        if refused:
+            summary["start_refused"] = True  # not flown: the mission's start pose is elsewhere
     else:
         metrics = tracking_metrics(mission, result.log)
         passed, failures = acceptance_verdict(mission, metrics)

@@ -34,6 +34,10 @@ Modules, one job each:
 * :mod:`~sitl.firmware.failsafe`: ``FailsafeConfig``, offboard loss, the own hold/land loop;
 * :mod:`~sitl.firmware.reporting`: counters, rejection and signing reports, the exit summary;
 * :mod:`~sitl.firmware.identity`: system and component ids, addressing;
+* :mod:`~sitl.firmware.scripting`: ArduPilot's Lua scripting (``ScriptHost``), which runs the
+  shipped ``dualduct.lua`` for an ArduPilot personality;
+* :mod:`~sitl.firmware.srv_channels`: ArduPilot's servo outputs (``SrvChannels``): functions,
+  timed overrides and what a channel shows when one expires;
 * :mod:`~sitl.firmware.px4` (with ``px4_params``, ``px4_commander``, ``px4_outputs``): the
   PX4 v1.13 and v1.14 personalities.
 
