@@ -165,7 +165,9 @@ def _fly(args: argparse.Namespace) -> int:
 
 
 def _exit_code(summary: dict) -> int:
-    if summary.get("start_refused"):  # the mission pins a start the vehicle is not at
+    # the flight controller refused a command (its setup), or the mission pins a start the
+    # vehicle is not at
+    if summary.get("refused") or summary.get("start_refused"):
         return EXIT_BAD_INPUT
     if summary.get("abort"):
         return EXIT_ABORTED
