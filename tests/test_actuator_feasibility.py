@@ -95,7 +95,7 @@ def test_without_a_previous_command_the_box_is_the_ranges():
 
 def test_the_filter_and_rate_limits_are_configured_and_validated():
     default = controller_config(Section({}, "m.yaml", "controller"))
-    assert default.accel_filter_hz == (20.0, 10.0, 20.0, 5.0, 5.0, 5.0)
+    assert default.accel_filter_hz == (20.0, 10.0, 20.0, 4.0, 4.0, 4.0)
     assert not default.rate_limits
     thesis = controller_config(Section({"accel_filter_hz": 0, "rate_limits": True},
                                        "m.yaml", "controller"))

@@ -42,8 +42,10 @@ class ControllerConfig:
     limits: bool = True  # allocate within actuator limits
     # Hz, low-pass of nu per channel (0: off): measured noise out of the lateral tilts, which
     # carry pitch and the lateral force; roll and yaw, with higher gains, only lightly (at
-    # 10 Hz they lost the helix over a jittery link) (README, "Commands the servos can follow")
-    accel_filter_hz: tuple[float, ...] = (20.0, 10.0, 20.0, 5.0, 5.0, 5.0)
+    # 10 Hz they lost the helix over a jittery link); translation 4 Hz, not 5: with PX4's
+    # LOCAL_POSITION_NED at 100 Hz its noise lives longer and 5 Hz let the tilt rates past a
+    # quarter of the slew rate RMS (README, "Commands the servos can follow")
+    accel_filter_hz: tuple[float, ...] = (20.0, 10.0, 20.0, 4.0, 4.0, 4.0)
     # rate-aware allocation (slew rates as well as ranges): off, it cost tracking when it bound
     # (README, "Commands the servos can follow")
     rate_limits: bool = False

@@ -90,8 +90,8 @@ class Px4(FlightController):
 
     mav_autopilot = M.MAV_AUTOPILOT_PX4
     companion_rates_hz = ONBOARD_RATES_HZ
-    stream_phases_ms = {M.MAVLINK_MSG_ID_LOCAL_POSITION_NED: 0.0}  # PX4: PX4_POSITION_PHASE_MS
-    position_interval_min_us = 0.0  # PX4: PX4_POSITION_INTERVAL_MIN_US
+    stream_phases_ms = {M.MAVLINK_MSG_ID_LOCAL_POSITION_NED: PX4_POSITION_PHASE_MS}
+    position_interval_min_us = PX4_POSITION_INTERVAL_MIN_US
     stream_type = OffboardSignal
     # AUTOPILOT_VERSION.flight_sw_version: major << 24 | minor << 16 | patch << 8 | type
     # (255 = FIRMWARE_VERSION_TYPE_OFFICIAL), as px4_firmware_version() packs it
