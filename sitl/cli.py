@@ -39,6 +39,10 @@ def build_parser(parser: argparse.ArgumentParser | None = None) -> argparse.Argu
     parser.add_argument("--start-offset", nargs=3, type=float, metavar=("N", "E", "YAW_DEG"),
                         help="start the vehicle shifted from the mission's initial pose by N, E "
                              "[m] and YAW_DEG [deg] (where a user put it down)")
+    parser.add_argument("--defaults", metavar="FILE",
+                        help="parameter file loaded at boot (NAME VALUE lines, as MAVProxy "
+                             "`param save` writes; ardupilot-copter, like ArduPilot SITL's "
+                             "--defaults)")
     parser.add_argument("--mission", metavar="FILE",
                         help="mission YAML whose sim: and initial: blocks set the scenario")
     parser.add_argument("--airframe", metavar="NAME_OR_PATH",
@@ -169,6 +173,14 @@ def run(args: argparse.Namespace) -> int:
         plant = Plant(airframe, config, seed=args.seed)
         fc = firmware_class(args.firmware)(plant, airframe, companion, links[1:],
                                            lockstep=args.lockstep, failsafe=failsafe)
+        if args.defaults:
+            load = getattr(fc, "load_defaults", None)
+            if load is None:
+                return _fail(f"--defaults: {args.firmware} takes no parameter file")
+            try:
+                load(Path(args.defaults).read_text(), args.defaults)
+            except (OSError, UnicodeDecodeError, ValueError) as exc:
+                return _fail(f"--defaults: {exc}")
 
         def on_signal(_signum: int, _frame: Any) -> None:
             fc.stop()

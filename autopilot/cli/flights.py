@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from pathlib import Path
 
 from autopilot.cli.console import (
     EXIT_ABORTED,
@@ -104,6 +105,8 @@ def _sim(args: argparse.Namespace) -> int:
     sitl_args = ["--firmware", firmware]
     if args.start_offset:
         sitl_args += ["--start-offset", *(repr(v) for v in args.start_offset)]
+    if args.defaults:
+        sitl_args += ["--defaults", str(Path(args.defaults).resolve())]
     mission = load_mission(args.mission)
     if has_scenario(mission):
         SimConfig.from_mission(args.mission)  # the SITL's part of the file, checked first
@@ -166,6 +169,8 @@ def _fly(args: argparse.Namespace) -> int:
 def _exit_code(summary: dict) -> int:
     if summary.get("abort"):
         return EXIT_ABORTED
+    if summary.get("refused"):
+        return EXIT_BAD_INPUT  # the flight controller refused what we asked: fix the setup
     return EXIT_OK if summary["passed"] else EXIT_FAILED
 
 
@@ -203,6 +208,9 @@ def add_sim(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--start-offset", nargs=3, type=float, metavar=("N", "E", "YAW_DEG"),
                    help="put the vehicle down N, E [m] and YAW_DEG [deg] away from the "
                         "mission's initial pose")
+    p.add_argument("--defaults", metavar="FILE",
+                   help="the SITL flight controller's parameter file (ardupilot-copter), "
+                        "e.g. firmware_params/ardupilot-rc-override.parm")
     p.add_argument("--gcs", metavar="ENDPOINT", action="append", default=[],
                    help="extra GCS stream from the SITL, e.g. udpout:127.0.0.1:14550")
     from autopilot.tools.proxy import add_fault_arguments

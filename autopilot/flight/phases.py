@@ -138,6 +138,7 @@ class FlightPhases:
             self._enter(Phase.DONE, "disarmed by the flight controller")
         if self.phase is Phase.CONNECT:
             self._enter(Phase.SETUP, "flight controller found")
+            self._request_streams()  # ArduPilot streams nothing to a companion until asked
 
     def on_state(self, state: VehicleState) -> None:
         """Take a new state, which the caller answers with exactly one actuator command."""
@@ -171,13 +172,17 @@ class FlightPhases:
         if event:
             self._note(event)
 
+    def _request_streams(self) -> None:
+        interval = M.MAV_CMD_SET_MESSAGE_INTERVAL
+        if not self.commands.waiting(interval):
+            for msg_id in _STREAMS:
+                self.commands.send(interval, msg_id, self._interval_us)
+
     def _setup(self, state: VehicleState) -> None:
         interval = M.MAV_CMD_SET_MESSAGE_INTERVAL
         answers = [self.commands.answer(interval, msg_id) for msg_id in _STREAMS]
         if any(a is None for a in answers):
-            if not self.commands.waiting(interval):
-                for msg_id in _STREAMS:
-                    self.commands.send(interval, msg_id, self._interval_us)
+            self._request_streams()
             return
         for a in answers:
             if a is not None and not a.accepted:

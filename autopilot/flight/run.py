@@ -30,7 +30,9 @@ from autopilot.flight.config import FlightConfig
 from autopilot.flight.metrics import acceptance_verdict, tracking_metrics
 from autopilot.flight.phases import FlightError
 from autopilot.flight.process import Flight
+from autopilot.link.commands import CommandError
 from autopilot.link.endpoint import MavLink
+from autopilot.link.outputs import output_profile
 from autopilot.link.tlog import TlogWriter
 from autopilot.mission.schema import Mission
 
@@ -130,11 +132,19 @@ def fly(mission: Mission, endpoint: str, folder: Path, config: FlightConfig,
                        allow_unsigned=None if require_signed else (lambda _msg_id: True),
                        lock_peer=from_fc)
         flight = Flight(link, mission, config, progress, peer_gone)
+        refused: dict[str, Any] | None = None
         try:
             result = flight.run()
             error = None
         except FlightError as exc:
             result, error = None, str(exc)
+            if isinstance(exc.__cause__, CommandError):  # the firmware said no: exit 2
+                cause = exc.__cause__
+                advice = output_profile(config.output, mission.airframe).refusal_advice(
+                    cause.text)
+                refused = {"reason": cause.text or cause.result.name, "advice": advice}
+                if advice:
+                    error += f"; to fly, change: {advice}"
             if require_signed and link.signing_guard.rejected:
                 error += (f"; dropped {link.signing_guard.rejected} unsigned or badly signed "
                           "packets (--require-signed: does the FC sign with this key?)")
@@ -151,6 +161,8 @@ def fly(mission: Mission, endpoint: str, folder: Path, config: FlightConfig,
     if result is None:
         summary.update(completed=False, reason=error, passed=False, failures=[error],
                        events=flight.events, statustext=flight.statustext)
+        if refused is not None:
+            summary["refused"] = refused
     else:
         metrics = tracking_metrics(mission, result.log)
         passed, failures = acceptance_verdict(mission, metrics)

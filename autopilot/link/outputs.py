@@ -11,7 +11,8 @@ the six normalised outputs of :mod:`autopilot.vehicle.actuators`.
   PX4's -1..1 (zero thrust is -1), param 7 = 0 (outputs "Peripheral via Actuator Set 1-6").
   PX4 v1.14+, which removed SET_ACTUATOR_CONTROL_TARGET.
 * ``ardupilot-rc-override``: RC_CHANNELS_OVERRIDE with PWM from the airframe's output mapping
-  (ArduPilot SERVOn_FUNCTION = RCINx passthrough).
+  on RCIN9..14 (ArduPilot SERVOn_FUNCTION = RCIN9..14 = 59..64 passthrough), sticks and mode
+  channel left alone.
 
 A new profile is a subclass registered in :data:`PROFILE_CLASSES`; the CLI choices
 (:data:`PROFILES`), the log reader and replay pick it up from there.
@@ -89,6 +90,10 @@ class OutputProfile(ABC):
     def decode(self, msg: Any) -> tuple[Controls, Controls] | None:
         """(wire values, normalised controls) of a logged message, None if it is not ours."""
 
+    def refusal_advice(self, text: str | None) -> str | None:
+        """What the user should change when the flight controller refused with ``text``."""
+        return None
+
     def wire_values(self, controls: np.ndarray) -> np.ndarray:
         """Normalised controls (N, 6) as the wire carries them (float32, or PWM), (N, 6)."""
         rows = [self.wire(tuple(c)) for c in np.asarray(controls).reshape(-1, N_CONTROLS)]
@@ -141,7 +146,15 @@ class Px4ActuatorSet(OutputProfile):
 
 
 class ArdupilotRcOverride(OutputProfile):
-    """RC_CHANNELS_OVERRIDE: PWM [us] on the airframe's output channels, the rest ignored."""
+    """RC_CHANNELS_OVERRIDE on RCIN9..14: PWM [us] of the six outputs, every stick left alone.
+
+    Output i of the airframe's ``outputs:`` (T1, T2, alpha1, alpha2, beta1, beta2) travels on
+    RC channel 9 + i; the flight controller's SERVO output ``outputs[i].channel`` carries it
+    when its SERVOn_FUNCTION is RCIN(9 + i) = 59 + i (:meth:`servo_functions`). Channels 1..8
+    (ArduCopter's roll, pitch, throttle, yaw and its FLTMODE_CH 5) are sent as UINT16_MAX and
+    15..18 as 0, the two "ignore this field" values
+    (libraries/GCS_MAVLink/GCS_Common.cpp, ``GCS_MAVLINK::handle_rc_channels_override``).
+    """
 
     name = "ardupilot-rc-override"
     firmware = "ardupilot-copter"
@@ -149,23 +162,68 @@ class ArdupilotRcOverride(OutputProfile):
     # RC passthrough works in any mode (and PX4's OFFBOARD custom mode would be RTL on
     # ArduCopter)
     uses_offboard_mode = False
+    first_rc_channel: ClassVar[int] = 9  # RCIN9: the first channel clear of sticks and modes
+
+    def rc_channels(self) -> list[int]:
+        """The RC channel (1-based) of each output, in the order of ``outputs:``."""
+        return [self.first_rc_channel + i for i in range(len(self.airframe.outputs))]
+
+    def servo_functions(self) -> dict[int, int]:
+        """{SERVO output number: SERVOn_FUNCTION to set}: RCIN9.. (59..) in output order
+        (libraries/SRV_Channel/SRV_Channel.h: k_rcin1 = 51)."""
+        return {ch.channel: 50 + rc for ch, rc in zip(self.airframe.outputs, self.rc_channels(),
+                                                       strict=True)}
 
     def wire(self, controls: Controls) -> Controls:
         pwm = controls_to_pwm(controls, self.airframe)
         return tuple(float(pwm[ch.channel]) for ch in self.airframe.outputs)
 
     def encode(self, mav: Any, controls: Controls, time_usec: int) -> Any:
-        pwm = controls_to_pwm(controls, self.airframe)
-        chans = [pwm.get(ch, RC_IGNORE_LOW if ch <= 8 else RC_IGNORE_HIGH) for ch in _RC_CHANNELS]
+        by_rc = dict(zip(self.rc_channels(), self.wire(controls), strict=True))
+        chans = [int(by_rc[ch]) if ch in by_rc else (RC_IGNORE_LOW if ch <= 8 else RC_IGNORE_HIGH)
+                 for ch in _RC_CHANNELS]
         return mav.rc_channels_override_encode(self.target_system, self.target_component, *chans)
 
     def decode(self, msg: Any) -> tuple[Controls, Controls] | None:
-        pwm = {ch: getattr(msg, f"chan{ch}_raw") for ch in _RC_CHANNELS}
-        mapped = [ch.channel for ch in self.airframe.outputs]
-        controls = pwm_to_controls({ch: pwm[ch] for ch in mapped}, self.airframe)
+        values = [float(getattr(msg, f"chan{ch}_raw")) for ch in self.rc_channels()]
+        pwm = {ch.channel: v for ch, v in zip(self.airframe.outputs, values, strict=True)}
+        if any(v in (RC_IGNORE_HIGH, RC_IGNORE_LOW) for v in values):
+            return None  # not ours: an output left out
+        controls = pwm_to_controls(pwm, self.airframe)
         if controls is None:
             return None
-        return tuple(float(pwm[ch]) for ch in mapped), controls
+        return tuple(values), controls
+
+    def refusal_advice(self, text: str | None) -> str | None:
+        """What to change on ArduCopter for a refusal text (see README, ArduCopter table)."""
+        return ardupilot_advice(text)
+
+
+def ardupilot_advice(text: str | None) -> str | None:
+    """The parameter change that answers one of ArduCopter's refusal texts, or None."""
+    if not text:
+        return None
+    for key, advice in _ARDUPILOT_ADVICE:
+        if key in text:
+            return advice
+    return None
+
+
+# ArduCopter texts (ArduCopter/AP_Arming.cpp, libraries/AP_Motors) -> what to change
+_ARDUPILOT_ADVICE = (
+    ("Check frame class and type", "set FRAME_CLASS (e.g. 1, quad) and give each of its "
+     "motors a spare output: SERVO9..12_FUNCTION = 33..36 (Motor1..4), outputs 1..6 stay "
+     "RCIN9..14 (59..64); or use --output ardupilot-lua"),
+    ("no SERVOx_FUNCTION set to Motor", "ArduCopter arms only when every motor of FRAME_CLASS "
+     "has an output: set SERVO9..12_FUNCTION = 33..36 (Motor1..4) on spare outputs; or use "
+     "--output ardupilot-lua"),
+    ("RC not found", "no RC receiver: set FS_THR_ENABLE 0 (or connect a receiver)"),
+    ("below failsafe", "no throttle input on RC3: set FS_THR_ENABLE 0 (or connect a receiver "
+     "with the throttle down)"),
+    ("too high", "throttle stick (RC3) must be down to arm"),
+    ("mode not armable", "switch ArduCopter to STABILIZE (mode 0) before arming"),
+    ("Need Position Estimate", "arm in STABILIZE, or wait for the EKF origin (GPS fix)"),
+)
 
 
 PROFILE_CLASSES: dict[str, type[OutputProfile]] = {

@@ -23,8 +23,7 @@ PX4_AUTO_LAND = 6  # sub mode of PX4_MAIN_AUTO (AUTO.LAND)
 # chan9..18 0 and UINT16_MAX ignore it and UINT16_MAX - 1 releases it.
 RC_IGNORE_LOW = 65535  # what a sender puts on chan1..8 it does not drive
 RC_IGNORE_HIGH = 0  # ... and on chan9..18
-RC_NO_VALUE_LOW = frozenset({0, 65535})
-RC_NO_VALUE_HIGH = frozenset({0, 65534, 65535})
+RC_RELEASE_HIGH = 65534  # on chan9..18: hand the channel back to the receiver
 
 
 def px4_custom_mode(main_mode: int, sub_mode: int = 0) -> int:

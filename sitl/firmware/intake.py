@@ -7,7 +7,8 @@ Actuator commands are normalised [T1, T2, alpha1, alpha2, beta1, beta2] (thrust 
 * HIL_ACTUATOR_CONTROLS: controls[0..5], stamped with ``time_usec``;
 * MAV_CMD_DO_SET_ACTUATOR: params 1-6 in PX4's -1..1, so zero thrust is -1; param 7 = index 0;
   NaN is rejected, not "leave unchanged" as on PX4; unstamped, and no COMMAND_ACK;
-* RC_CHANNELS_OVERRIDE: PWM by the airframe's output mapping, unstamped; drives the outputs
+* RC_CHANNELS_OVERRIDE: PWM by the airframe's output mapping on RCIN9..14 (the
+  ``ardupilot-rc-override`` profile's channels), unstamped; drives the outputs
   once armed in any mode (RCIN passthrough, as on ArduPilot); the others need OFFBOARD, as on
   PX4.
 
@@ -25,13 +26,8 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from autopilot.link.protocol import RC_NO_VALUE_HIGH, RC_NO_VALUE_LOW
-from autopilot.vehicle.actuators import (
-    N_CONTROLS,
-    controls_valid,
-    from_actuator_set,
-    pwm_to_controls,
-)
+from autopilot.link.outputs import ArdupilotRcOverride
+from autopilot.vehicle.actuators import N_CONTROLS, controls_valid, from_actuator_set
 from autopilot.vehicle.airframe import Airframe
 from sitl.firmware.identity import addressed_to_us
 from sitl.firmware.outputs import CUT
@@ -40,7 +36,6 @@ from sitl.firmware.status import VehicleStatus
 REJECT_REASONS = ("non_finite", "range", "target", "group", "index", "rc_missing")
 ACTUATOR_MESSAGES = frozenset({"SET_ACTUATOR_CONTROL_TARGET", "HIL_ACTUATOR_CONTROLS",
                                "RC_CHANNELS_OVERRIDE"})
-RC_CHANNELS = 18
 
 
 @dataclass(frozen=True)
@@ -78,6 +73,7 @@ class ActuatorAcceptance:
 
     def __init__(self, airframe: Airframe) -> None:
         self.airframe = airframe
+        self.rc_profile = ArdupilotRcOverride(airframe)  # its channels: RCIN9..14
 
     def from_message(self, msg: Any) -> Setpoint:
         """A SET_ACTUATOR_CONTROL_TARGET, HIL_ACTUATOR_CONTROLS or RC_CHANNELS_OVERRIDE."""
@@ -105,12 +101,8 @@ class ActuatorAcceptance:
         return status.armed and (status.mode.offboard or setpoint.passthrough)
 
     def _rc_controls(self, msg: Any) -> tuple[float, ...] | None:
-        pwm: dict[int, float] = {}
-        for ch in range(1, RC_CHANNELS + 1):
-            value = getattr(msg, f"chan{ch}_raw")
-            if value not in (RC_NO_VALUE_LOW if ch <= 8 else RC_NO_VALUE_HIGH):
-                pwm[ch] = float(value)
-        return pwm_to_controls(pwm, self.airframe)
+        decoded = self.rc_profile.decode(msg)
+        return None if decoded is None else decoded[1]
 
 
 class SetpointStream:

@@ -27,8 +27,9 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Any
 
+from autopilot.link.protocol import RC_IGNORE_HIGH, RC_IGNORE_LOW, RC_RELEASE_HIGH
+
 NUM_RC_CHANNELS = 16  # RC_Channels: NUM_RC_CHANNELS, what an override can reach
-UINT16_MAX = 65535
 RC_OPTIONS_IGNORE_OVERRIDES = 1 << 1  # RC_OPTIONS bit 1: Ignore MAVLink Overrides
 
 
@@ -42,10 +43,10 @@ def override_values(msg: Any) -> dict[int, int]:
     for i in range(NUM_RC_CHANNELS):
         raw = int(getattr(msg, f"chan{i + 1}_raw"))
         if i < 8:
-            if raw != UINT16_MAX:  # "a value of UINT16_MAX means to ignore this field"
+            if raw != RC_IGNORE_LOW:  # "a value of UINT16_MAX means to ignore this field"
                 out[i] = raw
-        elif raw not in (0, UINT16_MAX):  # "zero or UINT16_MAX means to ignore"
-            out[i] = 0 if raw == UINT16_MAX - 1 else raw  # UINT16_MAX-1: back to the radio
+        elif raw not in (RC_IGNORE_HIGH, RC_IGNORE_LOW):  # "zero or UINT16_MAX: ignore"
+            out[i] = 0 if raw == RC_RELEASE_HIGH else raw  # UINT16_MAX-1: back to the radio
     return out
 
 
@@ -95,6 +96,12 @@ class RcInputs:
         self.last_override_ms[chan] = now_ms
         self.override_value[chan] = value
         self.has_had_rc_override = True
+
+    def clear_overrides(self) -> None:
+        """RC_Channels::clear_overrides: every override gone, radio_in not re-read (its
+        comment: "we really should set has_new_overrides to true, and rerun read_input")."""
+        self.override_value = [0] * NUM_RC_CHANNELS
+        self.last_override_ms = [0] * NUM_RC_CHANNELS
 
     def has_override(self, chan: int, now_ms: int) -> bool:
         """RC_Channel::has_override with RC_OVERRIDE_TIME [s]."""

@@ -32,6 +32,9 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 
+from autopilot.vehicle.actuators import pwm_to_controls
+from autopilot.vehicle.airframe import Airframe
+
 NUM_SERVO_CHANNELS = 16
 K_NONE = 0
 K_MANUAL = 1
@@ -151,3 +154,22 @@ class ServoOutputs:
     def all_pwm(self, now_ms: int) -> list[int]:
         """PWM [us] of the 16 outputs (SERVO_OUTPUT_RAW servo1..16_raw)."""
         return [self.pwm(c, now_ms) for c in range(NUM_SERVO_CHANNELS)]
+
+
+def servo_controls(pwm: list[int], airframe: Airframe) -> tuple[float, ...]:
+    """Normalised controls the vehicle's actuators follow for the 16 output PWMs [us].
+
+    Output ``ch.channel`` (1-based) of the airframe's ``outputs:`` drives that actuator. A
+    PWM outside the actuator's pwm_min..pwm_max saturates at the end it passed (the ESC or
+    servo range); no pulses (0) stop a fan and leave a tilt servo at its trim (unpowered
+    hold, the servo's own behaviour, not ArduPilot's).
+    """
+    by_channel: dict[int, float] = {}
+    for i, ch in enumerate(airframe.outputs):
+        value = pwm[ch.channel - 1] if 1 <= ch.channel <= NUM_SERVO_CHANNELS else 0
+        if value <= 0:
+            value = (ch.pwm_max if ch.reversed else ch.pwm_min) if i < 2 else ch.pwm_trim
+        by_channel[ch.channel] = min(max(float(value), ch.pwm_min), ch.pwm_max)
+    controls = pwm_to_controls(by_channel, airframe)
+    assert controls is not None  # every mapped channel is in by_channel
+    return tuple(min(1.0, max(0.0 if i < 2 else -1.0, c)) for i, c in enumerate(controls))
