@@ -48,7 +48,10 @@ def test_every_mission_flies_to_its_acceptance(mission, tmp_path):
 @pytest.mark.parametrize("profile", ["px4-actuator-set", "ardupilot-rc-override"])
 def test_each_output_profile_flies_the_30_degree_hover(profile, tmp_path):
     mission = ROOT / "mission_files" / "pitch_hover_30.yaml"
-    r = dualduct("sim", str(mission), "--output", profile, "--log", str(tmp_path), "--json")
+    setup = ["--defaults", str(ROOT / "firmware_params" / "ardupilot-rc-override.parm")] \
+        if profile == "ardupilot-rc-override" else []  # ArduCopter refuses to arm without it
+    r = dualduct("sim", str(mission), "--output", profile, "--log", str(tmp_path), "--json",
+                 *setup)
     summary = json.loads(r.stdout)
     assert r.returncode == 0, summary.get("failures")
     assert summary["output"] == profile and summary["passed"]

@@ -88,8 +88,8 @@ PINNED = {
     ("px4-actuator-set", "default"):
         "fd2000000001bf4c0000000000bf0000003f000000bf0000003e0000803f000080bf00000000bb000101"
         "365e",
-    ("ardupilot-rc-override", "default"):
-        "fd1200000001bf460000e204d606e2041a06d007e803ffffffff0101e8bd",
+    ("ardupilot-rc-override", "default"):  # RCIN9..14 since the ardupilot-copter personality
+        "fd1e00000001bf460000ffffffffffffffffffffffffffffffff0101e204d606e2041a06d007e80399a9",
     ("ardupilot-rc-override", "high-reversed"):
         "fd1e00000001bf460000ffffffffffffffffffffffffffffffff0101e204e204e2049e05d007d00757fe",
 }

@@ -350,8 +350,8 @@ def test_every_actuator_profile_is_obeyed(sitl: Callable[..., Sitl]) -> None:
         ms * 1000, c + [0.0] * 10, 0, 0)))
     check(lambda ms: s.link.send(mav.command_long_encode(
         1, 1, M.MAV_CMD_DO_SET_ACTUATOR, 0, *to_actuator_set(c), 0)))
-    check(lambda ms: s.link.send(mav.rc_channels_override_encode(
-        1, 1, *expect, 0, 0, *([0] * 10))))
+    check(lambda ms: s.link.send(mav.rc_channels_override_encode(  # RCIN9..14, sticks ignored
+        1, 1, *([65535] * 8), *expect, *([0] * 4))))
     assert not s.acks(M.MAV_CMD_DO_SET_ACTUATOR)  # a setpoint stream, not acknowledged
 
 

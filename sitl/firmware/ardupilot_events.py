@@ -49,7 +49,7 @@ class CopterEvents:
     def __init__(self, fc: ArduCopter) -> None:
         self.fc = fc
         self.origin = False  # the EKF has an origin (position estimate available)
-        self._boot_wall = time.monotonic()
+        self.boot_wall = time.monotonic()  # s wall: the clock of the origin before the first tick
         self._low_since_ms: int | None = None  # auto disarm: zero throttle and landed since
         self.gcs_failsafes = 0
 
@@ -104,7 +104,7 @@ class CopterEvents:
             lockstep = self.fc.lockstep
             waited = self.fc.clock.seconds
             if lockstep.enabled and not lockstep.started:
-                waited = max(waited, time.monotonic() - self._boot_wall)
+                waited = max(waited, time.monotonic() - self.boot_wall)
             self.origin = waited >= EKF_ORIGIN_DELAY_S
         return self.origin
 
