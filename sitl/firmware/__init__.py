@@ -33,7 +33,12 @@ Modules, one job each:
 * :mod:`~sitl.firmware.status`: ``VehicleStatus`` and its HEARTBEAT;
 * :mod:`~sitl.firmware.failsafe`: ``FailsafeConfig``, offboard loss, the own hold/land loop;
 * :mod:`~sitl.firmware.reporting`: counters, rejection and signing reports, the exit summary;
-* :mod:`~sitl.firmware.identity`: system and component ids, addressing.
+* :mod:`~sitl.firmware.identity`: system and component ids, addressing;
+* ArduCopter (``--firmware ardupilot-copter``): :mod:`~sitl.firmware.ardupilot` wires
+  :mod:`~sitl.firmware.rc_input` (RC overrides, receiver), :mod:`~sitl.firmware.servos`
+  (SERVOn_FUNCTION outputs), :mod:`~sitl.firmware.ardupilot_modes`,
+  :mod:`~sitl.firmware.ardupilot_arming`, :mod:`~sitl.firmware.ardupilot_events` (EKF
+  origin, GCS failsafe, auto disarm) and :mod:`~sitl.firmware.ardupilot_params`.
 
 How to add a personality (e.g. ``px4.py``, ``ardupilot.py``): subclass
 :class:`~sitl.firmware.core.FlightController`, keep its loop, the lockstep and the
