@@ -215,6 +215,13 @@ def test_arming_is_refused_in_modes_arducopter_does_not_arm_in(copter) -> None:
     assert c.ack(M.MAV_CMD_DO_SET_MODE, CUSTOM, 4) == M.MAV_RESULT_ACCEPTED  # GUIDED: origin
 
 
+def test_outputs_on_the_stick_channels_meet_the_throttle_check(copter) -> None:
+    c = copter(parm=True)  # the old encoding: T1, T2, alpha1, ... on chan1..6
+    c.override([1000, 1000, 1500, 1500, 1500, 1500, 65535, 65535])
+    assert c.ack(ARM, 1) == M.MAV_RESULT_FAILED  # alpha1 at trim is half throttle on RC3
+    assert c.texts() == ["Arm: Throttle too high"]
+
+
 def test_guided_needs_a_position_to_arm(copter) -> None:
     c = copter(parm=True)
     assert c.ack(M.MAV_CMD_DO_SET_MODE, CUSTOM, 4) == M.MAV_RESULT_ACCEPTED  # disarmed: any
@@ -410,3 +417,16 @@ def test_sim_with_the_shipped_parameter_file_flies_the_short_mission(tmp_path: P
     # 0.228); under load a re-sent state's duplicate answer (RC overrides are unstamped)
     # shifts the commands by one period and the tilt-rate criterion may just fail
     assert all(f.startswith("tilt_rate") for f in summary["failures"]), summary["failures"]
+
+
+def test_sim_with_overrides_from_another_system_aborts_arducopter_says_nothing(
+        tmp_path: Path) -> None:
+    wrong = tmp_path / "wrong.parm"
+    wrong.write_text(PARM.read_text().replace("SYSID_MYGCS 1", "SYSID_MYGCS 255"))
+    r = dualduct("sim", str(short_mission(tmp_path)), "--output", "ardupilot-rc-override",
+                 "--defaults", str(wrong), "--log", str(tmp_path / "run"), "--json",
+                 "--no-report", timeout=120)
+    summary = json.loads(r.stdout)
+    assert r.returncode == 3, summary.get("failures")  # loss of control: the fans never ran
+    assert "refused" not in summary
+    assert [t for t in summary["statustext"] if "Arm:" in t] == []  # armed without a word
