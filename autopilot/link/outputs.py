@@ -13,6 +13,10 @@ the six normalised outputs of :mod:`autopilot.vehicle.actuators`.
 * ``ardupilot-rc-override``: RC_CHANNELS_OVERRIDE with PWM from the airframe's output mapping
   on RCIN9..14 (ArduPilot SERVOn_FUNCTION = RCIN9..14 = 59..64 passthrough), sticks and mode
   channel left alone.
+* ``ardupilot-lua``: SET_ACTUATOR_CONTROL_TARGET as ``actuator-target``, for ArduPilot running
+  the shipped ``dualduct.lua`` (autopilot/firmware), which drives Script1..6 outputs with its
+  own timeout; no mode change. Its messages are the same bytes as ``actuator-target``'s, so a
+  log reader names them ``actuator-target``.
 
 A new profile is a subclass registered in :data:`PROFILE_CLASSES`; the CLI choices
 (:data:`PROFILES`), the log reader and replay pick it up from there.
@@ -226,8 +230,17 @@ _ARDUPILOT_ADVICE = (
 )
 
 
+class ArdupilotLua(ActuatorTarget):
+    """SET_ACTUATOR_CONTROL_TARGET group 0 for ``dualduct.lua`` on ArduPilot 4.4+."""
+
+    name = "ardupilot-lua"
+    # the script drives its outputs while armed, in any mode: the mode the vehicle armed in
+    # stays (ArduCopter custom mode 6 would be RTL, not OFFBOARD)
+    uses_offboard_mode = False
+
+
 PROFILE_CLASSES: dict[str, type[OutputProfile]] = {
-    cls.name: cls for cls in (ActuatorTarget, Px4ActuatorSet, ArdupilotRcOverride)}
+    cls.name: cls for cls in (ActuatorTarget, Px4ActuatorSet, ArdupilotRcOverride, ArdupilotLua)}
 PROFILES = tuple(PROFILE_CLASSES)  # the profile names, in the order the CLI offers them
 
 

@@ -39,6 +39,10 @@ Modules, one job each:
   (SERVOn_FUNCTION outputs), :mod:`~sitl.firmware.ardupilot_modes`,
   :mod:`~sitl.firmware.ardupilot_arming`, :mod:`~sitl.firmware.ardupilot_events` (EKF
   origin, GCS failsafe, auto disarm) and :mod:`~sitl.firmware.ardupilot_params`.
+* :mod:`~sitl.firmware.scripting`: ArduPilot's Lua scripting (``ScriptHost``), which runs the
+  shipped ``dualduct.lua`` for an ArduPilot personality;
+* :mod:`~sitl.firmware.srv_channels`: ArduPilot's servo outputs (``SrvChannels``): functions,
+  timed overrides and what a channel shows when one expires.
 
 How to add a personality (e.g. ``px4.py``, ``ardupilot.py``): subclass
 :class:`~sitl.firmware.core.FlightController`, keep its loop, the lockstep and the
