@@ -313,6 +313,31 @@ def test_script_outputs_take_set_output_pwm_chan_timeout(copter) -> None:
     assert c.servos()[6] == 1800
 
 
+def test_the_lua_host_drives_script_outputs_and_its_frame_arms(copter) -> None:
+    from autopilot.firmware.ardupilot import SCRIPT, lua_parameters
+    from sitl.firmware.scripting import ScriptHost
+
+    c = copter()
+    fc = c.fc
+    for p in lua_parameters(fc.airframe):  # DD_*: the script's own, which it creates
+        assert p.name.startswith("DD_") or fc.params.set(p.name, p.value), p.name
+    assert c.ack(ARM, 1) == M.MAV_RESULT_FAILED  # FRAME_CLASS 15 before the script's init
+    assert c.texts() == ["Arm: Motors: Check frame class and type"]
+    fc.script_host = ScriptHost(
+        SCRIPT, millis=lambda: fc.clock.time_boot_ms, armed=lambda: fc.status.armed,
+        srv=fc.servos, get_param=lambda n: fc.params[n] if n in fc.params else None,
+        send_text=fc.reporter.statustext, send_mavlink=lambda _chan, _frame: None)
+    c.tick(5)  # the script runs: MotorsMatrix:init(0)
+    assert fc.script_host.motors_initialised
+    assert c.ack(ARM, 1) == M.MAV_RESULT_FAILED  # no receiver: ArduCopter's throttle check
+    assert "Arm: RC not found" in c.texts()
+    assert fc.params.set("FS_THR_ENABLE", 0)
+    assert c.ack(ARM, 1) == M.MAV_RESULT_ACCEPTED
+    c.tick(5)  # armed and silent: the script holds its safe values on Script1..6
+    pwm = c.servos()[:6]
+    assert pwm[0] == pwm[1] == 1000 and pwm[2:] == [1500] * 4, pwm
+
+
 # -- MAVProxy and end to end ----------------------------------------------------------------
 
 def _mavproxy() -> str:

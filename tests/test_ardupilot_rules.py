@@ -104,11 +104,15 @@ def test_script_outputs_hold_for_their_timeout_and_keep_the_last_pwm() -> None:
     p = params(SERVO7_FUNCTION=94, SERVO8_FUNCTION=33, FRAME_CLASS=1)
     servos = ServoOutputs(p.__getitem__, lambda c: 0, lambda: 4)
     assert servos.find_channel(94) == 6 and servos.find_channel(95) is None
-    servos.set_output_pwm_chan_timeout(6, 1234, 10, now_ms=0)
-    assert servos.pwm(6, 9) == 1234 and servos.overridden(6, 9)
-    assert not servos.overridden(6, 10) and servos.pwm(6, 10_000) == 1234  # kept
-    servos.set_output_pwm_chan_timeout(7, 1900, 10, now_ms=0)  # a motor: the mixer is back
-    assert servos.pwm(7, 5) == 1900 and servos.pwm(7, 10) == 1100
+    servos.set_output_pwm_chan_timeout(6, 1234, 10, now_ms=0)  # 4 loops of 2.5 ms
+    servos.main_loops(7)
+    assert servos.pwm(6, 7) == 1234 and servos.overridden(6)
+    servos.main_loops(20)
+    assert not servos.overridden(6) and servos.pwm(6, 20) == 1234  # kept: nothing else
+    servos.set_output_pwm_chan_timeout(7, 1900, 10, now_ms=20)  # a motor: the mixer is back
+    assert servos.pwm(7, 20) == 1900
+    servos.main_loops(40)
+    assert servos.pwm(7, 40) == 1100
 
 
 def test_motors_take_their_default_outputs_unless_those_have_another_function() -> None:

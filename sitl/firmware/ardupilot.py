@@ -20,9 +20,11 @@ all of them in /work/notes/ardupilot-rules.md):
   (:mod:`~sitl.firmware.servos`). The plant follows the outputs its airframe maps.
 * Parameters under ArduPilot's names, types and defaults, C-cast on the wire
   (:mod:`~sitl.firmware.ardupilot_params`); ``--defaults FILE`` loads a parameter file.
-* Scripting: :attr:`script_host` (None until a Lua host is attached) gets every message with
-  ``deliver(msg, chan)`` (GCS_Common.cpp ``raw_packetReceived`` hands every packet to
-  scripting) and ``run_due(now_ms)`` at each event; ``next_due_ms()`` when it has one.
+* Scripting: :attr:`script_host` (None until a Lua host, :class:`sitl.firmware.scripting.
+  ScriptHost` with ``srv=self.servos``, is attached) gets every message's bytes with
+  ``deliver(frame, chan)`` (GCS_Common.cpp ``raw_packetReceived`` hands every packet to
+  scripting) and ``run_due(now_ms)`` at each event (``next_due_ms()`` when it has one); its
+  ``motors_initialised`` lets FRAME_CLASS 15 arm and its ``arming_failure`` blocks arming.
 
 Lockstep: an RC_CHANNELS_OVERRIDE (any of the four actuator messages) from the companion ticks
 the clock as on the core, whatever ArduCopter makes of it.
@@ -111,6 +113,9 @@ class ArduCopter(FlightController):
         telemetry.fc = self
         self.publisher.telemetry = telemetry
         self.params.on_change("FRAME_CLASS", lambda _v: self._frame_changed())
+        for name in self.params.names():
+            if name.startswith("SERVO") or name == "SCHED_LOOP_RATE":
+                self.params.on_change(name, lambda _v: self.servos.reconfigure())
         self._frame_changed()
         self._core_republish = self.publisher.republish
         setattr(self.publisher, "republish", self._republish)  # noqa: B010 - see _republish
@@ -171,7 +176,11 @@ class ArduCopter(FlightController):
     # -- the servo API the Lua host uses ----------------------------------------------------
 
     def set_output_pwm_chan_timeout(self, chan: int, pwm: int, timeout_ms: int) -> None:
-        """SRV_Channels:set_output_pwm_chan_timeout(chan 0-based, pwm [us], timeout [ms])."""
+        """SRV_Channels:set_output_pwm_chan_timeout(chan 0-based, pwm [us], timeout [ms]).
+
+        The Lua host (``sitl.firmware.scripting``) drives ``self.servos.srv`` directly, the
+        :class:`~sitl.firmware.srv_channels.SrvChannels` whose outputs this personality
+        puts out."""
         self.servos.set_output_pwm_chan_timeout(chan, pwm, timeout_ms, self.clock.time_boot_ms)
         self.update_outputs()
 
@@ -206,8 +215,8 @@ class ArduCopter(FlightController):
 
     def handle(self, msg: Any, peer: Peer) -> None:
         """Handle one message received on ``peer``, ArduPilot's way."""
-        if self.script_host is not None:
-            self.script_host.deliver(msg, self.peers.index(peer))
+        if self.script_host is not None:  # the bytes as received, on this link's channel
+            self.script_host.deliver(msg.get_msgbuf(), self.peers.index(peer))
         mtype = msg.get_type()
         now = self.clock.time_boot_ms
         if mtype in ACTUATOR_MESSAGES:

@@ -32,7 +32,7 @@ from typing import TYPE_CHECKING
 
 from autopilot.link.endpoint import mavlink
 from sitl.firmware.ardupilot_modes import CopterMode, decode_mode_request
-from sitl.firmware.ardupilot_params import FRAME_MOTORS
+from sitl.firmware.ardupilot_params import FRAME_MOTORS, FRAME_SCRIPTING_MATRIX
 from sitl.firmware.commander import Commander, tilt_deg
 
 if TYPE_CHECKING:
@@ -63,7 +63,10 @@ class CopterCommander(Commander):
 
     def motor_failure(self) -> str | None:
         """The mandatory motor check (AP_Motors*::arming_checks), or None."""
-        if int(self.fc.param("FRAME_CLASS")) not in FRAME_MOTORS:
+        frame = int(self.fc.param("FRAME_CLASS"))
+        host = self.fc.script_host
+        scripted = host is not None and getattr(host, "motors_initialised", False)
+        if frame not in FRAME_MOTORS or (frame == FRAME_SCRIPTING_MATRIX and not scripted):
             return "Motors: Check frame class and type"
         motor = self.fc.servos.missing_motor()
         if motor is not None:
@@ -82,6 +85,9 @@ class CopterCommander(Commander):
         if checks != 0:
             if self.status.failsafe_active:
                 failures.append("GCS failsafe on")
+            script_failure = getattr(fc.script_host, "arming_failure", None)
+            if script_failure:  # AP_Arming::scripting_checks: "Scripting: <error>"
+                failures.append(script_failure)
             if self._check(ARMING_CHECK_RC) and int(fc.param("FS_THR_ENABLE")) != 0:
                 if not (fc.rc.has_had_rc_receiver or fc.rc.has_had_rc_override):
                     failures.append("RC not found")

@@ -65,9 +65,9 @@ class CopterEvents:
             expiry = fc.rc.override_expiry_ms()
             if expiry is not None:
                 times_ms.append(expiry)
-        script = fc.servos.next_expiry_ms(clock.time_boot_ms)
-        if script is not None:
-            times_ms.append(script)
+        loop = fc.servos.next_loop_ms()  # an override counting down: every main loop
+        if loop is not None:
+            times_ms.append(loop)
         for due in (self._gcs_deadline_ms(), self._disarm_deadline_ms()):
             if due is not None:
                 times_ms.append(due)
@@ -76,6 +76,10 @@ class CopterEvents:
             due = host.next_due_ms()
             if due is not None:
                 times_ms.append(int(due))
+        elif host is not None and getattr(host, "running", False):  # look every main loop
+            period_us = fc.servos.loop_period_us()
+            times_ms.append(((clock.time_boot_ms * 1000 // period_us + 1) * period_us + 999)
+                            // 1000)
         future = [t for t in times_ms if t > clock.time_boot_ms]
         if not future:
             return None
@@ -89,6 +93,7 @@ class CopterEvents:
         fc.rc.refresh(now)
         self._gcs_failsafe(now)
         self._auto_disarm(now)
+        fc.servos.main_loops(now)
         if fc.script_host is not None:
             fc.script_host.run_due(now)
         fc.update_outputs()

@@ -34,6 +34,7 @@ COPTER_PARAMETERS: list[tuple[str, float, int]] = [
     ("SCHED_LOOP_RATE", 400.0, INT16),  # libraries/AP_Scheduler: Copter's 400 Hz main loop
     ("SCR_ENABLE", 0.0, INT8),  # libraries/AP_Scripting/AP_Scripting.cpp ENABLE
     ("SCR_HEAP_SIZE", 204800.0, INT32),  # AP_Scripting.cpp SCRIPTING_HEAP_SIZE (F7/H7 boards)
+    ("SCR_VM_I_COUNT", 10000.0, INT32),  # AP_Scripting.cpp VM_I_COUNT: instructions per run
     ("RC_OVERRIDE_TIME", 3.0, REAL32),  # libraries/RC_Channel/RC_Channels_VarInfo.h, s
     ("RC_OPTIONS", 32.0, INT32),  # RC_Channels_VarInfo.h: ARMING_CHECK_THROTTLE (bit 5)
     ("MOT_SPIN_ARM", 0.10, REAL32),  # libraries/AP_Motors/AP_MotorsMulticopter.cpp
@@ -43,7 +44,11 @@ COPTER_PARAMETERS: list[tuple[str, float, int]] = [
 
 # FRAME_CLASS -> motors of the frame (AP_MotorsMatrix::setup_*_matrix; TRI: 3 motors and the
 # tail servo on Motor7, AP_MotorsTri). Others are not modelled: "Check frame class and type".
-FRAME_MOTORS = {1: 4, 2: 6, 3: 8, 4: 8, 5: 6, 7: 3}
+FRAME_MOTORS = {1: 4, 2: 6, 3: 8, 4: 8, 5: 6, 7: 3, 15: 0}
+# FRAME_CLASS 15 (Scripting Matrix): the script adds the motors (none, for dualduct.lua) and
+# its MotorsMatrix:init() initialises them (AP_MotorsMatrix::init): until then the frame
+# counts as not initialised ("Check frame class and type")
+FRAME_SCRIPTING_MATRIX = 15
 
 # FRAME_CLASS -> HEARTBEAT.type (ArduCopter/system.cpp Copter::get_frame_mav_type)
 FRAME_MAV_TYPE = {0: M.MAV_TYPE_QUADROTOR, 1: M.MAV_TYPE_QUADROTOR, 2: M.MAV_TYPE_HEXAROTOR,

@@ -7,11 +7,11 @@ Rules (ArduPilot source; /work/notes/ardupilot-rules.md R17-R20, R22):
   RCIN1..RCIN16 (51..66), and the input of the same number for k_manual (1). There is no
   arming check: the output follows its input armed or not. Only an output whose
   SERVOn_FUNCTION says so follows an input.
-* Script1..16 (94..109): driven only by ``SRV_Channels::set_output_pwm_chan_timeout``
-  (SRV_Channels.cpp): the PWM holds for ceil(timeout / loop period) scheduler loops; at the
-  timeout the override ends, and a Script output, which nothing else drives, keeps its last
-  PWM ("checking had_pwm means the PWM will not change after the timeout"). A timeout of 0
-  clears the override at once.
+* Every other output (Script1..16 = 94..109 and the rest): :class:`~sitl.firmware.srv_channels.
+  SrvChannels`, the one model of ``SRV_Channels::set_output_pwm_chan_timeout`` (the PWM holds
+  for ceil(timeout / loop period) main loops; after it a Script output keeps its last PWM
+  unless the script gave its function a scaled output), ``set_output_scaled`` and
+  ``calc_pwm`` (:meth:`ServoOutputs.main_loops`, once per main loop).
 * Motor1..8 (33..40): ArduCopter's own mixer (AP_MotorsMulticopter::output_to_pwm,
   ``output_logic``). The companion drives no throttle stick, so ArduCopter sits at zero
   throttle: disarmed SHUT_DOWN -> the minimum PWM (RC3_MIN..RC3_MAX range while MOT_PWM_MIN/MAX
@@ -29,11 +29,11 @@ SERVOn_REVERSED (0) come from SRV_Channel.cpp ``var_info``; they are read live t
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 
 from autopilot.vehicle.actuators import pwm_to_controls
 from autopilot.vehicle.airframe import Airframe
+from sitl.firmware.srv_channels import SrvChannels
 
 NUM_SERVO_CHANNELS = 16
 K_NONE = 0
@@ -71,9 +71,66 @@ class ServoOutputs:
         self.param = param
         self.radio_in = radio_in
         self.frame_motors = frame_motors  # motors of FRAME_CLASS (0: undefined frame)
-        self.script_pwm = [0] * NUM_SERVO_CHANNELS  # us, the last scripted PWM (0: none)
-        self.script_until_ms: list[int | None] = [None] * NUM_SERVO_CHANNELS  # override end
         self.armed = False  # ArduCopter's motors armed (Motor outputs only)
+        self.srv = self._srv_channels()  # Script and other free outputs
+        self._loops_done_us = 0  # us since boot, main loops run so far
+
+    def _srv_channels(self) -> SrvChannels:
+        def known(name: str) -> float | None:
+            try:
+                return self.param(name)
+            except KeyError:  # SERVO17..32: this board has 16 outputs
+                return None
+
+        return SrvChannels.from_parameters(known, self.loop_period_us())
+
+    def reconfigure(self) -> None:
+        """SERVOn_* changed: the free outputs start again (ArduPilot reads them at boot)."""
+        stop = self.srv.emergency_stop
+        self.srv = self._srv_channels()
+        self.srv.emergency_stop = stop
+
+    # -- what the Lua host's SRV_Channels bindings drive (sitl.firmware.scripting) ----------
+
+    @property
+    def emergency_stop(self) -> bool:
+        """SRV_Channels::get_emergency_stop()."""
+        return self.srv.emergency_stop
+
+    @emergency_stop.setter
+    def emergency_stop(self, value: bool) -> None:
+        self.srv.emergency_stop = value
+
+    def set_output_scaled(self, function: int, value: float) -> None:
+        """SRV_Channels::set_output_scaled."""
+        self.srv.set_output_scaled(function, value)
+
+    def set_range(self, function: int, high: int) -> None:
+        """SRV_Channel::set_range for the function's outputs."""
+        self.srv.set_range(function, high)
+
+    def set_angle(self, function: int, high: int) -> None:
+        """SRV_Channel::set_angle for the function's outputs."""
+        self.srv.set_angle(function, high)
+
+    def loop_period_us(self) -> int:
+        """AP_Scheduler::get_loop_period_us() from SCHED_LOOP_RATE [us]."""
+        return int(1e6 // max(1.0, float(self.param("SCHED_LOOP_RATE"))))
+
+    def main_loops(self, now_ms: int) -> None:
+        """Run ``SRV_Channels::calc_pwm`` for every main loop due up to ``now_ms``."""
+        period = self.loop_period_us()
+        due = (now_ms * 1000) // period - self._loops_done_us // period
+        for _ in range(min(due, 65536)):
+            self.srv.calc_pwm()
+        self._loops_done_us = (now_ms * 1000) // period * period
+
+    def next_loop_ms(self) -> int | None:
+        """When the next main loop matters (an override counts down), None when none does."""
+        if not any(self.srv.overridden(c) for c in range(NUM_SERVO_CHANNELS)):
+            return None
+        period = self.loop_period_us()
+        return ((self._loops_done_us // period + 1) * period + 999) // 1000
 
     def _param_function(self, chan: int) -> int:
         return int(self.param(f"SERVO{chan + 1}_FUNCTION"))
@@ -107,29 +164,18 @@ class ServoOutputs:
         return None
 
     def set_output_pwm_chan_timeout(self, chan: int, pwm: int, timeout_ms: int,
-                                    now_ms: int) -> None:
+                                    now_ms: int | None = None) -> None:
         """SRV_Channels::set_output_pwm_chan_timeout: hold ``pwm`` [us] on the 0-based output
-        ``chan`` for ``timeout_ms`` (rounded up to whole scheduler loops), from ``now_ms``.
+        ``chan`` for ``timeout_ms`` (whole main loops) from ``now_ms`` (None: the main loops
+        already run up to now, as when the Lua host calls); no effect on an output that
+        follows an input or ArduCopter's mixer, which write it every loop."""
+        if now_ms is not None:
+            self.main_loops(now_ms)
+        self.srv.set_output_pwm_chan_timeout(int(chan), int(pwm), int(timeout_ms))
 
-        ArduPilot takes uint16 PWM and timeout (Lua's integer casts); out-of-range channels
-        are ignored.
-        """
-        if not 0 <= chan < NUM_SERVO_CHANNELS:
-            return
-        loop_us = 1e6 / max(1.0, float(self.param("SCHED_LOOP_RATE")))
-        loops = min(65535, math.ceil(int(timeout_ms) * 1000 / loop_us))
-        self.script_pwm[chan] = int(pwm) & 0xFFFF
-        self.script_until_ms[chan] = now_ms + int(math.ceil(loops * loop_us / 1000.0))
-
-    def overridden(self, chan: int, now_ms: int) -> bool:
+    def overridden(self, chan: int) -> bool:
         """True while a scripted override holds the 0-based output ``chan``."""
-        until = self.script_until_ms[chan]
-        return until is not None and now_ms < until
-
-    def next_expiry_ms(self, now_ms: int) -> int | None:
-        """When the next scripted override ends (for the event schedule), None if none."""
-        ends = [u for u in self.script_until_ms if u is not None and u > now_ms]
-        return min(ends) if ends else None
+        return self.srv.overridden(chan)
 
     def pwm(self, chan: int, now_ms: int) -> int:
         """The PWM [us] the 0-based output ``chan`` sends now; 0 for no pulses."""
@@ -138,11 +184,9 @@ class ServoOutputs:
             return self.radio_in(function - K_RCIN1)  # passthrough, armed or not
         if function == K_MANUAL:
             return self.radio_in(chan)
-        if self.overridden(chan, now_ms):
-            return self.script_pwm[chan]
-        if K_MOTOR1 <= function <= K_MOTOR8:
+        if K_MOTOR1 <= function <= K_MOTOR8 and not self.srv.overridden(chan):
             return self._motor_pwm()  # the mixer writes every loop: back after the override
-        return self.script_pwm[chan]  # nothing else drives it: the last PWM stays (0: none)
+        return self.srv.output_pwm(chan)
 
     def _motor_pwm(self) -> int:
         low, high = RC3_MIN_DEFAULT, RC3_MAX_DEFAULT
