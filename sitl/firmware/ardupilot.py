@@ -178,9 +178,8 @@ class ArduCopter(FlightController):
     def set_output_pwm_chan_timeout(self, chan: int, pwm: int, timeout_ms: int) -> None:
         """SRV_Channels:set_output_pwm_chan_timeout(chan 0-based, pwm [us], timeout [ms]).
 
-        The Lua host (``sitl.firmware.scripting``) drives ``self.servos.srv`` directly, the
-        :class:`~sitl.firmware.srv_channels.SrvChannels` whose outputs this personality
-        puts out."""
+        The Lua host (``sitl.firmware.scripting.ScriptHost``) gets ``srv=self.servos``,
+        whose free and Script outputs are a :class:`~sitl.firmware.srv_channels.SrvChannels`."""
         self.servos.set_output_pwm_chan_timeout(chan, pwm, timeout_ms, self.clock.time_boot_ms)
         self.update_outputs()
 
