@@ -28,7 +28,7 @@ from autopilot.config import MAX_FILE_BYTES, ConfigError
 from autopilot.flight.companion import AUTOPILOT_COMPONENT
 from autopilot.flight.config import FlightConfig
 from autopilot.flight.metrics import acceptance_verdict, tracking_metrics
-from autopilot.flight.phases import FlightError
+from autopilot.flight.phases import FlightError, StartRefused
 from autopilot.flight.process import Flight
 from autopilot.link.commands import CommandError
 from autopilot.link.endpoint import MavLink
@@ -132,12 +132,14 @@ def fly(mission: Mission, endpoint: str, folder: Path, config: FlightConfig,
                        allow_unsigned=None if require_signed else (lambda _msg_id: True),
                        lock_peer=from_fc)
         flight = Flight(link, mission, config, progress, peer_gone)
-        refused: dict[str, Any] | None = None
+        refused: dict[str, Any] | None = None  # the flight controller said no (exit 2)
+        start_refused = False
         try:
             result = flight.run()
             error = None
         except FlightError as exc:
             result, error = None, str(exc)
+            start_refused = isinstance(exc, StartRefused)
             if isinstance(exc.__cause__, CommandError):  # the firmware said no: exit 2
                 cause = exc.__cause__
                 advice = output_profile(config.output, mission.airframe).refusal_advice(
@@ -163,6 +165,8 @@ def fly(mission: Mission, endpoint: str, folder: Path, config: FlightConfig,
                        events=flight.events, statustext=flight.statustext)
         if refused is not None:
             summary["refused"] = refused
+        if start_refused:
+            summary["start_refused"] = True  # not flown: the mission's start pose is elsewhere
     else:
         metrics = tracking_metrics(mission, result.log)
         passed, failures = acceptance_verdict(mission, metrics)
