@@ -222,6 +222,18 @@ def test_outputs_on_the_stick_channels_meet_the_throttle_check(copter) -> None:
     assert c.texts() == ["Arm: Throttle too high"]
 
 
+@pytest.mark.parametrize(("chans", "mode"), [
+    ([1000, 1000, 1500, 1500, 1500, 1500, 65535, 65535], 9),  # beta1 on FLTMODE_CH 5: LAND
+    (NO_STICKS + [1000, 1000, 1500, 1500, 1500, 1500], 0),  # RCIN9..14: the switch untouched
+])
+def test_an_output_on_the_mode_channel_switches_the_flight_mode(copter, chans, mode) -> None:
+    c = copter(parm=True, FLTMODE4=9)  # FLTMODE4 (1491..1620 us) = LAND
+    c.override(chans)
+    c.tick(11)  # the switch position holds past its 200 ms debounce
+    c.override(chans)
+    assert c.fc.status.mode.custom_mode == mode
+
+
 def test_guided_needs_a_position_to_arm(copter) -> None:
     c = copter(parm=True)
     assert c.ack(M.MAV_CMD_DO_SET_MODE, CUSTOM, 4) == M.MAV_RESULT_ACCEPTED  # disarmed: any

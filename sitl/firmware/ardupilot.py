@@ -40,7 +40,7 @@ from autopilot.link.endpoint import MavLink, mavlink
 from autopilot.vehicle.airframe import Airframe
 from sitl.firmware.ardupilot_arming import THROTTLE_ZERO_PWM, CopterCommander
 from sitl.firmware.ardupilot_events import CopterEvents
-from sitl.firmware.ardupilot_modes import BOOT_MODE
+from sitl.firmware.ardupilot_modes import BOOT_MODE, MODES, CopterMode, ModeSwitch
 from sitl.firmware.ardupilot_params import COPTER_PARAMETERS, FRAME_MAV_TYPE, FRAME_MOTORS
 from sitl.firmware.commands import command_params
 from sitl.firmware.core import FlightController
@@ -105,6 +105,7 @@ class ArduCopter(FlightController):
         self.servos = ServoOutputs(self.param, lambda chan: self.rc.radio_in[chan],
                                    self.frame_motors)
         self.events = CopterEvents(self)
+        self.mode_switch = ModeSwitch()
         self.failsafe = self.events  # type: ignore[assignment]  # the core's event slot
         self.status.mode = BOOT_MODE  # type: ignore[assignment]  # CopterMode
         self.commander.bind(self)
@@ -198,6 +199,20 @@ class ArduCopter(FlightController):
 
     # -- outputs ---------------------------------------------------------------------------
 
+    def read_mode_switch(self) -> None:
+        """Copter::read_mode_switch on FLTMODE_CH, with valid RC input (:class:`ModeSwitch`)."""
+        now = self.clock.time_boot_ms
+        chan = int(self.param("FLTMODE_CH")) - 1
+        valid = self.rc.has_had_rc_receiver or any(self.rc.has_override(c, now)
+                                                   for c in range(len(self.rc.radio_in)))
+        if not (0 <= chan < len(self.rc.radio_in) and valid):
+            return
+        position = self.mode_switch.update(self.rc.radio_in[chan], now)
+        if position is not None:
+            number = int(self.param(f"FLTMODE{position + 1}"))
+            if number in MODES:
+                self.commander.change_mode(CopterMode(number))
+
     def update_outputs(self) -> None:
         """The plant follows the outputs the airframe maps, as the servo stage drives them."""
         self.servos.armed = self.status.armed
@@ -241,6 +256,7 @@ class ArduCopter(FlightController):
         answer = self.lockstep.answer(stamp) if peer.companion else Answer.NONE
         if msg.get_type() == "RC_CHANNELS_OVERRIDE":
             self.rc.handle_override(msg, self.clock.time_boot_ms)
+            self.read_mode_switch()
             self.update_outputs()
         # SET_ACTUATOR_CONTROL_TARGET and HIL_ACTUATOR_CONTROLS: ArduCopter has no handler
         if answer is Answer.TICK:

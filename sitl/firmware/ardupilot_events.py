@@ -91,6 +91,7 @@ class CopterEvents:
         now = fc.clock.time_boot_ms
         self.origin_set()
         fc.rc.refresh(now)
+        fc.read_mode_switch()
         self._gcs_failsafe(now)
         self._auto_disarm(now)
         fc.servos.main_loops(now)

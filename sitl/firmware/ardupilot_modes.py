@@ -31,7 +31,7 @@ M = mavlink
 
 # name, allows arming, requires GPS (mode.h: allows_arming, requires_GPS), GUIDED flag in
 # base_mode (GCS_Mavlink.cpp base_mode), manual throttle (has_manual_throttle)
-_MODES: dict[int, tuple[str, bool, bool, bool, bool]] = {
+MODES: dict[int, tuple[str, bool, bool, bool, bool]] = {
     0: ("STABILIZE", True, False, False, True),
     1: ("ACRO", True, False, False, True),
     2: ("ALT_HOLD", True, False, False, False),
@@ -68,7 +68,7 @@ _BASE_FLAGS = (M.MAV_MODE_FLAG_STABILIZE_ENABLED | M.MAV_MODE_FLAG_MANUAL_INPUT_
 class CopterMode:
     """An ArduCopter flight mode (the interface of :class:`sitl.firmware.modes.FlightMode`)."""
 
-    number: int  # Mode::Number, a key of _MODES
+    number: int  # Mode::Number, a key of MODES
 
     @property
     def offboard(self) -> bool:
@@ -83,22 +83,22 @@ class CopterMode:
     @property
     def name(self) -> str:
         """ArduCopter's name (``Mode::name()``), e.g. ``STABILIZE``."""
-        return _MODES[self.number][0]
+        return MODES[self.number][0]
 
     @property
     def allows_arming(self) -> bool:
         """``Mode::allows_arming`` for an arming request from the GCS."""
-        return _MODES[self.number][1]
+        return MODES[self.number][1]
 
     @property
     def requires_position(self) -> bool:
         """``Mode::requires_GPS``: needs a position estimate."""
-        return _MODES[self.number][2]
+        return MODES[self.number][2]
 
     @property
     def manual_throttle(self) -> bool:
         """``Mode::has_manual_throttle``."""
-        return _MODES[self.number][4]
+        return MODES[self.number][4]
 
     @property
     def custom_mode(self) -> int:
@@ -108,7 +108,7 @@ class CopterMode:
     @property
     def base_mode(self) -> int:
         """HEARTBEAT.base_mode flags (SAFETY_ARMED aside)."""
-        guided = M.MAV_MODE_FLAG_GUIDED_ENABLED if _MODES[self.number][3] else 0
+        guided = M.MAV_MODE_FLAG_GUIDED_ENABLED if MODES[self.number][3] else 0
         return _BASE_FLAGS | guided
 
 
@@ -132,6 +132,39 @@ def decode_mode_request(base: float, custom: float) -> tuple[CopterMode | None, 
     if not int(base) & 0xFF & M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
         return None, M.MAV_RESULT_DENIED
     number = int(custom) & 0xFFFFFFFF
-    if number not in _MODES:
+    if number not in MODES:
         return None, M.MAV_RESULT_FAILED
     return CopterMode(number), M.MAV_RESULT_ACCEPTED
+
+
+SWITCH_DEBOUNCE_MS = 200  # RC_Channel.cpp SWITCH_DEBOUNCE_TIME_MS
+_SWITCH_BANDS = (1231, 1361, 1491, 1621, 1750)  # RC_Channel::read_6pos_switch, us
+
+
+class ModeSwitch:
+    """ArduCopter's flight-mode switch on RC channel FLTMODE_CH (RC_Channel::read_mode_switch,
+    ``read_6pos_switch``, ``debounce_completed``): six PWM bands pick FLTMODE1..6; a position
+    counts once it has held for :data:`SWITCH_DEBOUNCE_MS`; the first one after boot counts
+    too (``reset_mode_switch`` starts from "no position"); only with valid RC input (a
+    receiver or an active override, ``RC_Channels::has_valid_input``)."""
+
+    def __init__(self) -> None:
+        self.position: int | None = None  # the position acted on
+        self._pending: int | None = None  # the position being debounced
+        self._since_ms = 0
+
+    def update(self, pwm: int, now_ms: int) -> int | None:
+        """The switch at ``pwm`` [us] at ``now_ms``; a newly selected position (0..5), or None."""
+        if pwm <= 900 or pwm >= 2200:  # RC_MIN_LIMIT_PWM / RC_MAX_LIMIT_PWM: an error
+            return None
+        position = sum(pwm >= band for band in _SWITCH_BANDS)
+        if position == self.position:
+            self._pending = None
+            return None
+        if position != self._pending:
+            self._pending, self._since_ms = position, now_ms
+            return None
+        if now_ms - self._since_ms < SWITCH_DEBOUNCE_MS:
+            return None
+        self.position, self._pending = position, None
+        return position

@@ -26,6 +26,7 @@ COPTER_PARAMETERS: list[tuple[str, float, int]] = [
     ("FS_THR_VALUE", 975.0, INT16),  # Parameters.cpp FS_THR_VALUE_DEFAULT, us
     ("DISARM_DELAY", 10.0, INT8),  # Parameters.cpp AUTO_DISARMING_DELAY, s
     ("FLTMODE_CH", 5.0, INT8),  # Parameters.cpp CH_MODE_DEFAULT
+    *((f"FLTMODE{n}", 0.0, INT8) for n in range(1, 7)),  # Parameters.cpp FLIGHT_MODE_n: STABILIZE
     ("INITIAL_MODE", 0.0, INT8),  # Parameters.cpp: STABILIZE
     ("FRAME_CLASS", 0.0, INT8),  # Parameters.cpp: 0 undefined on hardware (SITL builds: 1)
     ("FRAME_TYPE", 1.0, INT8),  # Parameters.cpp: X
