@@ -434,8 +434,10 @@ def test_sim_without_the_parameter_setup_is_refused_with_exit_2_and_the_fix(
                  "--log", str(tmp_path / "run"), "--json", "--no-report", timeout=120)
     assert r.returncode == 2, r.stderr[-2000:]
     summary = json.loads(r.stdout)
-    assert summary["refused"]["reason"] == "Arm: Motors: Check frame class and type"
-    assert "FRAME_CLASS" in summary["refused"]["advice"]
+    refused = summary["refused"]
+    assert (refused["command"], refused["result"]) == ("MAV_CMD_COMPONENT_ARM_DISARM", "FAILED")
+    assert refused["fc"] == "Arm: Motors: Check frame class and type"
+    assert "FRAME_CLASS" in refused["remedy"]
     assert "ardupilot-copter" in summary["sitl"]
 
 

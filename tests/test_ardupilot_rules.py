@@ -8,8 +8,9 @@ from typing import Any
 
 import pytest
 
+from autopilot.link.commands import remedy
 from autopilot.link.endpoint import mavlink
-from autopilot.link.outputs import ardupilot_advice, output_profile
+from autopilot.link.outputs import output_profile
 from autopilot.vehicle.airframe import load_airframe
 from sitl.firmware.ardupilot_modes import decode_mode_request
 from sitl.firmware.ardupilot_params import COPTER_PARAMETERS
@@ -165,9 +166,10 @@ def test_rc_override_profile_sends_rcin9_to_14_and_ignores_the_sticks() -> None:
     ("Arm: Motors: no SERVOx_FUNCTION set to Motor1", "Motor1..4"),
     ("Arm: RC not found", "FS_THR_ENABLE 0"),
     ("Arm: Throttle below failsafe", "FS_THR_ENABLE 0"),
+    ("Arm: Throttle too high", "RCIN9..14"),
     ("Arm: RTL mode not armable", "STABILIZE"),
 ])
 def test_each_arducopter_refusal_names_what_to_change(text: str, key: str) -> None:
-    advice = ardupilot_advice(text)
+    advice = remedy(text)
     assert advice is not None and key in advice
-    assert ardupilot_advice("Arm: something else") is None
+    assert remedy("Arm: something else") is None

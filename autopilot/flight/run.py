@@ -30,9 +30,8 @@ from autopilot.flight.config import FlightConfig
 from autopilot.flight.metrics import acceptance_verdict, tracking_metrics
 from autopilot.flight.phases import FlightError, StartRefused
 from autopilot.flight.process import Flight
-from autopilot.link.commands import CommandError
+from autopilot.link.commands import CommandError, CommandResult, command_name
 from autopilot.link.endpoint import MavLink
-from autopilot.link.outputs import output_profile
 from autopilot.link.tlog import TlogWriter
 from autopilot.mission.schema import Mission
 
@@ -132,21 +131,17 @@ def fly(mission: Mission, endpoint: str, folder: Path, config: FlightConfig,
                        allow_unsigned=None if require_signed else (lambda _msg_id: True),
                        lock_peer=from_fc)
         flight = Flight(link, mission, config, progress, peer_gone)
-        refused: dict[str, Any] | None = None  # the flight controller said no (exit 2)
-        start_refused = False
+        refusal: CommandError | None = None  # the FC refused a command: exit 2
+        refused = False
         try:
             result = flight.run()
             error = None
         except FlightError as exc:
             result, error = None, str(exc)
-            start_refused = isinstance(exc, StartRefused)
-            if isinstance(exc.__cause__, CommandError):  # the firmware said no: exit 2
-                cause = exc.__cause__
-                advice = output_profile(config.output, mission.airframe).refusal_advice(
-                    cause.text)
-                refused = {"reason": cause.text or cause.result.name, "advice": advice}
-                if advice:
-                    error += f"; to fly, change: {advice}"
+            if isinstance(exc.__cause__, CommandError) and \
+                    exc.__cause__.result is not CommandResult.NO_ACK:
+                refusal = exc.__cause__
+            refused = isinstance(exc, StartRefused)
             if require_signed and link.signing_guard.rejected:
                 error += (f"; dropped {link.signing_guard.rejected} unsigned or badly signed "
                           "packets (--require-signed: does the FC sign with this key?)")
@@ -163,9 +158,11 @@ def fly(mission: Mission, endpoint: str, folder: Path, config: FlightConfig,
     if result is None:
         summary.update(completed=False, reason=error, passed=False, failures=[error],
                        events=flight.events, statustext=flight.statustext)
-        if refused is not None:
-            summary["refused"] = refused
-        if start_refused:
+        if refusal is not None:
+            summary["refused"] = {"command": command_name(refusal.command),
+                                  "result": refusal.result.name, "fc": refusal.text,
+                                  "remedy": refusal.remedy}
+        if refused:
             summary["start_refused"] = True  # not flown: the mission's start pose is elsewhere
     else:
         metrics = tracking_metrics(mission, result.log)
