@@ -48,6 +48,22 @@ REMEDIES = (
      "v1.13 --output actuator-target; COM_OF_LOSS_T must exceed the stream's period"),
     ("Resolve system health failures first",
      "PX4's health checks failed: QGroundControl lists which (PX4 reports them as events)"),
+    # ArduCopter (notes/ardupilot-rules.md; ArduCopter/AP_Arming.cpp, libraries/AP_Motors)
+    ("Motors: Check frame class and type",
+     "ArduCopter: set FRAME_CLASS 1 and Motor1..4 on spare outputs (SERVO9..12_FUNCTION "
+     "33..36), SERVO1..6_FUNCTION 59..64 (firmware_params/ardupilot-rc-override.parm); or "
+     "--output ardupilot-lua with FRAME_CLASS 15"),
+    ("no SERVOx_FUNCTION set to Motor",
+     "ArduCopter arms only when every motor of FRAME_CLASS has an output: SERVO9..12_FUNCTION "
+     "33..36 (Motor1..4) on spare outputs (firmware_params/ardupilot-rc-override.parm)"),
+    ("RC not found", "ArduCopter without an RC receiver: set FS_THR_ENABLE 0"),
+    ("Throttle below failsafe",
+     "ArduCopter sees no throttle on RC3: set FS_THR_ENABLE 0, or keep a receiver, throttle down"),
+    ("Throttle too high", "ArduCopter: RC3 (throttle) must be down to arm; the companion must "
+     "not drive channels 1..8 (ardupilot-rc-override sends RCIN9..14)"),
+    ("mode not armable", "ArduCopter: switch to STABILIZE (mode 0) before arming"),
+    ("Need Position Estimate",
+     "ArduCopter: arm in STABILIZE, or wait for the EKF origin (GPS fix)"),
 )
 
 

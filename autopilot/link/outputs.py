@@ -16,7 +16,8 @@ the six normalised outputs of :mod:`autopilot.vehicle.actuators`.
   no output of an all-actuator-set vehicle. With COM_OBL_RC_ACT = 7 (Disarm) the outputs go to
   their disarmed values COM_OF_LOSS_T after the companion stops (notes/px4-rules.md).
 * ``ardupilot-rc-override``: RC_CHANNELS_OVERRIDE with PWM from the airframe's output mapping
-  (ArduPilot SERVOn_FUNCTION = RCINx passthrough).
+  on RCIN9..14 (ArduPilot SERVOn_FUNCTION = RCIN9..14 = 59..64 passthrough), sticks and mode
+  channel left alone.
 * ``ardupilot-lua``: SET_ACTUATOR_CONTROL_TARGET as ``actuator-target``, for ArduPilot running
   the shipped ``dualduct.lua`` (autopilot/firmware), which drives Script1..6 outputs with its
   own timeout; no mode change. Its messages are the same bytes as ``actuator-target``'s, so a
@@ -186,7 +187,15 @@ class Px4ActuatorSet(OutputProfile):
 
 
 class ArdupilotRcOverride(OutputProfile):
-    """RC_CHANNELS_OVERRIDE: PWM [us] on the airframe's output channels, the rest ignored."""
+    """RC_CHANNELS_OVERRIDE on RCIN9..14: PWM [us] of the six outputs, every stick left alone.
+
+    Output i of the airframe's ``outputs:`` (T1, T2, alpha1, alpha2, beta1, beta2) travels on
+    RC channel 9 + i; the flight controller's SERVO output ``outputs[i].channel`` carries it
+    when its SERVOn_FUNCTION is RCIN(9 + i) = 59 + i (:meth:`servo_functions`). Channels 1..8
+    (ArduCopter's roll, pitch, throttle, yaw and its FLTMODE_CH 5) are sent as UINT16_MAX and
+    15..18 as 0, the two "ignore this field" values
+    (libraries/GCS_MAVLink/GCS_Common.cpp, ``GCS_MAVLINK::handle_rc_channels_override``).
+    """
 
     name = "ardupilot-rc-override"
     firmware = "ardupilot-copter"
@@ -194,23 +203,37 @@ class ArdupilotRcOverride(OutputProfile):
     # RC passthrough works in any mode (and PX4's OFFBOARD custom mode would be RTL on
     # ArduCopter)
     uses_offboard_mode = False
+    first_rc_channel: ClassVar[int] = 9  # RCIN9: the first channel clear of sticks and modes
+
+    def rc_channels(self) -> list[int]:
+        """The RC channel (1-based) of each output, in the order of ``outputs:``."""
+        return [self.first_rc_channel + i for i in range(len(self.airframe.outputs))]
+
+    def servo_functions(self) -> dict[int, int]:
+        """{SERVO output number: SERVOn_FUNCTION to set}: RCIN9.. (59..) in output order
+        (libraries/SRV_Channel/SRV_Channel.h: k_rcin1 = 51)."""
+        return {ch.channel: 50 + rc for ch, rc in zip(self.airframe.outputs, self.rc_channels(),
+                                                       strict=True)}
 
     def wire(self, controls: Controls) -> Controls:
         pwm = controls_to_pwm(controls, self.airframe)
         return tuple(float(pwm[ch.channel]) for ch in self.airframe.outputs)
 
     def encode(self, mav: Any, controls: Controls, time_usec: int) -> Any:
-        pwm = controls_to_pwm(controls, self.airframe)
-        chans = [pwm.get(ch, RC_IGNORE_LOW if ch <= 8 else RC_IGNORE_HIGH) for ch in _RC_CHANNELS]
+        by_rc = dict(zip(self.rc_channels(), self.wire(controls), strict=True))
+        chans = [int(by_rc[ch]) if ch in by_rc else (RC_IGNORE_LOW if ch <= 8 else RC_IGNORE_HIGH)
+                 for ch in _RC_CHANNELS]
         return mav.rc_channels_override_encode(self.target_system, self.target_component, *chans)
 
     def decode(self, msg: Any) -> tuple[Controls, Controls] | None:
-        pwm = {ch: getattr(msg, f"chan{ch}_raw") for ch in _RC_CHANNELS}
-        mapped = [ch.channel for ch in self.airframe.outputs]
-        controls = pwm_to_controls({ch: pwm[ch] for ch in mapped}, self.airframe)
+        values = [float(getattr(msg, f"chan{ch}_raw")) for ch in self.rc_channels()]
+        pwm = {ch.channel: v for ch, v in zip(self.airframe.outputs, values, strict=True)}
+        if any(v in (RC_IGNORE_HIGH, RC_IGNORE_LOW) for v in values):
+            return None  # not ours: an output left out
+        controls = pwm_to_controls(pwm, self.airframe)
         if controls is None:
             return None
-        return tuple(float(pwm[ch]) for ch in mapped), controls
+        return tuple(values), controls
 
 
 class ArdupilotLua(ActuatorTarget):

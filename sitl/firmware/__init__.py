@@ -34,6 +34,11 @@ Modules, one job each:
 * :mod:`~sitl.firmware.failsafe`: ``FailsafeConfig``, offboard loss, the own hold/land loop;
 * :mod:`~sitl.firmware.reporting`: counters, rejection and signing reports, the exit summary;
 * :mod:`~sitl.firmware.identity`: system and component ids, addressing;
+* ArduCopter (``--firmware ardupilot-copter``): :mod:`~sitl.firmware.ardupilot` wires
+  :mod:`~sitl.firmware.rc_input` (RC overrides, receiver), :mod:`~sitl.firmware.servos`
+  (SERVOn_FUNCTION outputs), :mod:`~sitl.firmware.ardupilot_modes`,
+  :mod:`~sitl.firmware.ardupilot_arming`, :mod:`~sitl.firmware.ardupilot_events` (EKF
+  origin, GCS failsafe, auto disarm) and :mod:`~sitl.firmware.ardupilot_params`.
 * :mod:`~sitl.firmware.scripting`: ArduPilot's Lua scripting (``ScriptHost``), which runs the
   shipped ``dualduct.lua`` for an ArduPilot personality;
 * :mod:`~sitl.firmware.srv_channels`: ArduPilot's servo outputs (``SrvChannels``): functions,
