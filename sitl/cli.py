@@ -39,6 +39,9 @@ def build_parser(parser: argparse.ArgumentParser | None = None) -> argparse.Argu
     parser.add_argument("--start-offset", nargs=3, type=float, metavar=("N", "E", "YAW_DEG"),
                         help="start the vehicle shifted from the mission's initial pose by N, E "
                              "[m] and YAW_DEG [deg] (where a user put it down)")
+    parser.add_argument("--scripts", metavar="DIR",
+                        help="Lua scripts to run, as ArduPilot runs APM/scripts/*.lua with "
+                             "SCR_ENABLE 1 (ardupilot-copter)")
     parser.add_argument("--defaults", metavar="FILE",
                         help="parameter file loaded at boot (NAME VALUE lines, as MAVProxy "
                              "`param save` writes; ardupilot-copter, like ArduPilot SITL's "
@@ -181,6 +184,18 @@ def run(args: argparse.Namespace) -> int:
                 load(Path(args.defaults).read_text(), args.defaults)
             except (OSError, UnicodeDecodeError, ValueError) as exc:
                 return _fail(f"--defaults: {exc}")
+        if args.scripts:
+            attach = getattr(fc, "attach_script", None)
+            scripts = sorted(Path(args.scripts).glob("*.lua"))
+            if attach is None:
+                return _fail(f"--scripts: {args.firmware} runs no Lua scripts")
+            if len(scripts) != 1:
+                return _fail(f"--scripts: {args.scripts} holds {len(scripts)} .lua files; the "
+                             "SITL runs exactly one")
+            try:
+                attach(scripts[0])
+            except (OSError, ValueError) as exc:
+                return _fail(f"--scripts: {exc}")
 
         def on_signal(_signum: int, _frame: Any) -> None:
             fc.stop()

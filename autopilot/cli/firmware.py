@@ -3,29 +3,23 @@
 from __future__ import annotations
 
 import argparse
-import shutil
 import sys
 from pathlib import Path
 
 from autopilot.cli.console import EXIT_BAD_INPUT, EXIT_OK
 from autopilot.config import flag_number
-from autopilot.firmware.ardupilot import SCRIPT, TIMEOUT_MS, lua_parameters
+from autopilot.firmware.ardupilot import PARAM_FILE, SCRIPT, TIMEOUT_MS, install
 from autopilot.vehicle.airframe import load_airframe
 
 TARGETS = ("ardupilot-lua",)
-PARAM_FILE = "dualduct.param"
 
 
 def _firmware(args: argparse.Namespace) -> int:
     out = Path(args.out)
     airframe = load_airframe(args.airframe)
-    params = lua_parameters(airframe, args.system_id, timeout_ms=args.timeout_ms)
     scripts = out / "scripts"
     try:
-        scripts.mkdir(parents=True, exist_ok=True)
-        shutil.copyfile(SCRIPT, scripts / SCRIPT.name)
-        (out / PARAM_FILE).write_text("".join(
-            f"# {p.why}\n{p.name} {p.value:g}\n" for p in params))
+        params = install(out, airframe, args.system_id, args.timeout_ms)
     except OSError as exc:
         print(f"dualduct: --out: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT

@@ -11,6 +11,7 @@ import argparse
 import json
 import sys
 from pathlib import Path
+from typing import Any
 
 from autopilot.cli.console import (
     EXIT_ABORTED,
@@ -118,6 +119,8 @@ def _sim(args: argparse.Namespace) -> int:
         print(f"dualduct: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
     folder = run_folder(mission, args.log)
+    if args.output == "ardupilot-lua" and firmware == "ardupilot-copter":
+        sitl_args += _lua_setup(mission, folder, args.defaults)
     progress = ProgressLine(not args.json)
     try:
         summary = sim(mission, folder, not args.realtime, args.gcs, _flight_config(args),
@@ -133,6 +136,23 @@ def _sim(args: argparse.Namespace) -> int:
         return EXIT_BAD_INPUT
     _print_summary(summary, args.json)
     return _exit_code(summary)
+
+
+def _lua_setup(mission: Any, folder: Path, defaults: str | None) -> list[str]:
+    """What a user does for ``ardupilot-lua`` (README), done in the run folder: the script
+    and its parameters installed as ``dualduct firmware ardupilot-lua --out RUN/firmware``
+    installs them, and the SITL booted with both (the user's ``--defaults`` instead of the
+    parameters when given)."""
+    from autopilot.firmware.ardupilot import boot_parameters, install
+
+    out = folder / "firmware"
+    params = install(out, mission.airframe)
+    args = ["--scripts", str(out / "scripts")]
+    if defaults is None:
+        boot = out / "boot.param"
+        boot.write_text(boot_parameters(params))
+        args += ["--defaults", str(boot)]
+    return args
 
 
 def _fly(args: argparse.Namespace) -> int:

@@ -7,6 +7,7 @@ parameter list for an airframe, each with why (the script's header has the sourc
 
 from __future__ import annotations
 
+import shutil
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -54,6 +55,8 @@ def lua_parameters(airframe: Airframe, companion_system: int = 1,
                   "run with 5 queued commands 5031 in the SITL's interpreter (default 10000)"),
         Parameter("FRAME_CLASS", FRAME_CLASS_SCRIPTING_MATRIX, "scripting matrix: the script's "
                   "MotorsMatrix:init(0) lets Copter arm with no motors to mix (reboot after)"),
+        Parameter("FS_THR_ENABLE", 0, "no RC receiver on this vehicle: with the throttle "
+                  "failsafe on ArduCopter refuses to arm ('Arm: RC not found')"),
         Parameter("DISARM_DELAY", 0, "no auto-disarm: Copter sees no motors and would take the "
                   "vehicle for landed with throttle low (Copter::auto_disarm_check)"),
     ]
@@ -74,3 +77,32 @@ def lua_parameters(airframe: Airframe, companion_system: int = 1,
                   "tilts trim; also the outputs' override timeout if the script dies"),
     ]
     return out
+
+
+PARAM_FILE = "dualduct.param"  # written beside scripts/ by install()
+
+
+def install(out: Path, airframe: Airframe, companion_system: int = 1,
+            timeout_ms: int = TIMEOUT_MS) -> list[Parameter]:
+    """Copy ``dualduct.lua`` into ``out/scripts/`` (the SD card's APM/scripts/ layout) and
+    write the parameters it needs to ``out/dualduct.param`` (``NAME VALUE`` lines with their
+    reasons as comments, loadable with MAVProxy ``param load``); returns the parameters.
+
+    Raises
+    ------
+    OSError
+        ``out`` cannot be written.
+    """
+    params = lua_parameters(airframe, companion_system, timeout_ms=timeout_ms)
+    scripts = out / "scripts"
+    scripts.mkdir(parents=True, exist_ok=True)
+    shutil.copyfile(SCRIPT, scripts / SCRIPT.name)
+    (out / PARAM_FILE).write_text("".join(f"# {p.why}\n{p.name} {p.value:g}\n"
+                                          for p in params))
+    return params
+
+
+def boot_parameters(params: list[Parameter]) -> str:
+    """The parameter file a flight controller boots with: the script's own DD_* left out
+    (they exist only once the script has run and created them, at their defaults)."""
+    return "".join(f"{p.name} {p.value:g}\n" for p in params if not p.name.startswith("DD_"))

@@ -153,6 +153,19 @@ class MavLink:
         if self.tlog is not None and msg.id not in _NO_LOG_IDS:
             self.tlog.write(buf)
 
+    def send_frame(self, frame: bytes) -> None:
+        """Send (and log) one MAVLink frame framed elsewhere, e.g. by a flight controller's
+        Lua script (``mavlink:send_chan``): its own sequence number and CRC, unsigned."""
+        self.flush()
+        if self.tlog is not None:
+            self.tlog.write(frame)
+        self.packets_out += 1
+        self.bytes_out += len(frame)
+        try:
+            self.conn.write(frame)
+        except OSError:
+            pass  # peer gone: UDP semantics
+
     def record(self, msg: Any) -> None:
         """Log one message as if sent, unsent (it carries the next packet's sequence number)."""
         if self.tlog is not None and msg.id not in _NO_LOG_IDS:

@@ -34,6 +34,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from pathlib import Path
 from typing import Any
 
 from autopilot.link.endpoint import MavLink, mavlink
@@ -187,6 +188,31 @@ class ArduCopter(FlightController):
     def find_channel(self, function: int) -> int | None:
         """SRV_Channels:find_channel(function): the first 0-based output, or None."""
         return self.servos.find_channel(function)
+
+    def attach_script(self, path: Path) -> None:
+        """Load a Lua script as ArduPilot does at boot with SCR_ENABLE = 1 (AP_Scripting.cpp
+        ``init``: the scripts of APM/scripts/), in :class:`sitl.firmware.scripting.ScriptHost`
+        with ArduPilot's bindings over this flight controller.
+
+        Raises
+        ------
+        ValueError
+            SCR_ENABLE is not 1: ArduPilot would not run the script.
+        """
+        from sitl.firmware.scripting import ScriptHost
+
+        if self.param("SCR_ENABLE") != 1:
+            raise ValueError(f"{path}: SCR_ENABLE is {self.param('SCR_ENABLE'):g}, so "
+                             "ArduPilot runs no script: set SCR_ENABLE 1")
+        self.script_host = ScriptHost(
+            path, millis=lambda: self.clock.time_boot_ms, armed=lambda: self.status.armed,
+            srv=self.servos, get_param=lambda n: self.params[n] if n in self.params else None,
+            send_text=self.reporter.statustext,
+            send_mavlink=lambda chan, frame: self.peers[chan].link.send_frame(frame)
+            if 0 <= chan < len(self.peers) else None,
+            system_id=int(self.param("SYSID_THISMAV")), component_id=1,
+            gcs_links=len(self.peers), heap_bytes=int(self.param("SCR_HEAP_SIZE")),
+            vm_steps=int(self.param("SCR_VM_I_COUNT")))
 
     def _republish(self, heartbeat: bool = True) -> None:
         """The lockstep's re-send; before the first tick a fresh publication instead: the
