@@ -341,9 +341,8 @@ def test_the_lua_host_drives_script_outputs_and_its_frame_arms(copter) -> None:
         send_text=fc.reporter.statustext, send_mavlink=lambda _chan, _frame: None)
     c.tick(5)  # the script runs: MotorsMatrix:init(0)
     assert fc.script_host.motors_initialised
-    assert c.ack(ARM, 1) == M.MAV_RESULT_FAILED  # no receiver: ArduCopter's throttle check
-    assert "Arm: RC not found" in c.texts()
-    assert fc.params.set("FS_THR_ENABLE", 0)
+    # no receiver: lua_parameters sets FS_THR_ENABLE 0, else "Arm: RC not found"
+    assert fc.params["FS_THR_ENABLE"] == 0
     assert c.ack(ARM, 1) == M.MAV_RESULT_ACCEPTED
     c.tick(5)  # armed and silent: the script holds its safe values on Script1..6
     pwm = c.servos()[:6]

@@ -25,7 +25,8 @@ def test_our_tlog_reads_like_pymavlink_and_pairs_states(flown_run):
         types.append(m.get_type())
     assert [m.get_type() for _, m, _ in scan_tlog(path)[0]] == types
     assert data.kind == "tlog" and data.paired and not data.damage.damaged
-    assert len(data.states) == types.count("ATTITUDE") == types.count("LOCAL_POSITION_NED")
+    # one state per attitude, with the latest position (PX4's at 100 Hz, a fraction of them)
+    assert len(data.states) == types.count("ATTITUDE") > types.count("LOCAL_POSITION_NED") > 0
     assert np.all(np.diff(data.states.t) > 0)
     assert data.commands is not None and data.commands.profile == "actuator-target"
     assert len(data.commands) == types.count("SET_ACTUATOR_CONTROL_TARGET")

@@ -194,7 +194,9 @@ def test_the_onboard_instance_streams_attitude_at_100_hz_and_position_at_30_hz(
         got += bench.client.recv(0.2)
         count = {t: sum(m.get_type() == t for m in got)
                  for t in ("ATTITUDE", "LOCAL_POSITION_NED")}
-        assert count == {"ATTITUDE": 100, "LOCAL_POSITION_NED": 30}
+        # the boot publication at t = 0 sends every stream once; then LOCAL_POSITION_NED on
+        # its own grid, 3 ms off the attitude's
+        assert count == {"ATTITUDE": 100, "LOCAL_POSITION_NED": 31}
     finally:
         bench.close()
 

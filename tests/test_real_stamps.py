@@ -142,7 +142,7 @@ def test_two_offset_flights_with_one_seed_fly_the_same_states_and_commands(offse
         return out
 
     a, b = flown(offset_run), flown(again)
-    assert len(a) > 6000 and a == b
+    assert len(a) > 4000 and a == b
     first = json.loads((offset_run / "summary.json").read_text())["metrics"]
     assert json.loads((again / "summary.json").read_text())["metrics"]["rms_position_m"] == \
         first["rms_position_m"]

@@ -57,11 +57,11 @@ def test_report_numbers_are_the_summary_and_plots_are_real(flown_run, tmp_path):
     # logged rho_hat (float32 on the wire) agrees with the replayed estimate
     assert report["rho_hat"]["logged_final"] == pytest.approx(
         report["rho_hat"]["replayed_final"], rel=1e-6)
-    # the SITL sends ATTITUDE before LOCAL_POSITION_NED: each state's position is one
-    # control period (4 ms) old, extrapolated
+    # px4-1.13 (sim's default here) publishes LOCAL_POSITION_NED at 100 Hz, 3 ms off the
+    # 250 Hz attitude grid: each state's position is 1 to 9 ms old, extrapolated
     age = report["position_age"]
     assert age["samples"] > 1000
-    assert age["median_ms"] == pytest.approx(4.0) and age["max_abs_ms"] == pytest.approx(4.0)
+    assert 1.0 <= age["median_ms"] <= 9.0 + 1e-6 and age["max_abs_ms"] <= 9.0 + 1e-6
     t = report["timing"]
     assert t["state_rate_hz"] == pytest.approx(summary["rate_hz"], rel=1e-6)
     assert 0 < t["command_latency_median_us"] <= t["command_latency_p95_us"] \

@@ -73,8 +73,7 @@ class MavLink:
     Raises
     ------
     LinkError
-        Bad endpoint, or a remote address without ``allow_remote``, or the socket cannot be
-        opened (e.g. port in use).
+        Bad endpoint, a remote address without ``allow_remote``, a socket that cannot open.
     """
 
     def __init__(
@@ -137,34 +136,26 @@ class MavLink:
         self.flush()
 
     def queue(self, msg: Any) -> None:
-        """Pack (sign) and log one message; it leaves with the next :meth:`flush`.
-
-        Messages queued together go out in one UDP datagram, as PX4 sends them: one wake-up
-        and one system call for the receiver instead of one per message.
-        """
+        """Pack (sign) and log one message; it leaves with the next :meth:`flush`, in one UDP
+        datagram with the others queued (as PX4 sends them: one wake-up for the receiver)."""
         buf = self.codec.pack(msg)  # pymavlink's framing, CRC and signature, or the same lean
         mav = self.mav
         mav.seq = (mav.seq + 1) % 256
         mav.total_packets_sent += 1
         mav.total_bytes_sent += len(buf)
+        self._push(buf, msg.id not in _NO_LOG_IDS)
+
+    def send_frame(self, frame: bytes) -> None:
+        """Log and send a frame framed elsewhere: a flight controller's Lua script's."""
+        self._push(frame, True)
+        self.flush()
+
+    def _push(self, buf: bytes, log: bool) -> None:
         self._out += buf
         self.packets_out += 1
         self.bytes_out += len(buf)
-        if self.tlog is not None and msg.id not in _NO_LOG_IDS:
+        if log and self.tlog is not None:
             self.tlog.write(buf)
-
-    def send_frame(self, frame: bytes) -> None:
-        """Send (and log) one MAVLink frame framed elsewhere, e.g. by a flight controller's
-        Lua script (``mavlink:send_chan``): its own sequence number and CRC, unsigned."""
-        self.flush()
-        if self.tlog is not None:
-            self.tlog.write(frame)
-        self.packets_out += 1
-        self.bytes_out += len(frame)
-        try:
-            self.conn.write(frame)
-        except OSError:
-            pass  # peer gone: UDP semantics
 
     def record(self, msg: Any) -> None:
         """Log one message as if sent, unsent (it carries the next packet's sequence number)."""

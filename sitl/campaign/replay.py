@@ -43,7 +43,9 @@ def replay_run(spec: CampaignSpec, index: int, law: str, folder: str | Path,
     airframe_file.write_text(yaml.safe_dump(docs.airframe, sort_keys=False))
     local = fly_documents(docs, spec.mission_source)
     summary = sim(load_mission(mission_file), folder, True, [], FlightConfig(),
-                  sitl_args=["--airframe", str(airframe_file)], report=False)
+                  # the ideal flight controller: the in-process engine's (no firmware's stamps)
+                  sitl_args=["--firmware", "ideal", "--airframe", str(airframe_file)],
+                  report=False)
     flown = summary.get("metrics") or {}
     wire = {k: float(flown.get(k, math.nan)) for k in METRICS}
     wire["passed"] = bool(summary.get("passed"))
