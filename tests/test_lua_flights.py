@@ -13,13 +13,13 @@ from pathlib import Path
 from typing import Any
 
 import pytest
+from processes import ENV, ROOT, dualduct, read_tlog, stop
 
 from autopilot.firmware.ardupilot import SCRIPT, TIMEOUT_MS, boot_parameters, install
 from autopilot.link.addresses import free_udp_port
 from autopilot.link.endpoint import MavLink, mavlink
 from autopilot.mission.schema import load_mission
 from autopilot.vehicle.airframe import load_airframe
-from tests.processes import ENV, ROOT, dualduct, read_tlog, stop
 
 pytestmark = pytest.mark.process
 

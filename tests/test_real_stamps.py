@@ -20,6 +20,7 @@ import yaml
 from processes import ENV, ROOT, dualduct, read_tlog, short_mission, stop
 
 from autopilot.link.addresses import free_udp_port
+from autopilot.link.outputs import PROFILE_CLASSES
 
 pytestmark = pytest.mark.process
 
@@ -193,3 +194,19 @@ def test_skewed_stamps_and_position_at_half_rate_fly_and_pass(tmp_path):
     ages = [round(m.value * 1000) for m in msgs
             if m.get_type() == "NAMED_VALUE_FLOAT" and m.name == "pos_age"]
     assert set(ages) == {1, 5}  # each state's position age [ms], logged every step
+
+
+@pytest.mark.parametrize("profile", ["px4-actuator-set", "ardupilot-rc-override",
+                                     "ardupilot-lua"])
+def test_each_profile_takes_off_where_it_stands_against_its_firmware(profile, tmp_path):
+    """The start offset against each profile's own personality, with that firmware's stamps
+    (px4-1.14: position 3 ms off the attitude at 100 Hz; ArduCopter: stamped at send time)."""
+    setup = ["--defaults", str(ROOT / "firmware_params" / "ardupilot-rc-override.parm")] \
+        if profile == "ardupilot-rc-override" else []
+    r, folder = sim(tmp_path, level_mission(tmp_path), "--start-offset", *OFFSET,
+                    "--output", profile, *setup)
+    summary = json.loads(r.stdout)
+    assert summary["passed"], (summary.get("failures"), r.stderr[-1000:])
+    assert f"sitl ({PROFILE_CLASSES[profile].firmware})" in summary["sitl"]
+    msgs = read_tlog(folder / "autopilot.tlog")
+    assert max_tilt_deg(msgs, mission_start_ms(msgs), 5.0) < 8.0
