@@ -23,6 +23,7 @@ from autopilot.flight.phases import (
 from autopilot.link.commands import CommandClient, CommandError, CommandResult
 from autopilot.link.endpoint import mavlink
 from autopilot.link.protocol import (
+    COPTER_LAND,
     FORCE_ARM_DISARM,
     PX4_AUTO_LAND,
     PX4_MAIN_AUTO,
@@ -35,6 +36,7 @@ from autopilot.types import VehicleState
 pytestmark = pytest.mark.unit
 
 M = mavlink
+COPTER_STABILIZE = 0  # ArduCopter's boot mode (mode.h)
 ARM, MODE = M.MAV_CMD_COMPONENT_ARM_DISARM, M.MAV_CMD_DO_SET_MODE
 INTERVAL = M.MAV_CMD_SET_MESSAGE_INTERVAL
 CUSTOM = M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
@@ -67,11 +69,11 @@ class Rig:
                                    offboard_mode=offboard_mode, note=self.events.append,
                                    clock=lambda: self.now, say=self.texts.append)
 
-    def heartbeat(self, custom_mode: int = 0) -> None:
+    def heartbeat(self, custom_mode: int = 0,
+                  autopilot: int = M.MAV_AUTOPILOT_PX4) -> None:
         base = M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED if custom_mode else 0
         self.phases.on_heartbeat(M.MAVLink_heartbeat_message(
-            M.MAV_TYPE_QUADROTOR, M.MAV_AUTOPILOT_PX4, base, custom_mode, M.MAV_STATE_STANDBY,
-            3))
+            M.MAV_TYPE_QUADROTOR, autopilot, base, custom_mode, M.MAV_STATE_STANDBY, 3))
 
     def state(self, z: float | None = None, vz: float = 0.0) -> None:
         """The next state, 4 ms after the last; ``z`` None: on the ground at ``initial``
@@ -399,6 +401,17 @@ def test_an_abort_with_land_hands_over_to_the_flight_controllers_landing(mission
     rig.heartbeat(px4_custom_mode(PX4_MAIN_AUTO, PX4_AUTO_LAND))  # landed and disarmed
     assert rig.phases.phase is Phase.DONE
     assert rig.events[-1] == "disarmed by the flight controller"
+
+
+def test_an_abort_with_land_on_arducopter_asks_for_its_land_mode(mission) -> None:
+    rig = Rig(mission)
+    rig.to_flying()
+    rig.heartbeat(COPTER_STABILIZE, autopilot=M.MAV_AUTOPILOT_ARDUPILOTMEGA)
+    rig.phases.armed = True
+    rig.phases.abort(VehicleState(rig.t, (0, 0, -2), (0, 0, 0), (0, 0, 0), (0, 0, 0)), "land")
+    assert rig.sent[-1].command == MODE
+    assert (rig.sent[-1].param1, rig.sent[-1].param2) == (M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED,
+                                                          COPTER_LAND)  # not PX4's AUTO (4)
 
 
 @pytest.mark.parametrize("touchdown", [True, False])

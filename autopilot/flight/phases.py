@@ -52,6 +52,7 @@ from autopilot.flight.config import FlightConfig
 from autopilot.link.commands import CommandClient
 from autopilot.link.endpoint import mavlink
 from autopilot.link.protocol import (
+    COPTER_LAND,
     FORCE_ARM_DISARM,
     PX4_AUTO_LAND,
     PX4_MAIN_AUTO,
@@ -130,6 +131,7 @@ class FlightPhases:
         self._say = say
         self.phase = Phase.CONNECT
         self.offboard = False  # the FC's HEARTBEAT reports PX4 offboard mode
+        self.fc_autopilot = M.MAV_AUTOPILOT_GENERIC  # its HEARTBEAT.autopilot, once seen
         self.armed = False  # the FC's HEARTBEAT reports armed
         self.abort_action: str | None = None  # set once a loss-of-control abort is declared
         self._abort_t: float | None = None  # s, state time of the abort
@@ -167,6 +169,7 @@ class FlightPhases:
 
     def on_heartbeat(self, msg: Any) -> None:
         """Take the flight controller's HEARTBEAT: its mode, and that it is there."""
+        self.fc_autopilot = msg.autopilot  # MAV_AUTOPILOT: whose mode numbers it speaks
         self.offboard = bool(msg.base_mode & M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED) and \
             px4_main_mode(msg.custom_mode) == PX4_MAIN_OFFBOARD
         was_armed, self.armed = self.armed, bool(msg.base_mode & M.MAV_MODE_FLAG_SAFETY_ARMED)
@@ -284,9 +287,13 @@ class FlightPhases:
             self._disarm(forced=True, event="abort: forced disarm")
             return
         self._enter(Phase.ABORTING, f"abort: {action}")
-        if action == "land":
-            self.commands.send(M.MAV_CMD_DO_SET_MODE, M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED,
-                               PX4_MAIN_AUTO, PX4_AUTO_LAND)
+        if action == "land":  # the FC's own land mode, in its own numbers
+            if self.fc_autopilot == M.MAV_AUTOPILOT_ARDUPILOTMEGA:
+                self.commands.send(M.MAV_CMD_DO_SET_MODE, M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED,
+                                   COPTER_LAND)
+            else:
+                self.commands.send(M.MAV_CMD_DO_SET_MODE, M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED,
+                                   PX4_MAIN_AUTO, PX4_AUTO_LAND)
 
     def _landing(self, state: VehicleState) -> None:
         self._end_on_touchdown(state, self.mission.duration)

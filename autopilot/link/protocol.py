@@ -18,6 +18,10 @@ PX4_MAIN_AUTO = 4
 PX4_AUTO_LOITER = 3  # sub mode of PX4_MAIN_AUTO (AUTO.LOITER, "Hold")
 PX4_AUTO_LAND = 6  # sub mode of PX4_MAIN_AUTO (AUTO.LAND)
 
+# ArduCopter's LAND mode number: HEARTBEAT.custom_mode and DO_SET_MODE param2 with
+# CUSTOM_MODE_ENABLED (ArduCopter/mode.h, enum class Mode::Number, LAND = 9).
+COPTER_LAND = 9
+
 # RC_CHANNELS_OVERRIDE values that carry no PWM (MAVLink common.xml, RC_CHANNELS_OVERRIDE):
 # on chan1..8 UINT16_MAX ignores the field and 0 releases the channel to the radio; on
 # chan9..18 0 and UINT16_MAX ignore it and UINT16_MAX - 1 releases it.
