@@ -288,12 +288,9 @@ class FlightPhases:
             return
         self._enter(Phase.ABORTING, f"abort: {action}")
         if action == "land":  # the FC's own land mode, in its own numbers
-            if self.fc_autopilot == M.MAV_AUTOPILOT_ARDUPILOTMEGA:
-                self.commands.send(M.MAV_CMD_DO_SET_MODE, M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED,
-                                   COPTER_LAND)
-            else:
-                self.commands.send(M.MAV_CMD_DO_SET_MODE, M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED,
-                                   PX4_MAIN_AUTO, PX4_AUTO_LAND)
+            mode = ((COPTER_LAND,) if self.fc_autopilot == M.MAV_AUTOPILOT_ARDUPILOTMEGA
+                    else (PX4_MAIN_AUTO, PX4_AUTO_LAND))
+            self.commands.send(M.MAV_CMD_DO_SET_MODE, M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, *mode)
 
     def _landing(self, state: VehicleState) -> None:
         self._end_on_touchdown(state, self.mission.duration)
