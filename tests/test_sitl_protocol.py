@@ -480,13 +480,15 @@ def _decoded(path: Path, whole: bool = False) -> list[tuple[str, dict[str, Any]]
 
 
 def _without_resends(msgs: list[tuple[str, dict[str, Any]]]) -> list[tuple[str, dict[str, Any]]]:
-    """The log less lockstep re-sends: a state message equal to the last one of its type (the
-    SITL re-publishes a state after 50 ms of wall time without an answer, so how many there
-    are depends on the machine's load, not on the simulation)."""
+    """The log less lockstep re-sends and the answers they draw: a state message or an
+    actuator command equal to the last one of its type (the SITL re-publishes a state after
+    50 ms of wall time without an answer, and the client answers the copy again, so how many
+    there are depends on the machine's load, not on the simulation)."""
     last: dict[str, dict[str, Any]] = {}
     out = []
     for kind, fields in msgs:
-        if kind in ("ATTITUDE", "LOCAL_POSITION_NED") and last.get(kind) == fields:
+        if kind in ("ATTITUDE", "LOCAL_POSITION_NED", "SET_ACTUATOR_CONTROL_TARGET") and \
+                last.get(kind) == fields:
             continue
         last[kind] = fields
         out.append((kind, fields))
