@@ -63,7 +63,7 @@ class Copter:
         self.boot = self.expect("HEARTBEAT")
         if stream:  # ATTITUDE at 50 Hz: the lockstep state each tick answers
             assert self.ack(INTERVAL, M.MAVLINK_MSG_ID_ATTITUDE, 20000) == 0
-            self.fc.publisher.republish(heartbeat=True)  # the run loop's boot re-send
+            self.fc.boot_resend()  # what the run loop does before the first tick
             self.expect("ATTITUDE")
 
     def close(self) -> None:
@@ -151,7 +151,7 @@ def test_heartbeat_is_arducopters_and_nothing_streams_until_asked(copter) -> Non
                             | M.MAV_MODE_FLAG_MANUAL_INPUT_ENABLED)
     assert c.drain() == []  # the boot publication was the HEARTBEAT alone
     assert c.ack(INTERVAL, M.MAVLINK_MSG_ID_ATTITUDE, 20000) == M.MAV_RESULT_ACCEPTED
-    c.fc.publisher.republish(heartbeat=True)
+    c.fc.boot_resend()
     c.tick(60)  # 1.2 s
     got = {m.get_type() for m in c.drain()}
     assert got == {"HEARTBEAT", "ATTITUDE"}  # what was asked for, and nothing else

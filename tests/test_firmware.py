@@ -286,7 +286,7 @@ def test_position_on_its_own_grid_keeps_its_stamps_and_the_attitude_ticks_lockst
         # the boot publication sends every stream at t = 0; then 25 Hz, 3 ms after the
         # attitude of its period
         assert pos == [0, 3, 43, 83]
-        fc.publisher.republish(heartbeat=False)  # a lockstep re-send repeats the very stamps
+        fc.publisher.republish()  # a lockstep re-send repeats the very stamps
         again = client.recv(WAIT)
         assert {m.get_type(): m.time_boot_ms for m in again} == {
             "ATTITUDE": att[-1], "LOCAL_POSITION_NED": pos[-1]}

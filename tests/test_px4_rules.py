@@ -11,8 +11,8 @@ from autopilot.link.commands import CommandError, CommandResult, remedy
 from autopilot.link.endpoint import mavlink
 from autopilot.link.outputs import Px4ActuatorSet
 from autopilot.vehicle.airframe import load_airframe
-from sitl.firmware.px4_commander import statustext_chunks
 from sitl.firmware.px4_outputs import setpoint_keepalive
+from sitl.firmware.reporting import statustext_chunks
 
 pytestmark = pytest.mark.unit
 M = mavlink

@@ -119,8 +119,6 @@ class ArduCopter(FlightController):
             if name.startswith("SERVO") or name == "SCHED_LOOP_RATE":
                 self.params.on_change(name, lambda _v: self.servos.reconfigure())
         self._frame_changed()
-        self._core_republish = self.publisher.republish
-        setattr(self.publisher, "republish", self._republish)  # noqa: B010 - see _republish
         self.update_outputs()
 
     # -- seams -----------------------------------------------------------------------------
@@ -213,15 +211,6 @@ class ArduCopter(FlightController):
             system_id=int(self.param("SYSID_THISMAV")), component_id=1,
             gcs_links=len(self.peers), heap_bytes=int(self.param("SCR_HEAP_SIZE")),
             vm_steps=int(self.param("SCR_VM_I_COUNT")))
-
-    def _republish(self, heartbeat: bool = True) -> None:
-        """The lockstep's re-send; before the first tick a fresh publication instead: the
-        streams start only when asked (and LOCAL_POSITION_NED with the origin), after the
-        t = 0 publication, so the first state to answer goes out with a re-send."""
-        if self.lockstep.enabled and not self.lockstep.started:
-            self._publish(self.clock.step, force=True)
-        else:
-            self._core_republish(heartbeat)
 
     # -- outputs ---------------------------------------------------------------------------
 

@@ -65,6 +65,14 @@ class Commander:
 
     def prearm_failure(self) -> str | None:
         """Why arming would be denied now, or None when every pre-arm check passes."""
+        reason = self.sitl_failure()
+        if reason is None and self.status.mode.offboard and not self.stream.fresh(
+                self.clock.step):
+            reason = "no offboard actuator stream"
+        return reason
+
+    def sitl_failure(self) -> str | None:
+        """The SITL's own checks (a personality words them its way): failsafe, landed, level."""
         if self.status.failsafe_active:
             return "failsafe active"
         if not self.plant.on_ground:
@@ -73,8 +81,6 @@ class Commander:
         tilt = tilt_deg(roll, pitch)
         if tilt > self.max_arm_tilt_deg:
             return f"vehicle not level ({tilt:.0f} deg)"
-        if self.status.mode.offboard and not self.stream.fresh(self.clock.step):
-            return "no offboard actuator stream"
         return None
 
     def arm_disarm(self, arm: float, force: float) -> int:

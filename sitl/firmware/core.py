@@ -175,9 +175,9 @@ class FlightController:
             now = time.monotonic()
             due = self.lockstep.poll(now, self.clock.step)
             if due is Due.BOOT_RESEND:
-                self.publisher.republish(heartbeat=True)
+                self.boot_resend()
             elif due is Due.RESEND:
-                self.publisher.republish(heartbeat=False)
+                self.publisher.republish()
             elif due is Due.FALLBACK:
                 self.reporter.statustext(M.MAV_SEVERITY_WARNING,
                                          "Lockstep: companion silent, real-time pacing")
@@ -223,6 +223,12 @@ class FlightController:
             self._report_next = (step // self._report_steps + 1) * self._report_steps
         if step >= self.publisher.next_step:
             self._publish(step)
+
+    def boot_resend(self) -> None:
+        """Before the first tick: the boot step's publication again, fresh (every stream and
+        a HEARTBEAT on every link), so a stream first asked for after t = 0 (ArduPilot's, off
+        at boot) goes out too."""
+        self._publish(self.clock.step, force=True)
 
     def _publish(self, step: int, force: bool = False) -> None:
         if self.publisher.publish(step, force):

@@ -19,7 +19,7 @@ available". The landed, level and active-failsafe checks are the SITL's own (as 
   makes a GCS link required: "Preflight Fail: No connection to the ground control station".
 
 PX4 sends texts longer than STATUSTEXT's 50 characters in chunks (``id``, ``chunk_seq``);
-so does :func:`statustext_chunks`.
+so does the SITL's :class:`~sitl.firmware.reporting.Reporter` for every personality.
 """
 
 from __future__ import annotations
@@ -30,28 +30,17 @@ from typing import Any
 from autopilot.link.endpoint import mavlink
 from autopilot.link.protocol import FORCE_ARM_DISARM
 from sitl.clock import SimClock
-from sitl.firmware.commander import Commander, tilt_deg
+from sitl.firmware.commander import Commander
 from sitl.firmware.modes import decode_mode_request
 from sitl.firmware.params import ParameterTable
 from sitl.firmware.px4_params import RC_DISABLED
 
 M = mavlink
-TEXT_LEN = 50  # STATUSTEXT.text: char[50]
 REJECTED = M.MAV_RESULT_TEMPORARILY_REJECTED
 NO_OFFBOARD_SIGNAL = "No offboard signal"
 NO_GCS = "Preflight Fail: No connection to the ground control station"
 RESOLVE_FIRST = "Arming denied: Resolve system health failures first"
 OFFBOARD_UNAVAILABLE = "Switching to Offboard is currently not available"
-
-
-def statustext_chunks(severity: int, text: str, chunk_id: int) -> list[Any]:
-    """STATUSTEXT messages carrying ``text``: one when it fits, else 50-byte chunks sharing
-    ``chunk_id`` (non-zero) with ``chunk_seq`` 0, 1, ... (MAVLink common.xml STATUSTEXT)."""
-    raw = text.encode()
-    if len(raw) <= TEXT_LEN:
-        return [M.MAVLink_statustext_message(severity, raw, 0, 0)]
-    return [M.MAVLink_statustext_message(severity, raw[i:i + TEXT_LEN], chunk_id, seq)
-            for seq, i in enumerate(range(0, len(raw), TEXT_LEN))]
 
 
 class GcsLink:
@@ -86,25 +75,10 @@ class Px4Commander(Commander):
         self.params = ParameterTable()
         self.gcs = GcsLink(self.clock)
         self.after_change: Callable[[], None] = lambda: None
-        self._chunk_id = 0
 
     def text(self, text: str, severity: int = M.MAV_SEVERITY_CRITICAL) -> None:
-        """A STATUSTEXT on every link, chunked when longer than 50 characters."""
-        self._chunk_id = self._chunk_id % 65535 + 1
-        for msg in statustext_chunks(severity, text, self._chunk_id):
-            self.reporter.broadcast(msg)
-
-    def sitl_failure(self) -> str | None:
-        """The SITL's own checks (PX4 words them per version): failsafe, landed, level."""
-        if self.status.failsafe_active:
-            return "failsafe active"
-        if not self.plant.on_ground:
-            return "vehicle not landed"
-        roll, pitch, _ = self.plant.vehicle_state().attitude
-        tilt = tilt_deg(roll, pitch)
-        if tilt > self.max_arm_tilt_deg:
-            return f"vehicle not level ({tilt:.0f} deg)"
-        return None
+        """A STATUSTEXT on every link (chunked by the reporter when over 50 characters)."""
+        self.reporter.statustext(severity, text)
 
     def arming_failures(self) -> list[str]:
         """The STATUSTEXTs of a refused arming, in PX4's order; empty when it may arm."""

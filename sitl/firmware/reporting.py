@@ -19,6 +19,7 @@ from autopilot.link.endpoint import mavlink
 from sitl.firmware.intake import REJECT_REASONS
 
 M = mavlink
+TEXT_LEN = 50  # STATUSTEXT.text: char[50]
 
 # NAMED_VALUE_INT names (10 characters at most) of the rejection reasons and of the links'
 # signing drops.
@@ -53,6 +54,16 @@ def signing_rejects(links: Sequence[Any]) -> dict[str, int]:
     return out
 
 
+def statustext_chunks(severity: int, text: str, chunk_id: int) -> list[Any]:
+    """STATUSTEXT messages carrying ``text``: one when it fits, else 50-byte chunks sharing
+    ``chunk_id`` (non-zero) with ``chunk_seq`` 0, 1, ... (MAVLink common.xml STATUSTEXT)."""
+    raw = text.encode()
+    if len(raw) <= TEXT_LEN:
+        return [M.MAVLink_statustext_message(severity, raw, 0, 0)]
+    return [M.MAVLink_statustext_message(severity, raw[i:i + TEXT_LEN], chunk_id, seq)
+            for seq, i in enumerate(range(0, len(raw), TEXT_LEN))]
+
+
 class Reporter:
     """STATUSTEXT and reports on every link, and handler-error notes.
 
@@ -69,6 +80,7 @@ class Reporter:
         self.counters = counters
         self._reported_rejects = 0
         self._reported_signing = 0
+        self._chunk_id = 0  # STATUSTEXT.id of the last chunked text
         self._error_kinds: set[tuple[str, str]] = set()
 
     def report(self, time_boot_ms: int) -> None:
@@ -96,8 +108,11 @@ class Reporter:
             self._named_value(time_boot_ms, SIGNING_NAMES[reason], count)
 
     def statustext(self, severity: int, text: str) -> None:
-        """A STATUSTEXT (MAV_SEVERITY_*, at most 50 bytes) on every link."""
-        self.broadcast(M.MAVLink_statustext_message(severity, text.encode()[:50], 0, 0))
+        """A STATUSTEXT (MAV_SEVERITY_*) on every link; over 50 bytes in chunks, as PX4
+        (``mavlink_log`` / ``MavlinkStreamStatustext``) and ArduPilot send long texts."""
+        self._chunk_id = self._chunk_id % 65535 + 1
+        for msg in statustext_chunks(severity, text, self._chunk_id):
+            self.broadcast(msg)
 
     def _named_value(self, time_boot_ms: int, name: str, value: int) -> None:
         self.broadcast(M.MAVLink_named_value_int_message(time_boot_ms, name.encode(), value))

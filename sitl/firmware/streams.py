@@ -195,20 +195,15 @@ class Publisher:
                 peer.link.queue(self.telemetry.message(mid))
         peer.one_shot.clear()
 
-    def republish(self, heartbeat: bool = True) -> None:
+    def republish(self) -> None:
         """Lockstep re-send: the companion's last state messages again (the very messages,
-        stamps and all), and with ``heartbeat`` a HEARTBEAT on every link (before the first
-        tick; without it only the companion hears anything)."""
+        stamps and all)."""
         for peer in self.peers:
-            if not heartbeat and not peer.companion:
-                continue
-            if heartbeat:
-                peer.link.queue(self.telemetry.message(HEARTBEAT))
             if peer.companion and not self.frozen(peer):
                 for mid in (LOCAL_POSITION_NED, ATTITUDE):  # the publication's order
                     if peer.streams[mid].steps is not None and mid in self.last_state:
                         peer.link.queue(self.last_state[mid])
-            peer.link.flush()
+                peer.link.flush()
 
     def reschedule(self) -> None:
         """Find the next due stream after an interval changed (or a publication)."""
