@@ -7,6 +7,8 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
+import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -93,3 +95,27 @@ def packet_offsets(path: Path) -> list[int]:
         pos += 8 + len(raw)
     assert pos == path.stat().st_size
     return offsets
+
+
+class Inbox:
+    """What a client link received and a test has not looked at yet; ``expect`` waits for
+    the next one of a type. Subclasses set ``self.client`` (a MavLink) and ``self._unseen``."""
+
+    client: Any
+    _unseen: list[Any]
+    wait_s = 5.0  # s, bound of every wall-clock wait for a datagram on loopback
+
+    def expect(self, mtype: str, cond: Callable[[Any], bool] | None = None) -> Any:
+        """The first reply of ``mtype`` passing ``cond`` not returned before."""
+        deadline = time.monotonic() + self.wait_s
+        while True:
+            for i, m in enumerate(self._unseen):
+                if m.get_type() == mtype and (cond is None or cond(m)):
+                    return self._unseen.pop(i)
+            remaining = deadline - time.monotonic()
+            assert remaining > 0, f"no {mtype}"
+            self.take(self.client.recv(remaining))
+
+    def take(self, msgs: list[Any]) -> None:
+        """Keep newly received messages for :meth:`expect`."""
+        self._unseen.extend(msgs)

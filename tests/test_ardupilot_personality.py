@@ -21,7 +21,7 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-from processes import ENV, ROOT, dualduct, short_mission, stop
+from processes import ENV, ROOT, Inbox, dualduct, short_mission, stop
 
 from autopilot.link.addresses import free_udp_port
 from autopilot.link.endpoint import MavLink, mavlink
@@ -42,7 +42,7 @@ CUSTOM = M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
 NO_STICKS = [65535] * 8  # chan1..8: ignore
 
 
-class Copter:
+class Copter(Inbox):
     """An ArduCopter personality and a companion-side client link to it (system ``sysid``)."""
 
     def __init__(self, sysid: int = 1, parm: bool = False, stream: bool = True,
@@ -83,16 +83,6 @@ class Copter:
         assert arrived, f"{msg.get_type()} did not arrive"
         for m in arrived:
             self.fc.handle(m, self.fc.peers[0])
-
-    def expect(self, mtype: str, cond: Callable[[Any], bool] | None = None) -> Any:
-        deadline = time.monotonic() + WAIT
-        while True:
-            for i, m in enumerate(self._unseen):
-                if m.get_type() == mtype and (cond is None or cond(m)):
-                    return self._unseen.pop(i)
-            remaining = deadline - time.monotonic()
-            assert remaining > 0, f"no {mtype}"
-            self._unseen.extend(self.client.recv(remaining))
 
     def drain(self) -> list[Any]:
         """Everything that arrived until now (nothing is waited for beyond 0.05 s)."""

@@ -10,11 +10,11 @@ advances the clock only on answers, so every test is deterministic and fast.
 from __future__ import annotations
 
 import math
-import time
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 from typing import Any
 
 import pytest
+from processes import Inbox
 
 from autopilot.link.addresses import free_udp_port
 from autopilot.link.endpoint import MavLink, mavlink
@@ -35,7 +35,7 @@ CLIENT_COMPONENT = M.MAV_COMP_ID_ONBOARD_COMPUTER
 TRIM = (0.5, 0.5, 0.25, -0.25, 0.0, 0.0)  # a valid normalised command, exact in float32
 
 
-class Bench:
+class Bench(Inbox):
     """A flight controller and the companion-side client link to it."""
 
     def __init__(self, initial: InitialState | None = None) -> None:
@@ -63,18 +63,9 @@ class Bench:
         for m in arrived:
             self.fc.handle(m, self.fc.peers[0])
 
-    def expect(self, mtype: str, cond: Callable[[Any], bool] | None = None) -> Any:
-        """The first reply of ``mtype`` passing ``cond`` not returned before."""
-        deadline = time.monotonic() + WAIT
-        while True:
-            for i, m in enumerate(self._unseen):
-                if m.get_type() == mtype and (cond is None or cond(m)):
-                    return self._unseen.pop(i)
-            remaining = deadline - time.monotonic()
-            assert remaining > 0, f"no {mtype}"
-            msgs = self.client.recv(remaining)
-            self.received.extend(msgs)
-            self._unseen.extend(msgs)
+    def take(self, msgs: list[Any]) -> None:
+        self.received.extend(msgs)
+        self._unseen.extend(msgs)
 
     def command(self, command: int, *params: float, target: tuple[int, int] = (1, 1)) -> Any:
         p = (list(params) + [0.0] * 7)[:7]

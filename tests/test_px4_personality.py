@@ -16,6 +16,7 @@ from collections.abc import Callable, Iterator
 from typing import Any
 
 import pytest
+from processes import Inbox
 
 from autopilot.link.addresses import free_udp_port
 from autopilot.link.endpoint import MavLink, mavlink
@@ -43,7 +44,7 @@ def bytewise(value: int) -> float:
     return float(struct.unpack("<f", struct.pack("<i", value))[0])
 
 
-class Bench:
+class Bench(Inbox):
     """A PX4 personality and the companion-side client link to it."""
 
     def __init__(self, cls: type[Px4]) -> None:
@@ -71,17 +72,6 @@ class Bench:
             got += self.link.recv(WAIT)
         for m in got:
             self.fc.handle(m, self.fc.peers[0])
-
-    def expect(self, mtype: str, cond: Callable[[Any], bool] | None = None) -> Any:
-        """The first reply of ``mtype`` passing ``cond`` not returned before."""
-        deadline = time.monotonic() + WAIT
-        while True:
-            for i, m in enumerate(self._unseen):
-                if m.get_type() == mtype and (cond is None or cond(m)):
-                    return self._unseen.pop(i)
-            remaining = deadline - time.monotonic()
-            assert remaining > 0, f"no {mtype}"
-            self._unseen.extend(self.client.recv(remaining))
 
     def texts(self) -> list[str]:
         """Every STATUSTEXT received so far and not yet read, chunks joined."""
