@@ -73,13 +73,17 @@ def test_set_stores_runs_hooks_and_answers_the_new_value(encoding: str) -> None:
     assert decode_value(got[0].param_value, got[0].param_type, encoding) == 42
 
 
-@pytest.mark.parametrize(("name", "value"), [("COM_OF_LOSS_T", math.nan),
-                                             ("COM_OF_LOSS_T", 61.0),
-                                             ("COM_OF_LOSS_T", math.inf)])
-def test_a_refused_set_keeps_the_value_and_answers_it(name: str, value: float) -> None:
+def test_a_set_out_of_range_keeps_the_value_and_answers_it() -> None:
     t = table()
-    got = answers(t, param_set(name, value, M.MAV_PARAM_TYPE_REAL32))
-    assert t[name] == 1.0 and got[0].param_value == 1.0 and t.refused == 1
+    got = answers(t, param_set("COM_OF_LOSS_T", 61.0, M.MAV_PARAM_TYPE_REAL32))
+    assert t["COM_OF_LOSS_T"] == 1.0 and got[0].param_value == 1.0 and t.refused == 1
+
+
+@pytest.mark.parametrize("value", [math.nan, math.inf, -math.inf])
+def test_a_non_finite_set_is_neither_stored_nor_answered(value: float) -> None:
+    t = table()
+    assert answers(t, param_set("COM_OF_LOSS_T", value, M.MAV_PARAM_TYPE_REAL32)) == []
+    assert t["COM_OF_LOSS_T"] == 1.0 and t.refused == 1
 
 
 def test_an_unknown_name_is_not_answered() -> None:

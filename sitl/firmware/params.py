@@ -7,10 +7,12 @@ drive it (https://mavlink.io/en/services/parameter.html):
 * PARAM_REQUEST_LIST: every parameter as PARAM_VALUE, with ``param_count`` and ``param_index``;
 * PARAM_REQUEST_READ: one parameter, by ``param_id`` or, when ``param_index`` >= 0, by index;
 * PARAM_SET: the value stored (and its hooks run), answered with the PARAM_VALUE now held. An
-  unknown name, a non-finite value or a value out of the parameter's range is not stored; the
-  answer is the PARAM_VALUE still held (the GCS sees the set did not take), or nothing for an
-  unknown name, as PX4 (``MavlinkParametersManager::handle_message``) and ArduPilot
-  (``GCS_MAVLINK::handle_param_set``) do.
+  unknown name or a NaN/inf value is not stored and not answered, as ArduPilot's
+  ``GCS_MAVLINK::handle_param_set`` (GCS_Param.cpp: ``vp == nullptr || isnan || isinf``:
+  return; newer releases send PARAM_ERROR, which this dialect lacks); PX4's
+  ``MavlinkParametersManager::handle_message`` ignores an unknown name too. A value outside a
+  range this table declares (the SITL's own check, not a firmware's) is not stored and
+  answered with the value still held, so the GCS sees the set did not take.
 
 Integer parameters travel in the float ``param_value``: PX4 copies the int's bytes into the
 float (``MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE``, mavlink_parameters.cpp), ArduPilot
@@ -171,7 +173,11 @@ class ParameterTable:
             if param is None:
                 self.refused += 1
                 return True
-            self.set(name, decode_value(msg.param_value, param.param_type, self.encoding))
+            value = decode_value(msg.param_value, param.param_type, self.encoding)
+            if not math.isfinite(value):
+                self.refused += 1
+                return True
+            self.set(name, value)
             send(self.value_message(self.names().index(name)))
         else:
             return False
