@@ -21,16 +21,19 @@ controller:
   L2: [8, 4, 8, 4, 4, 4]
   adaptive:
     form: channel
-    gamma: 5.0
+    gamma: 20.0                   # rho_hat follows the disturbance within 1/(gamma sigma) ~ 4 s
     delta0: 1.0                   # delta(t) = delta0 e^(-0.5 t): at the cap before the takeoff ends
     delta_decay_per_s: 0.5
-    delta_floor: 0.02
+    delta_floor: 0.0              # the gain cap bounds u2's gain; a floor would break rho ~ bound
     rho_max: [3, 3, 3, 2, 2, 2]   # above the disturbance per channel (rad/s^2, m/s^2)
     max_gain_per_s: 60            # boundary layer delta_j >= rho_j^2 / 60
     q_filter_rad_s: 1.0           # u2 and adaptation on low-passed Q: full gain at the
                                   # disturbance (1 rad/s), integrator-like roll-off above
     freeze_on_saturation: true
     reset_delta_on_segment: false  # not needed with the gain cap; a reset weakens u2 at each segment
+    leakage: sigma                # sigma-modification (Ioannou and Kokotovic 1983): rho_hat falls
+    leakage_factor: 2.0           # again; settles at 2 x a constant bound |M^-1 d|_j (about 1.3 x a
+                                  # sinusoid's), sigma_j from L2_j and the gain cap
 segments:
   - takeoff: {altitude_m: 2.0, duration_s: 6.0}
   - waypoints:

@@ -18,7 +18,8 @@ _SQRT3 = math.sqrt(3.0)
 
 
 class Disturbance:
-    """Generalized wrench d(t) of thesis (3.49): d_j = a_j sin(w_j t + phi_j).
+    """Generalized wrench d(t) of thesis (3.49): d_j = a_j sin(w_j t + phi_j) for
+    start_s <= t < stop_s, zero outside.
 
     Parameters
     ----------
@@ -46,6 +47,8 @@ class Disturbance:
     def wrench(self, t: float) -> tuple[Vec3, Vec3]:
         """Disturbance at time ``t`` [s]: (torque N m body FRD, force N NED)."""
         d = [0.0] * 6
+        if not self.config.start_s <= t < self.config.stop_s:
+            return (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)
         sin = math.sin
         for j, a, w, p in self._terms:
             d[j] = a * sin(w * t + p)

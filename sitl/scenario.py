@@ -33,6 +33,8 @@ YAML schema (defaults shown)::
         force_n: [0, 0, 0]                 # N, NED
         frequency_rad_s: 1.0               # rad/s, one number or six (torque xyz, force xyz)
         phase_deg: 0.0                     # deg, one number or six
+        start_s: 0.0                       # s of simulation time, d(t) acts from here ...
+        stop_s: null                       # s ... to here (null or omitted: never stops)
       sensors:
         attitude_noise_deg: 0.0            # deg, std of roll, pitch, yaw
         rate_noise_deg_s: 0.0              # deg/s, std of p, q, r
@@ -136,6 +138,8 @@ class DisturbanceConfig:
     force_n: Vec3 = ZERO3  # N, NED amplitudes
     frequency_rad_s: tuple[float, ...] = (1.0,) * 6  # rad/s, 6: torque xyz then force xyz
     phase_rad: tuple[float, ...] = (0.0,) * 6  # rad, 6 as frequency_rad_s (YAML: phase_deg)
+    start_s: float = 0.0  # s of simulation time: d(t) acts from here ...
+    stop_s: float = math.inf  # s ... until here (a disturbance that stops, for the leakage)
 
 
 @dataclass(frozen=True)
@@ -350,7 +354,11 @@ def _parse_disturbance(s: Section) -> DisturbanceConfig:
         force_n=s.vector3("force_n", ZERO3, minimum=-10000.0, maximum=10000.0),
         frequency_rad_s=s.vector("frequency_rad_s", 6, 1.0, minimum=0.0, maximum=10000.0),
         phase_rad=tuple(p * _DEG for p in s.vector("phase_deg", 6, 0.0)),
+        start_s=s.number("start_s", 0.0, minimum=0.0),
+        stop_s=math.inf if s.raw("stop_s", None) is None else s.number("stop_s", minimum=0.0),
     )
+    if out.stop_s <= out.start_s:
+        raise s.error("stop_s", f"must be after start_s {out.start_s:g}, got {out.stop_s:g}")
     s.done()
     return out
 

@@ -170,7 +170,7 @@ def test_adaptation_holds_on_the_ground():
 
 
 def test_sigma_leakage_settles_at_the_error_over_sigma_and_falls_when_it_is_gone():
-    term = _term(leakage="sigma", leakage_gain=0.5)
+    term = _term(leakage="sigma", leakage_gain=(0.5,) * 6)
     up = _run(term, [0.2] * 6, 0.0, 40.0)
     assert up == pytest.approx(0.2 / 0.5, rel=1e-3)  # mean |Q| = sigma rho
     down = _run(term, [0.0] * 6, 40.0, 4.0)
@@ -180,7 +180,7 @@ def test_sigma_leakage_settles_at_the_error_over_sigma_and_falls_when_it_is_gone
 
 
 def test_e_modification_is_held_below_one_over_nu_and_still_at_zero_error():
-    term = _term(leakage="e", leakage_gain=2.0)
+    term = _term(leakage="e", leakage_gain=(2.0,) * 6)
     up = _run(term, [1.0] * 6, 0.0, 20.0)
     assert up == pytest.approx(0.5, rel=1e-3)
     assert _run(term, [0.0] * 6, 20.0, 5.0) == up

@@ -11,6 +11,7 @@ delta = 10 e^(-0.1 t).
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
@@ -53,6 +54,7 @@ class Run:
     beta: np.ndarray  # rad, (n, 2)
     rho_hat: np.ndarray  # (n,) first adaptive estimate, 0 for other laws
     q_norm: np.ndarray  # ||Q||, (n,)
+    rho_channels: np.ndarray = field(default_factory=lambda: np.zeros((0, 6)))  # (n, 6) or (n, 1)
     metrics: dict = field(default_factory=dict)
 
 
@@ -88,7 +90,8 @@ def thesis_controller_config(law: str, model: ControlModel, trajectory: Trajecto
 
 def simulate(case: Case, airframe: Airframe | None = None, rate_hz: float = 1000.0,
              disturbance: float = THESIS_DISTURBANCE,
-             config: ControllerConfig | None = None) -> Run:
+             config: ControllerConfig | None = None,
+             profile: Callable[[float], Sequence[float]] | None = None) -> Run:
     """Fly one case on the control model; return its time series and metrics.
 
     Parameters
@@ -102,6 +105,9 @@ def simulate(case: Case, airframe: Airframe | None = None, rate_hz: float = 1000
         Amplitude of d = A sin t when ``case.disturbed``.
     config : ControllerConfig, optional
         Override the thesis gains.
+    profile : callable, optional
+        d(t) of the model's generalized coordinates (body torque in thesis axes [N m],
+        inertial force [N]) in place of A sin t, when ``case.disturbed``.
     """
     airframe = airframe or load_airframe("thesis_table")
     model = ControlModel(airframe)
@@ -110,15 +116,16 @@ def simulate(case: Case, airframe: Airframe | None = None, rate_hz: float = 1000
     # the thesis law as written: ideal actuators, no filter
     controller = make_controller(replace(cfg, limits=False, accel_filter_hz=(0.0,) * 6), model)
     amp = disturbance if case.disturbed else 0.0
+    d_of_t = profile if profile is not None and case.disturbed else (
+        lambda t: [amp * math.sin(t)] * 6)
     dt = 1.0 / rate_hz
     n = int(round(case.duration * rate_hz)) + 1
     q, qdot = [0.0] * 6, [0.0] * 6
     rec = {k: np.zeros((n, w)) for k, w in
-           (("pose", 6), ("ref", 6), ("e", 6), ("T", 2), ("a", 2), ("b", 2), ("rho", 1), ("Q", 1))}
+           (("pose", 6), ("ref", 6), ("e", 6), ("T", 2), ("a", 2), ("b", 2), ("rho", 6), ("Q", 1))}
 
     def deriv(t: float, x: Vec6, v: Vec6, u: Vec6) -> Vec6:
-        s = amp * math.sin(t)
-        return model.accelerations(x, v, u, [s] * 6)
+        return model.accelerations(x, v, u, list(d_of_t(t)))
 
     for k in range(n):
         t = k * dt
@@ -130,7 +137,7 @@ def simulate(case: Case, airframe: Airframe | None = None, rate_hz: float = 1000
         rec["e"][k] = out.error
         rec["T"][k], rec["a"][k], rec["b"][k] = (out.command.thrust, out.command.alpha,
                                                  out.command.beta)
-        rec["rho"][k] = out.rho_hat[0] if out.rho_hat else 0.0
+        rec["rho"][k, :len(out.rho_hat)] = out.rho_hat
         rec["Q"][k] = out.q_norm
         u = list(out.u)
         # RK4 of (q, q') with u held over the step
@@ -150,9 +157,10 @@ def simulate(case: Case, airframe: Airframe | None = None, rate_hz: float = 1000
             n = k + 1
             break
     times = np.arange(n) * dt
+    width = 6 if cfg.law == "adaptive" and cfg.adaptive.per_channel else 1
     run = Run(case, times, rec["pose"][:n], rec["ref"][:n], rec["e"][:n], rec["T"][:n],
-              rec["a"][:n],
-              rec["b"][:n], rec["rho"][:n, 0], rec["Q"][:n, 0])
+              rec["a"][:n], rec["b"][:n], rec["rho"][:n, 0], rec["Q"][:n, 0],
+              rec["rho"][:n, :width])
     run.metrics = metrics(run)
     return run
 

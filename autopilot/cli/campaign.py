@@ -52,8 +52,24 @@ def _print_summary(summary: dict[str, Any], folder: str, flown: int, wall: float
         print(f"{p['a']} vs {p['b']}: {p['a']} has the smaller RMS position in "
               f"{_pct(p['a_better_share'])} of {p['runs']} draws (median difference "
               f"{'-' if diff is None else f'{diff * 100:+.2f} cm'})")
+    _print_adaptation(summary.get("adaptation", {}))
     print(f"  {flown} runs flown in {wall:.1f} s; results.csv, summary.json and plots in "
           f"{folder}")
+
+
+def _print_adaptation(adaptation: dict[str, Any]) -> None:
+    """Median estimate over the disturbance's bound per channel, and how far it fell after."""
+    for law, kinds in adaptation.items():
+        for kind, channels in kinds.items():
+            if not any(c["runs"] for c in channels.values()):
+                continue  # no injected disturbance: nothing to compare the estimate with
+            print(f"{law}, {kind} disturbance, per channel (roll pitch yaw north east down), "
+                  f"p50: rho_hat/bound {_medians(channels, 'settled_over_bound')}; after it "
+                  f"stopped, rho_hat/settled {_medians(channels, 'after_over_settled')}")
+
+
+def _medians(channels: dict[str, Any], key: str) -> str:
+    return " ".join("-" if c[key][1] is None else f"{c[key][1]:.2f}" for c in channels.values())
 
 
 def _replay(args: argparse.Namespace, spec: Any, folder: str) -> int:

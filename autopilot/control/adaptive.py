@@ -26,8 +26,22 @@ grows, and noise alone pumps it to its bound):
   rho_j' = gamma |Q_j| (1 - nu (rho_j - rho0)); the leakage scales with the error, so the
   estimate stays where it is at zero error and is held below rho0 + 1/nu.
 
-``leakage_gain`` is sigma [unit of Q] or nu [1/unit of rho]; the scalar form applies the same
-to ||Q|| ||M^-1||.
+``leakage_gain`` is sigma [unit of Q] or nu [1/unit of rho], one per channel (the scalar form
+uses the first, on ||Q|| ||M^-1||).
+
+Where the sigma-modified estimate settles, and so the factor between it and the disturbance's
+bound, follows from the closed loop. With the nominal part Q_j' = -L2_j Q_j + (M^-1 d)_j + u2_j
+and the gain-capped boundary layer (``max_gain`` G_j above delta(t)), u2_j = -rho_j Q_j /
+(|Q_j| + rho_j / G_j). A constant (M^-1 d)_j = D_j then settles where L2_j Q_j - u2_j = D_j and
+|Q_j| = sigma_j rho_j, that is rho_j = f_j D_j (:func:`sigma_settling_factor`):
+
+    f_j = 1 / (sigma_j (L2_j + G_j / (1 + sigma_j G_j)))
+
+independent of D_j, so the estimate is proportional to the bound it estimates. A slow
+sinusoid of amplitude D_j gives about 2/pi of that (the mean of |sin|). The price is tracking:
+the steady error is |Q_j| = sigma_j f_j D_j against D_j / (L2_j + G_j) of the cap-pinned law,
+about (1 + sigma_j G_j) times larger. ``leakage_factor`` in a mission sets sigma_j per channel
+from a wanted f (:func:`sigma_for_factor`). Noise adds its own mean |Q_f| / sigma_j.
 
 Two further practical additions against sensor noise, both off by default (thesis behaviour):
 
@@ -74,7 +88,7 @@ class AdaptiveOptions:
     q_filter: tuple[float, ...] = (0.0,) * 6  # low-pass cutoff on Q per channel [rad/s], 0: off
     max_gain: tuple[float, ...] = (math.inf,) * 6  # cap on rho_j^2 / delta_j per channel [1/s]
     leakage: str = "none"  # one of LEAKAGE: none (thesis), sigma, e
-    leakage_gain: float = 0.0  # sigma [unit of Q] or nu [1/unit of rho]
+    leakage_gain: tuple[float, ...] = (0.0,) * 6  # sigma [unit of Q] or nu [1/unit of rho]
 
 
 class AdaptiveTerm:
@@ -162,23 +176,67 @@ class AdaptiveTerm:
             q_err = self._q_f  # the Q_f that u2 used this step
         if o.per_channel:
             for j in range(6):
-                self.rho_hat[j] = self._step(self.rho_hat[j], abs(q_err[j]), o.rho_max[j], dt)
+                self.rho_hat[j] = self._step(j, abs(q_err[j]), dt)
             return
         qn = math.sqrt(sum(x * x for x in q_err))
-        self.rho_hat[0] = self._step(self.rho_hat[0], qn * self._minv_norm, o.rho_max[0], dt)
+        self.rho_hat[0] = self._step(0, qn * self._minv_norm, dt)
 
-    def _step(self, rho: float, x: float, rho_max: float, dt: float) -> float:
-        """One Euler step of (4.49) with the leakage, projected into [0, rho_max]; ``x`` is
-        |Q_j| (per channel) or ||Q|| ||M^-1|| (scalar)."""
+    def _step(self, j: int, x: float, dt: float) -> float:
+        """One Euler step of (4.49) with the leakage for channel ``j``, projected into
+        [0, rho_max_j]; ``x`` is |Q_j| (per channel) or ||Q|| ||M^-1|| (scalar)."""
         o = self.options
+        rho, gain = self.rho_hat[j], o.leakage_gain[j]
         grow = x if x > o.dead_zone else 0.0
         if o.leakage == "sigma":
-            rate = o.gamma * (grow - o.leakage_gain * (rho - o.rho0))
+            rate = o.gamma * (grow - gain * (rho - o.rho0))
         elif o.leakage == "e":
-            rate = o.gamma * grow * (1.0 - o.leakage_gain * (rho - o.rho0))
+            rate = o.gamma * grow * (1.0 - gain * (rho - o.rho0))
         else:
             rate = o.gamma * grow  # (4.49)
-        return min(max(rho + rate * dt, 0.0), rho_max)
+        return min(max(rho + rate * dt, 0.0), o.rho_max[j])
 
     def estimate(self) -> tuple[float, ...]:
         return tuple(self.rho_hat)
+
+
+def sigma_settling_factor(sigma: float, l2: float, max_gain: float) -> float:
+    """rho_j / D_j where the sigma-modified estimate settles under a constant disturbance.
+
+    Parameters
+    ----------
+    sigma : float
+        Leakage gain sigma_j [unit of Q], > 0.
+    l2 : float
+        The channel's L2 gain [1/s].
+    max_gain : float
+        The channel's boundary-layer gain cap G_j [1/s] (``max_gain``; inf: no cap).
+
+    Returns
+    -------
+    float
+        f_j = 1 / (sigma (L2 + G / (1 + sigma G))), exact in the gain-capped boundary layer
+        with rho0 = 0 (module docstring); with no cap, G / (1 + sigma G) -> 1 / sigma.
+    """
+    capped = 1.0 / sigma if math.isinf(max_gain) else max_gain / (1.0 + sigma * max_gain)
+    return 1.0 / (sigma * (l2 + capped))
+
+
+def sigma_for_factor(factor: float, l2: float, max_gain: float) -> float:
+    """The sigma_j whose estimate settles at ``factor`` times a constant disturbance bound.
+
+    Inverse of :func:`sigma_settling_factor`: the positive root of
+    f L2 G s^2 + (f L2 + f G - G) s - 1 = 0.
+
+    Parameters
+    ----------
+    factor : float
+        Wanted rho_j / D_j, > 0.
+    l2, max_gain : float
+        As in :func:`sigma_settling_factor`; ``max_gain`` must be finite (without a cap the
+        estimate does not settle in proportion to the bound).
+    """
+    if not (factor > 0.0 and math.isfinite(max_gain) and max_gain > 0.0 and l2 > 0.0):
+        raise ValueError("sigma_for_factor needs factor, l2 > 0 and a finite max_gain > 0")
+    a = factor * l2 * max_gain
+    b = factor * (l2 + max_gain) - max_gain
+    return (-b + math.sqrt(b * b + 4.0 * a)) / (2.0 * a)

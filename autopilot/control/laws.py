@@ -11,11 +11,11 @@ builds the law it names.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field, fields, replace
 from typing import Any
 
 from autopilot.config import Section
-from autopilot.control.adaptive import LEAKAGE, AdaptiveOptions, AdaptiveTerm
+from autopilot.control.adaptive import LEAKAGE, AdaptiveOptions, AdaptiveTerm, sigma_for_factor
 from autopilot.control.base import Controller, RejectionTerm, TrackingController
 from autopilot.control.model import ControlModel
 from autopilot.control.nominal import NominalTerm
@@ -59,8 +59,11 @@ def controller_config(sec: Section) -> ControllerConfig:
     ``freeze_on_saturation``, ``reset_delta_on_segment``, and the noise additions of
     :mod:`autopilot.control.adaptive`: ``q_filter_rad_s`` (low-pass cutoff on Q per channel,
     0 = off) and ``max_gain_per_s`` (cap on rho_j^2 / delta_j per channel; one number with
-    the scalar form), ``leakage`` (none | sigma | e) and ``leakage_gain``. Omitted, they
-    keep the thesis law.
+    the scalar form), ``leakage`` (none | sigma | e) with either ``leakage_gain`` (sigma or nu,
+    one number or one per channel) or, for sigma on the channel form with ``max_gain_per_s``,
+    ``leakage_factor``: where the estimate settles over a constant disturbance's bound, from
+    which sigma_j follows per channel (:func:`autopilot.control.adaptive.sigma_for_factor`).
+    Omitted, they keep the thesis law.
 
     Actuator feasibility (:mod:`autopilot.control.filters`, :mod:`autopilot.control.allocation`):
     ``accel_filter_hz`` (six low-pass cutoffs on nu [Hz], 0 = off, at most half the control
@@ -97,8 +100,9 @@ def controller_config(sec: Section) -> ControllerConfig:
         max_gain=(math.inf,) * n if max_gain is None
         else ad.vector("max_gain_per_s", n, positive=True),
         leakage=ad.string("leakage", "none", choices=LEAKAGE),
-        leakage_gain=ad.number("leakage_gain", 0.0, minimum=0.0),
+        leakage_gain=ad.vector("leakage_gain", n, 0.0, minimum=0.0),
     )
+    adaptive = _leakage_from_factor(ad, adaptive, l2)
     if adaptive.delta0 == 0.0 and adaptive.delta_floor == 0.0:
         raise ad.error("delta_floor", "delta0 and delta_floor cannot both be 0 (division by 0)")
     ad.done()
@@ -120,6 +124,24 @@ def controller_config(sec: Section) -> ControllerConfig:
     sec.done()
     return ControllerConfig(law, rate, l1, l2, rho, bound, adaptive, PidGains(**pid_kwargs), limits,
                             accel_filter, rate_limits)
+
+
+def _leakage_from_factor(ad: Section, options: AdaptiveOptions,
+                         l2: tuple[float, ...]) -> AdaptiveOptions:
+    """``leakage_factor`` f: sigma_j per channel so that rho_j settles at f |M^-1 d|_j."""
+    factor = ad.raw("leakage_factor", None)
+    if factor is None:
+        return options
+    f = ad.number("leakage_factor", positive=True)
+    if ad.raw("leakage_gain", None) is not None:
+        raise ad.error("leakage_factor", "give leakage_factor or leakage_gain, not both")
+    if options.leakage != "sigma" or not options.per_channel:
+        raise ad.error("leakage_factor", "needs leakage: sigma and form: channel")
+    if not all(math.isfinite(g) for g in options.max_gain):
+        raise ad.error("leakage_factor", "needs max_gain_per_s (without a gain cap the "
+                       "estimate does not settle in proportion to the bound)")
+    return replace(options, leakage_gain=tuple(
+        sigma_for_factor(f, k, g) for k, g in zip(l2, options.max_gain, strict=True)))
 
 
 def make_controller(config: ControllerConfig, model: ControlModel) -> Controller:

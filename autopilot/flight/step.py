@@ -31,6 +31,8 @@ class FlightLog:
     controls: list[tuple] = field(default_factory=list)  # normalised, as sent
     saturated: list[bool] = field(default_factory=list)
     rho_hat: list[float] = field(default_factory=list)  # max over channels
+    rho_channels: list[tuple] = field(default_factory=list)  # per channel (thesis order) or ()
+    stamp: list[float] = field(default_factory=list)  # s, the state's own time (FC boot)
     step_time_us: list[float] = field(default_factory=list)  # controller wall time
 
 
@@ -46,6 +48,8 @@ class FlightLog:
         self.controls.append(controls)
         self.saturated.append(out.saturated)
         self.rho_hat.append(max(out.rho_hat) if out.rho_hat else 0.0)
+        self.rho_channels.append(out.rho_hat)
+        self.stamp.append(state.t)
         self.step_time_us.append(dt_us)
 
 

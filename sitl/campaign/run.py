@@ -14,6 +14,8 @@ from typing import Any
 from autopilot.config import ConfigError
 from autopilot.mission.schema import mission_from_dict
 from autopilot.vehicle.airframe import airframe_from_dict
+from sitl.campaign.adaptation import METRICS as ADAPTATION
+from sitl.campaign.adaptation import adaptation_metrics
 from sitl.campaign.sampling import RunDocuments, run_documents
 from sitl.campaign.spec import CampaignSpec
 from sitl.inprocess import fly_in_process
@@ -29,7 +31,7 @@ OUTCOME = ("passed", "completed", "samples", "sim_time_s", "wall_time_s", "reaso
 def columns(spec: CampaignSpec) -> list[str]:
     """The results table's columns, in order."""
     return ["index", "law", "plant_seed", *[d.name for d in spec.parameters], *METRICS,
-            *OUTCOME]
+            *OUTCOME, *ADAPTATION]
 
 
 def fly_documents(docs: RunDocuments, source: str) -> dict[str, Any]:
@@ -46,13 +48,14 @@ def fly_documents(docs: RunDocuments, source: str) -> dict[str, Any]:
         return {**row, **dict.fromkeys(METRICS, math.nan), "passed": False,
                 "completed": False, "samples": 0, "sim_time_s": 0.0,
                 "wall_time_s": time.perf_counter() - wall0,
-                "reason": f"invalid draw: {exc}"}
+                "reason": f"invalid draw: {exc}", **dict.fromkeys(ADAPTATION, math.nan)}
     m = result.metrics
     return {**row, **{k: float(m.get(k, math.nan)) for k in METRICS},
             "passed": result.passed, "completed": result.completed,
             "samples": int(m.get("samples", 0)), "sim_time_s": result.sim_time_s,
             "wall_time_s": result.wall_time_s,
-            "reason": "; ".join(result.failures) if result.failures else "passed"}
+            "reason": "; ".join(result.failures) if result.failures else "passed",
+            **adaptation_metrics(mission, result.log, sim.disturbance)}
 
 
 def fly_run(spec: CampaignSpec, index: int, law: str) -> dict[str, Any]:

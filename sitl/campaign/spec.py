@@ -10,6 +10,7 @@ Schema (``campaigns/pitch_hover_30.yaml`` is a complete example)::
     laws:                             # name: controller keys over the mission's controller:
       adaptive: {}                    #   (omitted: the mission's own law, under its name)
       robust: {law: robust}
+      capped: {adaptive: {leakage: none}}  #   a mapping merges into the mission's one
     parameters:                       # sitl.campaign.parameters.PARAMETERS, each one of
       mass_scale: {uniform: [0.85, 1.15]}    # uniform: [low, high]
       com_s_m: {normal: [0.0, 0.01]}         # normal: [mean, std], clipped to the bounds
@@ -87,10 +88,22 @@ class CampaignSpec:
         return hashlib.sha256(body.encode()).hexdigest()[:16]
 
     def mission_for(self, law: str) -> dict:
-        """A copy of the mission mapping with ``law``'s controller keys."""
+        """A copy of the mission mapping with ``law``'s controller keys over its controller
+        block; a mapping merges into the mission's mapping of that key (``adaptive: {leakage:
+        none}`` changes one key of the adaptive block), anything else replaces it."""
         data = copy.deepcopy(self.mission_data)
-        data["controller"] = {**(data.get("controller") or {}), **dict(self.laws)[law]}
+        data["controller"] = _merged(data.get("controller") or {}, dict(self.laws)[law])
         return data
+
+
+def _merged(base: dict, over: dict) -> dict:
+    out = dict(base)
+    for key, value in over.items():
+        if isinstance(value, dict) and isinstance(out.get(key), dict):
+            out[key] = _merged(out[key], value)
+        else:
+            out[key] = copy.deepcopy(value)
+    return out
 
 
 def load_campaign(path: str | Path, runs: int | None = None) -> CampaignSpec:
@@ -157,7 +170,7 @@ def _laws(sec: Section, mission_data: dict, mission_source: str) -> tuple[tuple[
         if not isinstance(block, dict):
             raise sec.error(str(name), "must be a mapping of controller: keys")
         merged = {**mission_data,
-                  "controller": {**(mission_data.get("controller") or {}), **block}}
+                  "controller": _merged(mission_data.get("controller") or {}, block)}
         try:
             mission_from_dict(merged, mission_source)
         except ConfigError as exc:

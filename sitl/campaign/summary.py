@@ -19,6 +19,8 @@ from typing import Any
 
 import numpy as np
 
+from sitl.campaign.adaptation import adaptation_summary
+
 PERCENTILES = (50, 90, 95, 99)
 BINS = 8  # equal-count bins of a parameter's values
 Z_95 = 1.959963984540054  # two-sided 95 % normal quantile
@@ -128,4 +130,5 @@ def summarize(rows: list[dict[str, Any]], laws: list[str], varied: list[str], li
     return {"acceptance": limits,
             "laws": {law: law_summary([r for r in rows if r["law"] == law], varied, limits)
                      for law in laws},
-            "paired": paired(rows, laws) if len(laws) > 1 else []}
+            "paired": paired(rows, laws) if len(laws) > 1 else [],
+            "adaptation": adaptation_summary(rows, laws)}
