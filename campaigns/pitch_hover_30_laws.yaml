@@ -1,6 +1,8 @@
-# The three laws on one held-out campaign: the mission's adaptive law, and the nominal and PID
-# laws with the gains `dualduct tune` found (campaigns/tuned/, tuned on 8 draws of seed 7 of
-# the pitch_hover_30 campaign's parameters; this campaign's seed 2027 draws other runs).
+# The three laws on one held-out campaign: the mission's adaptive law (since session 4 the
+# sigma-modified estimate; README "Campaigns" keeps the cap-pinned law's figures of session 3
+# on these same draws), and the nominal and PID laws with the gains `dualduct tune` found
+# (campaigns/tuned/, tuned on 8 draws of seed 7 of the pitch_hover_30 campaign's parameters;
+# this campaign's seed 2027 draws other runs).
 # The nominal block keeps the nu filter it was tuned with (5 Hz translation, the default then).
 # Run: dualduct campaign campaigns/pitch_hover_30_laws.yaml
 name: pitch_hover_30_laws
