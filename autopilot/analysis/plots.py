@@ -91,6 +91,55 @@ def tilt_figure(t: np.ndarray, alpha: np.ndarray, beta: np.ndarray, limits_deg: 
     return fig
 
 
+TILT_LABELS = ("alpha1 (right)", "alpha2 (left)", "beta1 (right)", "beta2 (left)")
+TILT_STYLES = ("b-", "g-", "m-", "c-")
+
+
+def _view_with_limits(ax: plt.Axes, data: np.ndarray, limits: tuple[float, float]) -> None:
+    """Y range around the data; a range limit is drawn and shown once the data come near it
+    (at full range a 1 deg servo lag would not be visible)."""
+    lo, hi = float(np.nanmin(data)), float(np.nanmax(data))
+    pad = max(1.0, 0.2 * (hi - lo))
+    view = [lo - pad, hi + pad]
+    for y in limits:
+        ax.axhline(y, color="0.5", lw=0.8, ls=":")
+        if view[0] - 2 * pad <= y <= view[1] + 2 * pad:
+            view = [min(view[0], y - 0.5 * pad), max(view[1], y + 0.5 * pad)]
+    ax.set_ylim(*view)
+    ax.text(0.99, 0.04, f"range {limits[0]:g} .. {limits[1]:g} deg", transform=ax.transAxes,
+            ha="right", va="bottom", fontsize=7, color="0.4")
+
+
+def tilt_tracking_figure(t: np.ndarray, commanded: np.ndarray, achieved: np.ndarray,
+                         limits_deg: tuple, title: str) -> plt.Figure:
+    """Each duct tilt's command against the servo's actual position, and their difference.
+
+    Parameters
+    ----------
+    t : ndarray
+        Time [s].
+    commanded, achieved : ndarray, shape (N, 4)
+        alpha1, alpha2, beta1, beta2 [deg]: the command applied and the servo's position.
+    limits_deg : tuple
+        ``(minimum, maximum)`` [deg] per tilt, drawn as grey lines when the tilt comes near.
+    title : str
+    """
+    fig, axes = plt.subplots(5, 1, figsize=(7, 9.4), sharex=True)
+    for i, ax in enumerate(axes[:4]):
+        ax.plot(t, commanded[:, i], "r--", label="commanded")
+        ax.plot(t, achieved[:, i], "b-", lw=0.9, label="achieved (servo)")
+        _view_with_limits(ax, np.concatenate([commanded[:, i], achieved[:, i]]), limits_deg[i])
+        ax.set_ylabel(f"{TILT_LABELS[i]} [deg]")
+        ax.grid(True, alpha=0.3)
+    for i, style in enumerate(TILT_STYLES):
+        axes[4].plot(t, commanded[:, i] - achieved[:, i], style, lw=0.8, label=TILT_LABELS[i])
+    axes[4].set_ylabel("cmd - achieved [deg]")
+    axes[4].grid(True, alpha=0.3)
+    axes[4].legend(loc="best", fontsize=7, ncol=4)
+    _finish(axes, title)
+    return fig
+
+
 def thrust_figure(t: np.ndarray, thrust: np.ndarray, maximum: float, title: str) -> plt.Figure:
     """Thrust of both ducts [N] with the thrust limit."""
     fig, ax = plt.subplots(1, 1, figsize=(7, 2.8))

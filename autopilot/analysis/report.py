@@ -8,14 +8,18 @@ computed it, the allocation's saturation flag and the adaptive estimate) and mea
   transition), by :func:`autopilot.flight.metrics.tracking_metrics`, the same function that writes
   ``summary.json``; for a log of our own run the numbers are the summary's;
 * settling: per scored segment, the time from its start until the error stays inside a band;
-* actuators: share of steps at a range limit (per channel and any), control effort;
+* actuators: share of steps at a range limit (per channel and any), control effort, the share
+  of steps whose commanded tilt rate exceeds the slew rate (rate saturation) and, from the
+  SITL's servo feedback, how well the tilts follow (:mod:`~autopilot.analysis.tilt_tracking`:
+  RMS and max commanded - achieved, share of intervals a servo moved at its slew rate);
 * rho_hat: the logged adaptive estimate and the replayed one;
 * position age: how old the position of each step's state was (our ``pos_age``);
 * loop timing: command latency (state receive -> command send) and jitter from the log's
   record times;
 * the shadow comparison of replayed and logged commands.
 
-Plots: attitude and position vs reference, tilts, thrusts, 3-D path, rho_hat, saturation and,
+Plots: attitude and position vs reference, tilts, commanded tilt rates, commanded against
+achieved tilts (when the log has servo feedback), thrusts, 3-D path, rho_hat, saturation and,
 when the log has timed commands, the latency histogram.
 """
 
@@ -36,6 +40,13 @@ from autopilot.analysis.replay import (
     shadow,
 )
 from autopilot.analysis.results import json_safe
+from autopilot.analysis.tilt_tracking import (
+    TiltTracking,
+    no_feedback_note,
+    servo_tracking_metrics,
+    slew_rates_deg_s,
+    tilt_tracking,
+)
 from autopilot.flight.metrics import TILTS, tilt_rates, tracking_metrics
 from autopilot.mission.schema import Mission
 from autopilot.vehicle.actuators import N_CONTROLS, denormalize
@@ -44,8 +55,8 @@ from autopilot.vehicle.airframe import Airframe
 SETTLE_POSITION_M = 0.02  # m, settling band of the position error norm (the 2 cm acceptance)
 SETTLE_ATTITUDE_DEG = 1.0  # deg, settling band of the attitude error norm
 _LIMIT_EPS = 1e-6  # normalised distance from a range end that counts as "at the limit"
-PLOTS = ("attitude", "position", "tilts", "tilt_rates", "thrust", "path3d", "rho_hat",
-         "saturation", "latency")
+PLOTS = ("attitude", "position", "tilts", "tilt_rates", "tilt_tracking", "thrust", "path3d",
+         "rho_hat", "saturation", "latency")
 
 
 def _errors_deg_m(run: ShadowRun) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -142,7 +153,24 @@ def actuator_metrics(run: ShadowRun) -> dict[str, Any]:
             out[f"rms_{name}_rate_deg_s"] = float(np.sqrt(np.mean(rate ** 2))) if len(rate) \
                 else 0.0
         out.update(_rate_saturation(controls, t, airframe))
+    out["tilt_tracking"] = _tilt_tracking_metrics(run)
     return out
+
+
+def _tracking_of(run: ShadowRun) -> TiltTracking | None:
+    """The run's commanded and achieved tilts on mission time (None: no servo feedback)."""
+    return tilt_tracking(run.data, run.mission.airframe, run.t0)
+
+
+def _tilt_tracking_metrics(run: ShadowRun) -> dict[str, Any]:
+    """How well the tilt servos follow, or a note why the log cannot tell."""
+    tracking = _tracking_of(run)
+    if tracking is None:
+        return {"note": no_feedback_note(run.data)}
+    dt = np.diff(np.asarray(run.log.t))
+    period = float(np.median(dt[dt > 0])) if np.any(dt > 0) else None
+    return {"source": "servo feedback (ACTUATOR_OUTPUT_STATUS)",
+            **servo_tracking_metrics(tracking, slew_rates_deg_s(run.mission.airframe), period)}
 
 
 def _rate_saturation(controls: np.ndarray, t: np.ndarray, airframe: Airframe) -> dict[str, Any]:
@@ -237,6 +265,7 @@ def write_plots(run: ShadowRun, out_dir: Path) -> list[str]:
              (np.degrees(airframe.beta.minimum), np.degrees(airframe.beta.maximum))),
             f"duct tilts ({source}), {name}"),
         "tilt_rates": _tilt_rate_figure(t, controls, airframe, f"{source}, {name}"),
+        "tilt_tracking": _tilt_tracking_figure(run, name),
         "thrust": plots.thrust_figure(t, thrust, airframe.thrust.maximum,
                                       f"thrusts ({source}), {name}"),
         "path3d": plots.path_figure(pos, ref_pos, f"path, {name}"),
@@ -260,6 +289,8 @@ def write_plots(run: ShadowRun, out_dir: Path) -> list[str]:
             f"loop timing, {run.data.path.name}")
     written = []
     for key, fig in figures.items():
+        if fig is None:  # a plot the log has no data for (its note is in the metrics)
+            continue
         plots.save(fig, out_dir / f"{key}.png")
         written.append(f"{key}.png")
     return written
@@ -278,6 +309,21 @@ def _tilt_rate_figure(t: np.ndarray, controls: np.ndarray, airframe: Airframe,
               "slew rate": np.full(len(mid), slew),
               "alpha (max of both)": np.nanmax(rates[:, :2], axis=1, initial=0.0)},
         "commanded rate [deg/s]", f"tilt rates ({title})")
+
+
+def _tilt_tracking_figure(run: ShadowRun, name: str) -> Any:
+    """Commanded against achieved tilts, None without servo feedback."""
+    from autopilot.analysis import plots
+
+    tracking = _tracking_of(run)
+    if tracking is None:
+        return None
+    af = run.mission.airframe
+    alpha = (np.degrees(af.alpha.minimum), np.degrees(af.alpha.maximum))
+    beta = (np.degrees(af.beta.minimum), np.degrees(af.beta.maximum))
+    return plots.tilt_tracking_figure(tracking.t, tracking.commanded, tracking.achieved,
+                                      (alpha, alpha, beta, beta),
+                                      f"commanded vs achieved tilts, {name}")
 
 
 def build_report(log_path: str | Path, out_dir: str | Path | None = None,

@@ -122,6 +122,7 @@ def _print_report(r: dict[str, Any], out_dir: str | None) -> None:
         print(f"  tilt servos: asked beyond their slew rate in {a['rate_limited_share']:.1%} of "
               f"airborne steps; commanded rate p99 up to "
               f"{max(a['tilt_rate_p99_deg_s'].values()):.0f} deg/s")
+    _print_tilt_tracking(a.get("tilt_tracking") or {})
     rho = r["rho_hat"]
     if rho.get("replayed_final") is not None:
         logged = f", logged final {rho['logged_final']:.3g}" if "logged_final" in rho else ""
@@ -140,6 +141,20 @@ def _print_report(r: dict[str, Any], out_dir: str | None) -> None:
               f"{c['max_abs_diff_wire']:.3g} ({'match' if c['match'] else 'differ'})")
     if out_dir:
         print(f"  written to {out_dir}/: report.json, {', '.join(r['plots'])}")
+
+
+def _print_tilt_tracking(tt: dict[str, Any]) -> None:
+    """Commanded against achieved tilts (servo feedback), or why the log cannot tell."""
+    if "error_rms_deg" not in tt:
+        print(f"  tilt tracking: not reported ({tt.get('note', 'no servo feedback')})")
+        return
+    errors = ", ".join(f"{k} {v:.2f}/{tt['error_max_deg'][k]:.2f}"
+                       for k, v in tt["error_rms_deg"].items())
+    print(f"  tilt tracking (servo feedback {tt['feedback_rate_hz']:.0f} Hz, {tt['samples']} "
+          f"airborne samples): commanded - achieved RMS/max {errors} deg; a servo at its slew "
+          f"rate in {tt['servo_rate_limited_share']:.1%} of intervals")
+    if tt.get("note"):
+        print(f"    {tt['note']}")
 
 
 def report_command(args: Any) -> int:

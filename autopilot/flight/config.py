@@ -26,6 +26,9 @@ class FlightConfig:
     command_retries: int = 6
     max_position_age_s: float = MAX_POSITION_AGE_S  # s, oldest position a state is made with
     position_rate_hz: float | None = None  # Hz, LOCAL_POSITION_NED asked for (None: control rate)
+    # Hz, ACTUATOR_OUTPUT_STATUS asked for (None: not asked): servo feedback, which only the
+    # SITL sends (autopilot.link.protocol.SERVO_FEEDBACK_ACTIVE), so `dualduct sim` asks for it
+    servo_feedback_hz: float | None = None
     reference_wire_hz: float = REFERENCE_WIRE_HZ  # Hz, reference/debug messages on the link
     landed_speed_m_s: float = 0.15  # touchdown: |v| below this ...
     landed_height_m: float = 0.08  # ... within this of the start height ...

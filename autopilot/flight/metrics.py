@@ -23,6 +23,20 @@ from autopilot.vehicle.airframe import Airframe
 TILTS = ("alpha1", "alpha2", "beta1", "beta2")
 
 
+def commanded_tilts(controls: np.ndarray, airframe: Airframe) -> np.ndarray:
+    """Tilts [rad] of normalised commands, (N, 4) in :data:`TILTS` order.
+
+    Parameters
+    ----------
+    controls : (N, 6) array
+        Normalised commands [T1, T2, alpha1, alpha2, beta1, beta2].
+    airframe : Airframe
+        The tilt ranges the commands are normalised to.
+    """
+    return np.array([[*c.alpha, *c.beta] for c in
+                     (denormalize(tuple(row), airframe) for row in controls)]).reshape(-1, 4)
+
+
 def tilt_rates(controls: np.ndarray, t: np.ndarray, airframe: Airframe) -> np.ndarray:
     """Commanded tilt rates [deg/s] between consecutive steps, (N-1, 4) in :data:`TILTS` order.
 
@@ -35,8 +49,7 @@ def tilt_rates(controls: np.ndarray, t: np.ndarray, airframe: Airframe) -> np.nd
     airframe : Airframe
         The tilt ranges the commands are normalised to.
     """
-    tilts = np.array([[*c.alpha, *c.beta] for c in
-                      (denormalize(tuple(row), airframe) for row in controls)]).reshape(-1, 4)
+    tilts = commanded_tilts(controls, airframe)
     dt = np.diff(t)
     with np.errstate(divide="ignore", invalid="ignore"):
         rates = np.degrees(np.diff(tilts, axis=0) / dt[:, None])

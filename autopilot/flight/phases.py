@@ -10,8 +10,10 @@ The sequence (README, "Real flight controllers")::
     CONNECT    -> SETUP      the flight controller's HEARTBEAT: the ATTITUDE and
                              LOCAL_POSITION_NED streams are asked for at once (a real FC may
                              send no position until asked), at the control rate (position at
-                             ``position_rate_hz`` when set)
-    SETUP      -> OFFBOARD   both stream requests accepted and a first state
+                             ``position_rate_hz`` when set), and ACTUATOR_OUTPUT_STATUS at
+                             ``servo_feedback_hz`` when set (the SITL's servo feedback)
+    SETUP      -> OFFBOARD   both stream requests accepted and a first state (a refused
+                             servo feedback is an event, not a failure)
     OFFBOARD   -> ARMING     offboard mode confirmed, after 10 answered states (PX4 wants a
                              setpoint stream first); RC override profiles skip the mode change.
                              A mission pinned to absolute coordinates is refused
@@ -68,6 +70,7 @@ PHASE_TIMEOUT_S = 15.0  # s wall for setup, mode, arming and disarming to make p
 SETPOINTS_BEFORE_OFFBOARD = 10  # states answered before asking for offboard (PX4 wants a stream)
 FC_LANDED_FRESH_S = 3.0  # s wall: an EXTENDED_SYS_STATE older than this says nothing
 _STREAMS = (M.MAVLINK_MSG_ID_ATTITUDE, M.MAVLINK_MSG_ID_LOCAL_POSITION_NED)
+_FEEDBACK = M.MAVLINK_MSG_ID_ACTUATOR_OUTPUT_STATUS  # optional: the SITL's servo feedback
 _FC_LANDED = {M.MAV_LANDED_STATE_ON_GROUND: True, M.MAV_LANDED_STATE_IN_AIR: False,
               M.MAV_LANDED_STATE_TAKEOFF: False, M.MAV_LANDED_STATE_LANDING: False}
 
@@ -150,6 +153,8 @@ class FlightPhases:
             M.MAVLINK_MSG_ID_ATTITUDE: int(round(1e6 / rate)),
             M.MAVLINK_MSG_ID_LOCAL_POSITION_NED: int(round(1e6 / (config.position_rate_hz
                                                                   or rate)))}
+        if config.servo_feedback_hz:  # asked last: the flight needs the state streams first
+            self._intervals_us[_FEEDBACK] = int(round(1e6 / config.servo_feedback_hz))
         self._steps: dict[Phase, Callable[[VehicleState], None]] = {
             Phase.SETUP: self._setup, Phase.OFFBOARD: self._offboard,
             Phase.ARMING: self._arming, Phase.FLYING: self._flying,
@@ -225,19 +230,26 @@ class FlightPhases:
             self._note(event)
 
     def _request_streams(self) -> None:
-        for msg_id in _STREAMS:
-            self.commands.send(M.MAV_CMD_SET_MESSAGE_INTERVAL, msg_id, self._intervals_us[msg_id])
+        for msg_id, interval_us in self._intervals_us.items():
+            self.commands.send(M.MAV_CMD_SET_MESSAGE_INTERVAL, msg_id, interval_us)
 
     def _setup(self, state: VehicleState) -> None:
         interval = M.MAV_CMD_SET_MESSAGE_INTERVAL
-        answers = [self.commands.answer(interval, msg_id) for msg_id in _STREAMS]
-        if any(a is None for a in answers):
+        answers = {msg_id: self.commands.answer(interval, msg_id) for msg_id in self._intervals_us}
+        if any(a is None for a in answers.values()):
             if not self.commands.waiting(interval):  # every retry unanswered: ask again
                 self._request_streams()
             return
-        for a in answers:
+        for msg_id in _STREAMS:
+            a = answers[msg_id]
             if a is not None and not a.accepted:
                 raise a.refusal("flight controller refused the stream rate request")
+        feedback = answers.get(_FEEDBACK)
+        if feedback is not None:
+            self._note(f"servo feedback (ACTUATOR_OUTPUT_STATUS) at "
+                       f"{self.config.servo_feedback_hz:g} Hz" if feedback.accepted else
+                       f"servo feedback (ACTUATOR_OUTPUT_STATUS) refused: "
+                       f"{feedback.result.name}")
         self._check_start(state)  # before the flight controller's mode is touched
         self._enter(Phase.OFFBOARD, f"streams at {self.mission.controller.rate_hz:g} Hz")
 

@@ -38,3 +38,13 @@ def px4_custom_mode(main_mode: int, sub_mode: int = 0) -> int:
 def px4_main_mode(custom_mode: int) -> int:
     """The PX4 main mode in a HEARTBEAT.custom_mode."""
     return (custom_mode >> 16) & 0xFF
+
+# ACTUATOR_OUTPUT_STATUS as the SITL sends it (sitl/firmware/telemetry.py): actuator[0..5] the
+# applied normalised controls [T1, T2, alpha1, alpha2, beta1, beta2], actuator[6..11] the
+# plant's actual actuator states [N, N, rad, rad, rad, rad], the servo feedback no real
+# firmware sends. Its ``active`` mask marks it: PX4 sends its own commanded outputs there with
+# ``active`` the count of outputs, at most 16 (streams/ACTUATOR_OUTPUT_STATUS.hpp, send():
+# ``msg.active = act.noutputs``), so a log's message with this mask is the SITL's.
+SERVO_FEEDBACK_ACTIVE = 0x3F
+SERVO_FEEDBACK_APPLIED = slice(0, 6)  # actuator[] of the applied normalised controls
+SERVO_FEEDBACK_ACTUAL = slice(6, 12)  # actuator[] of the actual states [N, N, rad x4]

@@ -6,7 +6,8 @@ NAMED_VALUE_FLOAT series. Replay (:mod:`autopilot.analysis.replay`) and reports 
 
 Modules, one per format around one series model:
 
-* :mod:`~autopilot.logs.series`: :class:`FlightData` and its series, :class:`Damage`,
+* :mod:`~autopilot.logs.series`: :class:`FlightData` and its series (states, targets,
+  commands, servo feedback where a log has it: only our SITL's tlogs), :class:`Damage`,
   :class:`LogError`, :data:`MIN_STATES`.
 * :mod:`~autopilot.logs.formats`: format sniffing (:func:`log_format`), :func:`read_log` and
   :func:`read_packets` (a tlog's raw packets, for re-publishing).
@@ -39,6 +40,7 @@ from autopilot.logs.series import (
     Damage,
     FlightData,
     LogError,
+    ServoFeedbackSeries,
     StateSeries,
     TargetSeries,
 )
@@ -50,6 +52,7 @@ __all__ = [
     "Damage",
     "FlightData",
     "LogError",
+    "ServoFeedbackSeries",
     "StateSeries",
     "TargetSeries",
     "log_format",

@@ -2,7 +2,8 @@
 
 :class:`FlightData` is the one shape replay and reports take, whatever the file: measured
 states (:class:`StateSeries`), and where the log has them the references
-(:class:`TargetSeries`) and actuator commands (:class:`CommandSeries`). :class:`Damage` counts
+(:class:`TargetSeries`), actuator commands (:class:`CommandSeries`) and the flight
+controller's servo feedback (:class:`ServoFeedbackSeries`). :class:`Damage` counts
 what a reader skipped; :class:`LogError` is the one error a reader raises.
 """
 
@@ -134,6 +135,19 @@ class CommandSeries:
 
 
 @dataclass
+class ServoFeedbackSeries:
+    """What the flight controller applied and what the actuators achieved, sampled together
+    (the SITL's ACTUATOR_OUTPUT_STATUS, :data:`autopilot.link.protocol.SERVO_FEEDBACK_ACTIVE`)."""
+
+    t: np.ndarray  # s, vehicle time of each sample (time_usec)
+    applied: np.ndarray  # (N, 6) normalised [T1, T2, alpha1, alpha2, beta1, beta2] being applied
+    actual: np.ndarray  # (N, 6) actual actuator states [N, N, rad, rad, rad, rad]
+
+    def __len__(self) -> int:
+        return len(self.t)
+
+
+@dataclass
 class FlightData:
     """Everything replay and reports use from one log."""
 
@@ -149,6 +163,7 @@ class FlightData:
     counts: dict[str, int]  # messages by type
     damage: Damage
     sources: dict[str, str] = field(default_factory=dict)  # state part -> message read for it
+    servo_feedback: ServoFeedbackSeries | None = None  # None: the log has no servo feedback
 
     @property
     def duration(self) -> float:
@@ -162,5 +177,7 @@ class FlightData:
                 "targets": len(self.targets) if self.targets is not None else 0,
                 "commands": len(self.commands) if self.commands is not None else 0,
                 "command_profile": self.commands.profile if self.commands is not None else None,
+                "servo_feedback": len(self.servo_feedback) if self.servo_feedback is not None
+                else 0,
                 "records": len(self.records) or sum(self.counts.values()),
                 "sources": self.sources, "damage": self.damage.as_dict()}

@@ -11,6 +11,9 @@
   ``time_usec`` of SET_ACTUATOR_CONTROL_TARGET, else the control step the sender announced
   last (NAMED_VALUE_FLOAT ``q_norm``), else the latest state.
 * NAMED_VALUE_FLOAT series (``rho_hat``, ``q_norm``).
+* Servo feedback: the SITL's ACTUATOR_OUTPUT_STATUS (applied controls and actual actuator
+  states, :data:`autopilot.link.protocol.SERVO_FEEDBACK_ACTIVE`) from the state's sender;
+  other firmwares' ACTUATOR_OUTPUT_STATUS (their commanded outputs) is not feedback, skipped.
 * Control steps (what shadow replay re-runs): the ``q_norm`` marks of our autopilot and every
   state a command answered between the first mark and the last.
 """
@@ -26,6 +29,11 @@ import numpy as np
 from autopilot.frames import body_rates_to_euler_rates, quaternion_to_euler
 from autopilot.link.endpoint import mavlink
 from autopilot.link.outputs import PROFILES, OutputProfile, output_profile
+from autopilot.link.protocol import (
+    SERVO_FEEDBACK_ACTIVE,
+    SERVO_FEEDBACK_ACTUAL,
+    SERVO_FEEDBACK_APPLIED,
+)
 from autopilot.link.state_input import StateAssembler
 from autopilot.logs.resample import increasing, interpolated_states, rows
 from autopilot.logs.series import (
@@ -33,6 +41,7 @@ from autopilot.logs.series import (
     CommandSeries,
     FlightData,
     LogError,
+    ServoFeedbackSeries,
     StateSeries,
     TargetSeries,
     lacks,
@@ -73,6 +82,7 @@ class _Streams:
         self.pt: dict[int, Any] = {}  # time_boot_ms -> first POSITION_TARGET_LOCAL_NED
         self.at: dict[int, Any] = {}  # time_boot_ms -> first ATTITUDE_TARGET
         self.named: dict[str, list[tuple[int, float]]] = {}
+        self.feedback: list[tuple] = []  # time_usec, 6 applied, 6 actual
         self.cmds: dict[int, tuple[tuple, tuple, str, float]] = {}  # key -> wire, ctrl, profile
         self.last_step: dict[tuple[int, int], int] = {}  # sender -> step ms not yet answered
         self.last_state_ms = -1
@@ -95,6 +105,11 @@ class _Streams:
             self.named.setdefault(name, []).append((msg.time_boot_ms, msg.value))
             if name == "q_norm":
                 self.last_step[(msg.get_srcSystem(), msg.get_srcComponent())] = msg.time_boot_ms
+        elif mtype == "ACTUATOR_OUTPUT_STATUS":
+            if msg.active == SERVO_FEEDBACK_ACTIVE and \
+                    (msg.get_srcSystem(), msg.get_srcComponent()) == self.source:
+                self.feedback.append((msg.time_usec, *msg.actuator[SERVO_FEEDBACK_APPLIED],
+                                      *msg.actuator[SERVO_FEEDBACK_ACTUAL]))
         elif mtype in self.decoders:
             self._command(msg, mtype)
 
@@ -159,6 +174,15 @@ class _Streams:
         return CommandSeries(keys, wire, ctrl, np.array([cmds[k][3] for k in keys]),
                              cmds[int(keys[0])][2])
 
+    def servo_feedback(self) -> ServoFeedbackSeries | None:
+        """The feedback samples in time order, finite ones only (None: no sample)."""
+        fb = rows(self.feedback, 13)
+        fb = fb[np.all(np.isfinite(fb), axis=1)]
+        fb = fb[increasing(fb[:, 0])]
+        if not len(fb):
+            return None
+        return ServoFeedbackSeries(fb[:, 0] / 1e6, fb[:, 1:7], fb[:, 7:13])
+
 
 def _state_source(records: list[tuple[int, Any, bytes]]) -> tuple[int, int]:
     """(system, component) sending most ATTITUDE messages (a GCS log may hold several)."""
@@ -212,7 +236,8 @@ def read_tlog(path: Path, airframe: Airframe | None) -> FlightData:
          for k, v in streams.named.items()},
         _control_steps(streams.named.get("q_norm"), commands),
         [(s, raw) for s, _, raw in records], dict(counts), damage,
-        {"attitude": "ATTITUDE", "position": "LOCAL_POSITION_NED", "rates": "ATTITUDE"})
+        {"attitude": "ATTITUDE", "position": "LOCAL_POSITION_NED", "rates": "ATTITUDE"},
+        streams.servo_feedback())
 
 
 def _control_steps(marks: list[tuple[int, float]] | None,

@@ -4,6 +4,11 @@
 connects :func:`autopilot.flight.run.fly` to it over UDP on 127.0.0.1 and adds the SITL's exit
 line to the summary. The SITL is a separate program: nothing here imports :mod:`sitl`.
 
+The autopilot asks the SITL for its servo feedback (ACTUATOR_OUTPUT_STATUS, applied and actual
+actuator states) at the control rate (its default 10 Hz is too sparse to see a servo lag
+one 4 ms period), so the run's tlog carries commanded against achieved tilts for the report;
+only the SITL has that feedback, so ``dualduct fly`` does not ask for it.
+
 Link faults: with any fault set, a ``dualduct proxy`` child (:mod:`autopilot.tools.proxy`)
 sits between the two and its counters go into the summary (``link_faults``). Signing: one key
 file signs both sides.
@@ -14,6 +19,7 @@ port) ends the wait at once: :class:`StartError` carries the child's own last me
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import subprocess
 import sys
@@ -127,6 +133,8 @@ def sim(mission: Mission, folder: Path, lockstep: bool, gcs: list[str], config: 
             failed.append(why)
         return why
 
+    if config.servo_feedback_hz is None:
+        config = dataclasses.replace(config, servo_feedback_hz=mission.controller.rate_hz)
     try:
         summary = fly(mission, f"udpin:127.0.0.1:{port}", folder, config, progress,
                       extra, signing_key=key, require_signed=require_signed,

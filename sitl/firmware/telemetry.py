@@ -6,7 +6,9 @@ is measured once per physics step, so every state message of one step shares one
 SERVO_OUTPUT_RAW carries the PWM of the applied command by the airframe's output mapping (thrust
 cut: pwm_min on the thrust channels, tilts at trim). ACTUATOR_OUTPUT_STATUS: ``actuator[0..5]``
 the applied normalised controls [T1, T2, alpha1, alpha2, beta1, beta2], ``actuator[6..11]`` the
-plant's actual actuator states [N, N, rad, rad, rad, rad]. SYS_STATUS reports the rejected
+plant's actual actuator states [N, N, rad, rad, rad, rad] (the servo feedback reports compare
+with the command), marked by ``active`` :data:`~autopilot.link.protocol.SERVO_FEEDBACK_ACTIVE`.
+SYS_STATUS reports the rejected
 actuator commands as communication errors and, during a failsafe, unhealthy motor outputs.
 """
 
@@ -16,6 +18,7 @@ from typing import Any
 
 from autopilot.frames import euler_to_quaternion
 from autopilot.link.endpoint import mavlink
+from autopilot.link.protocol import SERVO_FEEDBACK_ACTIVE
 from autopilot.vehicle.actuators import controls_to_pwm
 from autopilot.vehicle.airframe import Airframe
 from sitl.clock import SimClock
@@ -92,7 +95,8 @@ class Telemetry:
             # PlantState copy (twelve arrays) for six numbers
             values = list(self.outputs.applied) + [float(v) for v in self.plant.actuators.state]
             values += [0.0] * (_ACTUATOR_STATUS_SIZE - len(values))
-            return M.MAVLink_actuator_output_status_message(self.clock.time_usec, 0x3F, values)
+            return M.MAVLink_actuator_output_status_message(self.clock.time_usec,
+                                                            SERVO_FEEDBACK_ACTIVE, values)
         if msg_id == M.MAVLINK_MSG_ID_AUTOPILOT_VERSION:
             caps = self.capabilities
             return M.MAVLink_autopilot_version_message(caps, self.flight_sw_version, 0, 0, 0,
