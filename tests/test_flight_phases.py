@@ -135,6 +135,22 @@ class Rig:
         self.states_while(lambda: self.phases.phase is Phase.LANDING, z=start_z)
 
 
+def test_servo_feedback_is_asked_for_last_and_a_refusal_is_an_event(mission):
+    rig = Rig(mission, config=FlightConfig(servo_feedback_hz=250.0))
+    rig.heartbeat()
+    rig.state()
+    assert rig.sent_commands()[-1] == (INTERVAL, M.MAVLINK_MSG_ID_ACTUATOR_OUTPUT_STATUS, 4000)
+    rig.ack(INTERVAL)
+    rig.ack(INTERVAL)
+    rig.state()
+    assert rig.phases.phase is Phase.SETUP  # its answer is still awaited
+    rig.ack(INTERVAL, M.MAV_RESULT_DENIED)  # a firmware without it (the SITL's ArduCopter)
+    rig.state()
+    assert rig.phases.phase is Phase.OFFBOARD
+    assert rig.events[-2:] == ["servo feedback (ACTUATOR_OUTPUT_STATUS) refused: DENIED",
+                               "streams at 250 Hz"]
+
+
 def test_a_flight_goes_through_every_phase(mission) -> None:
     rig = Rig(mission)
     interval_us = int(round(1e6 / mission.controller.rate_hz))

@@ -22,7 +22,7 @@ TRACKING_KEYS = ("samples", "rms_position_m", "max_position_m", "rms_attitude_de
 # line colours each plot must show (thesis style: vehicle blue, reference red dashed,
 # duct 1 blue, duct 2 green)
 STYLES = {"attitude": "br", "position": "br", "tilts": "bg", "tilt_rates": "brg",
-          "thrust": "bg", "path3d": "br",
+          "tilt_tracking": "brg", "thrust": "bg", "path3d": "br",
           "rho_hat": "b", "saturation": "r", "latency": "b"}
 
 
@@ -123,5 +123,8 @@ def test_every_shared_log_reports_or_names_what_it_lacks(name, tmp_path):
     report = json.loads(r.stdout)
     assert report["reference"] == "hold" and report["tracking"]["samples"] >= 10
     assert "latency.png" not in report["plots"]  # no timed commands in foreign logs
+    # nor servo feedback: no commanded against achieved tilts, and the report says why
+    assert "tilt_tracking.png" not in report["plots"]
+    assert "no servo feedback" in report["actuators"]["tilt_tracking"]["note"]
     for name_png in report["plots"]:
         check_png(out / name_png, STYLES[name_png[:-4]])

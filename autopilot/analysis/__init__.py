@@ -4,6 +4,8 @@
   and compare its commands with the logged ones;
 * :mod:`~autopilot.analysis.report`: tracking, settling, saturation, effort, rho_hat and loop
   timing of a log, with thesis-style plots (:mod:`~autopilot.analysis.plots`);
+* :mod:`~autopilot.analysis.tilt_tracking`: commanded against achieved tilts where the log has
+  the SITL's servo feedback;
 * :mod:`~autopilot.analysis.reproduce`: the thesis's own simulations on the control model;
 * :mod:`~autopilot.analysis.results`: results as JSON without NaN.
 

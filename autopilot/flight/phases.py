@@ -51,7 +51,7 @@ from enum import StrEnum
 from typing import Any
 
 from autopilot.flight.config import FlightConfig
-from autopilot.link.commands import CommandClient
+from autopilot.link.commands import CommandAnswer, CommandClient
 from autopilot.link.endpoint import mavlink
 from autopilot.link.protocol import (
     COPTER_LAND,
@@ -73,6 +73,24 @@ _STREAMS = (M.MAVLINK_MSG_ID_ATTITUDE, M.MAVLINK_MSG_ID_LOCAL_POSITION_NED)
 _FEEDBACK = M.MAVLINK_MSG_ID_ACTUATOR_OUTPUT_STATUS  # optional: the SITL's servo feedback
 _FC_LANDED = {M.MAV_LANDED_STATE_ON_GROUND: True, M.MAV_LANDED_STATE_IN_AIR: False,
               M.MAV_LANDED_STATE_TAKEOFF: False, M.MAV_LANDED_STATE_LANDING: False}
+
+
+def stream_intervals_us(rate_hz: float, config: FlightConfig) -> dict[int, int]:
+    """{message id: interval [us]} the flight asks for, the state streams first: ATTITUDE at
+    the control rate ``rate_hz``, LOCAL_POSITION_NED at ``config.position_rate_hz`` (default
+    the control rate), ACTUATOR_OUTPUT_STATUS at ``config.servo_feedback_hz`` when set."""
+    intervals = {M.MAVLINK_MSG_ID_ATTITUDE: int(round(1e6 / rate_hz)),
+                 M.MAVLINK_MSG_ID_LOCAL_POSITION_NED:
+                     int(round(1e6 / (config.position_rate_hz or rate_hz)))}
+    if config.servo_feedback_hz:
+        intervals[_FEEDBACK] = int(round(1e6 / config.servo_feedback_hz))
+    return intervals
+
+
+def _feedback_event(answer: CommandAnswer, rate_hz: float | None) -> str:
+    """The flight event of the answer to the servo feedback request."""
+    return "servo feedback (ACTUATOR_OUTPUT_STATUS) " + (
+        f"at {rate_hz:g} Hz" if answer.accepted else f"refused: {answer.result.name}")
 
 
 class FlightError(RuntimeError):
@@ -148,13 +166,7 @@ class FlightPhases:
         self._no_touchdown_reported = False
         self._forced_disarm = False
         self._phase_since = clock()
-        rate = mission.controller.rate_hz
-        self._intervals_us = {
-            M.MAVLINK_MSG_ID_ATTITUDE: int(round(1e6 / rate)),
-            M.MAVLINK_MSG_ID_LOCAL_POSITION_NED: int(round(1e6 / (config.position_rate_hz
-                                                                  or rate)))}
-        if config.servo_feedback_hz:  # asked last: the flight needs the state streams first
-            self._intervals_us[_FEEDBACK] = int(round(1e6 / config.servo_feedback_hz))
+        self._intervals_us = stream_intervals_us(mission.controller.rate_hz, config)
         self._steps: dict[Phase, Callable[[VehicleState], None]] = {
             Phase.SETUP: self._setup, Phase.OFFBOARD: self._offboard,
             Phase.ARMING: self._arming, Phase.FLYING: self._flying,
@@ -240,16 +252,11 @@ class FlightPhases:
             if not self.commands.waiting(interval):  # every retry unanswered: ask again
                 self._request_streams()
             return
-        for msg_id in _STREAMS:
-            a = answers[msg_id]
+        for a in (answers[msg_id] for msg_id in _STREAMS):
             if a is not None and not a.accepted:
                 raise a.refusal("flight controller refused the stream rate request")
-        feedback = answers.get(_FEEDBACK)
-        if feedback is not None:
-            self._note(f"servo feedback (ACTUATOR_OUTPUT_STATUS) at "
-                       f"{self.config.servo_feedback_hz:g} Hz" if feedback.accepted else
-                       f"servo feedback (ACTUATOR_OUTPUT_STATUS) refused: "
-                       f"{feedback.result.name}")
+        if (feedback := answers.get(_FEEDBACK)) is not None:  # optional: noted, never fatal
+            self._note(_feedback_event(feedback, self.config.servo_feedback_hz))
         self._check_start(state)  # before the flight controller's mode is touched
         self._enter(Phase.OFFBOARD, f"streams at {self.mission.controller.rate_hz:g} Hz")
 

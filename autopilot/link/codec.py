@@ -39,9 +39,10 @@ M = mavlink
 HOT_MESSAGES = (M.MAVLINK_MSG_ID_ATTITUDE, M.MAVLINK_MSG_ID_LOCAL_POSITION_NED,
                 M.MAVLINK_MSG_ID_SET_ACTUATOR_CONTROL_TARGET,
                 M.MAVLINK_MSG_ID_POSITION_TARGET_LOCAL_NED, M.MAVLINK_MSG_ID_ATTITUDE_TARGET,
-                M.MAVLINK_MSG_ID_NAMED_VALUE_FLOAT)
-"""Message ids the lean codec encodes and decodes: the state, the actuator command, and the
-reference and estimate messages the autopilot logs every step."""
+                M.MAVLINK_MSG_ID_NAMED_VALUE_FLOAT, M.MAVLINK_MSG_ID_ACTUATOR_OUTPUT_STATUS)
+"""Message ids the lean codec encodes and decodes: the state, the actuator command, the
+reference and estimate messages the autopilot logs every step, and the servo feedback
+``dualduct sim`` asks for at the control rate."""
 
 _MAGIC = M.PROTOCOL_MARKER_V2
 _SIGNED = M.MAVLINK_IFLAG_SIGNED
