@@ -137,6 +137,7 @@ def tilt_tracking_figure(t: np.ndarray, commanded: np.ndarray, achieved: np.ndar
     axes[4].grid(True, alpha=0.3)
     axes[4].legend(loc="best", fontsize=7, ncol=4)
     _finish(axes, title)
+    axes[0].title.set_fontsize(10)  # long mission names
     return fig
 
 
