@@ -99,7 +99,7 @@ def _per_tilt(values: np.ndarray) -> dict[str, float]:
 
 
 def servo_tracking_metrics(tracking: TiltTracking, slew_deg_s: np.ndarray,
-                     control_period_s: float | None = None) -> dict[str, Any]:
+                           control_period_s: float | None = None) -> dict[str, Any]:
     """How well the servos follow: errors and rate-limited shares (module docstring).
 
     Parameters
