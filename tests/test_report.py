@@ -57,6 +57,9 @@ def test_report_numbers_are_the_summary_and_plots_are_real(flown_run, tmp_path):
     # logged rho_hat (float32 on the wire) agrees with the replayed estimate
     assert report["rho_hat"]["logged_final"] == pytest.approx(
         report["rho_hat"]["replayed_final"], rel=1e-6)
+    per_channel = report["rho_hat"]["replayed_final_per_channel"]
+    assert list(per_channel) == ["roll", "pitch", "yaw", "north", "east", "down"]
+    assert max(per_channel.values()) == report["rho_hat"]["replayed_final"]
     # px4-1.13 (sim's default here) publishes LOCAL_POSITION_NED at 100 Hz, 3 ms off the
     # 250 Hz attitude grid: each state's position is 1 to 9 ms old, extrapolated
     age = report["position_age"]

@@ -193,11 +193,26 @@ def _rate_saturation(controls: np.ndarray, t: np.ndarray, airframe: Airframe) ->
                                                     strict=True))}
 
 
+RHO_CHANNELS = ("roll", "pitch", "yaw", "north", "east", "down")  # thesis order, NED names
+
+
+def _rho_channels(run: ShadowRun) -> dict[str, np.ndarray] | None:
+    """The replayed per-channel estimate by channel name, or None (scalar or no adaptive law)."""
+    rows = run.log.rho_channels
+    if not rows or any(len(r) != 6 for r in rows):
+        return None
+    a = np.asarray(rows, dtype=float)
+    return {k: a[:, j] for j, k in enumerate(RHO_CHANNELS)}
+
+
 def rho_hat_metrics(run: ShadowRun) -> dict[str, Any]:
     """The logged (NAMED_VALUE_FLOAT) and the replayed adaptive estimate."""
     shadow_rho = np.asarray(run.log.rho_hat)
     out: dict[str, Any] = {"replayed_final": float(shadow_rho[-1]) if len(shadow_rho) else None,
                            "replayed_max": float(shadow_rho.max()) if len(shadow_rho) else None}
+    channels = _rho_channels(run)
+    if channels is not None:
+        out["replayed_final_per_channel"] = {k: float(v[-1]) for k, v in channels.items()}
     logged = run.data.named.get("rho_hat")
     if logged is not None and len(logged[1]):
         out.update(logged_final=float(logged[1][-1]), logged_max=float(logged[1].max()),
@@ -276,8 +291,10 @@ def write_plots(run: ShadowRun, out_dir: Path) -> list[str]:
         keys = {int(k): v for k, v in zip(logged[0], logged[1], strict=True)}
         if all(int(k) in keys for k in run.keys):
             rho = {"logged": np.array([keys[int(k)] for k in run.keys]), **rho}
-    figures["rho_hat"] = plots.series_figure(t, rho, "rho_hat (max over channels)",
-                                             f"adaptive estimate, {name}")
+    channels = _rho_channels(run)
+    if channels is not None:  # the per-channel law: each channel's estimate, replayed
+        rho = {**rho, **{f"replayed {k}": v for k, v in channels.items()}}
+    figures["rho_hat"] = plots.series_figure(t, rho, "rho_hat", f"adaptive estimate, {name}")
     at_limit = limit_mask(controls)
     figures["saturation"] = plots.saturation_figure(
         t, at_limit, np.asarray(run.log.saturated, dtype=bool), CONTROL_NAMES,
