@@ -9,7 +9,9 @@ is its largest metric over its limit (RMS position, RMS attitude, max position; 
 unscored is infinite). A parameter's influence is the spread (largest minus smallest) of the
 pass rate over equal-count bins of its values, what ``pass_rate.png`` shows: it sees effects
 that peak inside the range (a centre-of-mass offset of either sign) where a rank correlation
-sees none; with n runs per bin its noise floor is about 2 / sqrt(n).
+sees none; with n runs per bin its noise floor is about 2 / sqrt(n). ``adaptation``: the
+per-channel estimate against the injected disturbance's bound
+(:func:`sitl.campaign.adaptation.adaptation_summary`).
 """
 
 from __future__ import annotations
