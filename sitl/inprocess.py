@@ -12,9 +12,9 @@ wire does in between:
 * the answer is rounded to float32 as SET_ACTUATOR_CONTROL_TARGET carries it, checked as
   :mod:`sitl.firmware.intake` checks it, obeyed when armed in OFFBOARD and denormalised with
   the plant's airframe, then the plant advances one control period;
-* the flight controller's answers to the companion's commands (stream rates, offboard, arming
-  with the level and on-ground checks, disarming) come before the next state, as a lockstep
-  COMMAND_ACK does (:mod:`sitl.firmware.commander`).
+* the flight controller's answers to the companion's commands (stream rates, the firmware
+  version the core reports, offboard, arming with the level and on-ground checks, disarming)
+  come before the next state, as a lockstep COMMAND_ACK does (:mod:`sitl.firmware.commander`).
 
 So the metrics equal those of the MAVLink flight of the same mission, airframe and seed
 (``tests/test_campaign_replay.py`` checks it). Not modelled: link faults, telemetry freezes
@@ -46,7 +46,13 @@ from sitl.firmware.failsafe import FailsafeConfig
 from sitl.firmware.outputs import CUT
 from sitl.firmware.status import VehicleStatus, heartbeat_message
 from sitl.firmware.streams import COMPANION_RATES_HZ, DEFAULT_CONTROL_PERIOD_S
-from sitl.firmware.telemetry import ATTITUDE, ATTITUDE_QUATERNION, LOCAL_POSITION_NED
+from sitl.firmware.telemetry import (
+    ATTITUDE,
+    ATTITUDE_QUATERNION,
+    CORE_SW_VERSION,
+    LOCAL_POSITION_NED,
+    autopilot_version_message,
+)
 from sitl.plant import Plant
 
 M = mavlink
@@ -94,6 +100,9 @@ class _Firmware:
         if msg.command == M.MAV_CMD_SET_MESSAGE_INTERVAL and int(msg.param1) in self.intervals:
             self.intervals[int(msg.param1)] = self.clock.steps(msg.param2 * 1e-6)
             return M.MAV_RESULT_ACCEPTED
+        if msg.command == M.MAV_CMD_REQUEST_MESSAGE and \
+                msg.param1 == M.MAVLINK_MSG_ID_AUTOPILOT_VERSION:
+            return M.MAV_RESULT_ACCEPTED  # the message follows the ACK (:meth:`answer`)
         if msg.command == M.MAV_CMD_DO_SET_MODE:
             if int(msg.param2) != PX4_MAIN_OFFBOARD:  # the FC's own modes (an abort's
                 return M.MAV_RESULT_UNSUPPORTED  # AUTO.LAND) are not modelled: refused
@@ -168,7 +177,10 @@ def fly_in_process(mission: Mission, plant: Plant, config: FlightConfig | None =
             controls = companion.answer(state)
             for msg in companion.outbox:
                 if msg.get_type() == "COMMAND_LONG":  # the abort's STATUSTEXT needs no answer
-                    companion.acknowledge(msg, firmware.command(msg))
+                    result = firmware.command(msg)
+                    companion.acknowledge(msg, result)
+                    if msg.command == M.MAV_CMD_REQUEST_MESSAGE and result == M.MAV_RESULT_ACCEPTED:
+                        companion.autopilot_version(autopilot_version_message(0, CORE_SW_VERSION))
             companion.outbox.clear()
             wire = _CONTROLS_F32.unpack(_CONTROLS_F32.pack(*controls))
             if firmware.armed and firmware.offboard and controls_valid(wire):

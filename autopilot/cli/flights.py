@@ -2,7 +2,8 @@
 
 Exit codes of ``sim`` and ``fly``: 0 the mission passed, 1 it failed its acceptance (or the
 flight could not go on), 2 bad input (a flag, the mission, ``--log``, a SITL that would not
-start), 3 a loss-of-control abort (:mod:`autopilot.flight.abort`).
+start, a firmware release the output profile cannot fly), 3 a loss-of-control abort
+(:mod:`autopilot.flight.abort`).
 """
 
 from __future__ import annotations
@@ -39,7 +40,8 @@ def _print_summary(summary: dict, as_json: bool) -> None:
         return
     m = summary.get("metrics", {})
     verdict = "ABORTED" if summary.get("abort") else "PASSED" if summary.get("passed") \
-        else "REFUSED" if summary.get("start_refused") else "FAILED"
+        else "REFUSED" if summary.get("start_refused") or summary.get("firmware_refused") \
+        else "FAILED"
     print(f"{summary['mission']}: {verdict}", end="")
     if m.get("samples"):
         print(f"  RMS position {m['rms_position_m'] * 100:.2f} cm, RMS attitude "
@@ -188,9 +190,10 @@ def _fly(args: argparse.Namespace) -> int:
 
 
 def _exit_code(summary: dict) -> int:
-    # the flight controller refused a command (its setup), or the mission pins a start the
-    # vehicle is not at
-    if summary.get("refused") or summary.get("start_refused"):
+    # the flight controller refused a command (its setup), runs a firmware the output profile
+    # cannot fly, or the mission pins a start the vehicle is not at
+    if summary.get("refused") or summary.get("start_refused") or \
+            summary.get("firmware_refused"):
         return EXIT_BAD_INPUT
     if summary.get("abort"):
         return EXIT_ABORTED

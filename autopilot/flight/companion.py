@@ -77,7 +77,8 @@ class Companion:
         self.note = note or self._note
         self.phases = FlightPhases(mission, cfg, self.commands,
                                    offboard_mode=self.profile.uses_offboard_mode,
-                                   note=self.note, say=self.send)
+                                   note=self.note, say=self.send,
+                                   firmware=self.profile.firmware_refusal)
         self.log = FlightLog()
         self.loss_of_control = LossOfControl(mission.abort)
         self.abort: dict[str, Any] | None = None  # the loss-of-control abort: t_s, reason, action
@@ -97,6 +98,10 @@ class Companion:
     def heartbeat(self, msg: Any) -> None:
         """The flight controller's HEARTBEAT (its mode; the first one ends CONNECT)."""
         self.phases.on_heartbeat(msg)
+
+    def autopilot_version(self, msg: Any) -> None:
+        """The flight controller's AUTOPILOT_VERSION (its firmware release, asked in setup)."""
+        self.phases.firmware.on_autopilot_version(msg)
 
     def answer(self, state: VehicleState) -> tuple[float, ...]:
         """Take a new state and return the normalised controls that answer it (the step's

@@ -11,9 +11,12 @@ The sequence (README, "Real flight controllers")::
                              LOCAL_POSITION_NED streams are asked for at once (a real FC may
                              send no position until asked), at the control rate (position at
                              ``position_rate_hz`` when set), and ACTUATOR_OUTPUT_STATUS at
-                             ``servo_feedback_hz`` when set (the SITL's servo feedback)
-    SETUP      -> OFFBOARD   both stream requests accepted and a first state (a refused
-                             servo feedback is an event, not a failure)
+                             ``servo_feedback_hz`` when set (the SITL's servo feedback),
+                             and AUTOPILOT_VERSION (:class:`FirmwareQuery`)
+    SETUP      -> OFFBOARD   both stream requests accepted, the firmware version settled and a
+                             first state (a refused servo feedback is an event, not a failure);
+                             a firmware the output profile cannot fly is refused
+                             (:class:`FirmwareRefused`); one that does not say is flown
     OFFBOARD   -> ARMING     offboard mode confirmed, after 10 answered states (PX4 wants a
                              setpoint stream first); RC override profiles skip the mode change.
                              A mission pinned to absolute coordinates is refused
@@ -59,6 +62,9 @@ from autopilot.link.protocol import (
     PX4_AUTO_LAND,
     PX4_MAIN_AUTO,
     PX4_MAIN_OFFBOARD,
+    FirmwareVersion,
+    autopilot_name,
+    decode_flight_sw_version,
     px4_main_mode,
 )
 from autopilot.mission.references import Pose
@@ -71,6 +77,11 @@ SETPOINTS_BEFORE_OFFBOARD = 10  # states answered before asking for offboard (PX
 FC_LANDED_FRESH_S = 3.0  # s wall: an EXTENDED_SYS_STATE older than this says nothing
 _STREAMS = (M.MAVLINK_MSG_ID_ATTITUDE, M.MAVLINK_MSG_ID_LOCAL_POSITION_NED)
 _FEEDBACK = M.MAVLINK_MSG_ID_ACTUATOR_OUTPUT_STATUS  # optional: the SITL's servo feedback
+_VERSION = M.MAVLINK_MSG_ID_AUTOPILOT_VERSION
+VERSION_WAIT_S = 0.5  # s wall an accepted request waits for its AUTOPILOT_VERSION ...
+VERSION_REQUESTS = 3  # ... before asking again, this many times in all
+# refusal(autopilot, version): why the output profile cannot fly that release, or None
+FirmwareRefusal = Callable[[int, FirmwareVersion | None], str | None]
 _FC_LANDED = {M.MAV_LANDED_STATE_ON_GROUND: True, M.MAV_LANDED_STATE_IN_AIR: False,
               M.MAV_LANDED_STATE_TAKEOFF: False, M.MAV_LANDED_STATE_LANDING: False}
 
@@ -99,6 +110,94 @@ class FlightError(RuntimeError):
 
 class StartRefused(FlightError):
     """The vehicle stands beyond the tolerance of a mission pinned to absolute coordinates."""
+
+
+class FirmwareRefused(FlightError):
+    """The flight controller runs a firmware release the output profile cannot fly."""
+
+
+class FirmwareQuery:
+    """The flight controller's firmware release, asked once in setup, and the verdict on it.
+
+    MAV_CMD_REQUEST_MESSAGE for AUTOPILOT_VERSION, as QGroundControl and MAVSDK ask. PX4 sends
+    the message before its COMMAND_ACK (mavlink_receiver.cpp ``handle_request_message_command``
+    sends through the stream at once; ``acknowledge`` publishes the ACK to uORB, sent later),
+    ArduPilot after it (GCS_Common.cpp ``handle_command_request_message`` queues it with
+    ``send_message``), so the message is taken whenever it comes. Asked again after
+    :data:`VERSION_WAIT_S` when accepted but not sent, up to :data:`VERSION_REQUESTS` times; a
+    refusal, an unanswered request (the client's retries) or a zero version leave it unknown,
+    which is flown: only a known release the profile does not support is refused.
+
+    Parameters
+    ----------
+    commands : CommandClient
+    note : callable
+        ``note(text)`` records the version (or that it is unknown) as a flight event.
+    refusal : callable, optional
+        ``refusal(autopilot, version)``: why the output profile cannot fly it, or None
+        (:meth:`~autopilot.link.outputs.OutputProfile.firmware_refusal`).
+    clock : callable
+        Wall clock [s].
+    """
+
+    def __init__(self, commands: CommandClient, note: Callable[[str], None],
+                 refusal: FirmwareRefusal | None = None,
+                 clock: Callable[[], float] = time.monotonic) -> None:
+        self.commands = commands
+        self._note = note
+        self._refusal = refusal or (lambda _autopilot, _version: None)
+        self._clock = clock
+        self.version: FirmwareVersion | None = None
+        self.raw: int | None = None  # flight_sw_version as it came
+        self.unknown: str | None = None  # why the version stays unknown
+        self.label: str | None = None  # "PX4 1.13.3" or "unknown", once settled
+        self._requests = 0
+        self._asked_at = 0.0  # s wall of the last request
+
+    def ask(self) -> None:
+        """Request AUTOPILOT_VERSION (again)."""
+        self._requests += 1
+        self._asked_at = self._clock()
+        self.commands.send(M.MAV_CMD_REQUEST_MESSAGE, _VERSION, required=False)
+
+    def on_autopilot_version(self, msg: Any) -> None:
+        """Take the flight controller's AUTOPILOT_VERSION."""
+        self.raw = msg.flight_sw_version
+        self.version = decode_flight_sw_version(msg.flight_sw_version)
+
+    def settled(self, autopilot: int) -> bool:
+        """True once the version is known or stays unknown (noted then, once).
+
+        Raises
+        ------
+        FirmwareRefused
+            A known release of a firmware ``autopilot`` (HEARTBEAT.autopilot) the output
+            profile does not fly.
+        """
+        if self.label is not None:
+            return True
+        if self.raw is not None:
+            if self.version is None:
+                self.unknown = f"flight_sw_version 0x{self.raw:08X}"
+        elif (answer := self.commands.answer(M.MAV_CMD_REQUEST_MESSAGE, _VERSION)) is None:
+            return False  # the client re-sends; never answered, it becomes NO_ACK
+        elif not answer.accepted:
+            self.unknown = f"REQUEST_MESSAGE AUTOPILOT_VERSION {answer.result.name}"
+        elif self._clock() - self._asked_at < VERSION_WAIT_S:
+            return False
+        elif self._requests < VERSION_REQUESTS:
+            self.ask()
+            return False
+        else:
+            self.unknown = f"no AUTOPILOT_VERSION after {self._requests} accepted requests"
+        name = autopilot_name(autopilot)
+        self.label = "unknown" if self.version is None else f"{name} {self.version}"
+        self._note(f"firmware version unknown ({self.unknown}): flying on" if self.version is None
+                   else f"firmware {self.label}")
+        refusal = self._refusal(autopilot, self.version)
+        if refusal is not None:
+            raise FirmwareRefused(refusal)
+        return True
 
 
 class Phase(StrEnum):
@@ -137,12 +236,15 @@ class FlightPhases:
         Wall clock [s] of the phase watchdog, :func:`time.monotonic` by default.
     say : callable, optional
         ``say(msg)`` sends a STATUSTEXT to the flight controller (no touchdown in time).
+    firmware : callable, optional
+        Why the output profile cannot fly a release (:class:`FirmwareQuery`); default: none.
     """
 
     def __init__(self, mission: Mission, config: FlightConfig, commands: CommandClient, *,
                  offboard_mode: bool, note: Callable[[str], None],
                  clock: Callable[[], float] = time.monotonic,
-                 say: Callable[[Any], None] | None = None) -> None:
+                 say: Callable[[Any], None] | None = None,
+                 firmware: FirmwareRefusal | None = None) -> None:
         self.mission = mission
         self.config = config
         self.commands = commands
@@ -167,11 +269,7 @@ class FlightPhases:
         self._forced_disarm = False
         self._phase_since = clock()
         self._intervals_us = stream_intervals_us(mission.controller.rate_hz, config)
-        self._steps: dict[Phase, Callable[[VehicleState], None]] = {
-            Phase.SETUP: self._setup, Phase.OFFBOARD: self._offboard,
-            Phase.ARMING: self._arming, Phase.FLYING: self._flying,
-            Phase.LANDING: self._landing, Phase.DISARMING: self._disarming,
-            Phase.ABORTING: self._aborting}
+        self.firmware = FirmwareQuery(commands, note, firmware, clock)
 
     @property
     def flying(self) -> bool:
@@ -195,6 +293,7 @@ class FlightPhases:
         if self.phase is Phase.CONNECT:
             self._enter(Phase.SETUP, "flight controller found")
             self._request_streams()
+            self.firmware.ask()
 
     def on_extended_sys_state(self, msg: Any) -> None:
         """Take the flight controller's EXTENDED_SYS_STATE: its land detector's verdict."""
@@ -211,7 +310,7 @@ class FlightPhases:
 
     def on_state(self, state: VehicleState) -> None:
         """Take a new state, which the caller answers with exactly one actuator command."""
-        step = self._steps.get(self.phase)
+        step = getattr(self, f"_{self.phase.value}", None)  # the phase's step (not CONNECT, DONE)
         if step is not None:
             step(state)
         self.answered += 1
@@ -255,6 +354,8 @@ class FlightPhases:
         for a in (answers[msg_id] for msg_id in _STREAMS):
             if a is not None and not a.accepted:
                 raise a.refusal("flight controller refused the stream rate request")
+        if not self.firmware.settled(self.fc_autopilot):  # FirmwareRefused: not flown
+            return
         if (feedback := answers.get(_FEEDBACK)) is not None:  # optional: noted, never fatal
             self._note(_feedback_event(feedback, self.config.servo_feedback_hz))
         self._check_start(state)  # before the flight controller's mode is touched

@@ -1,12 +1,13 @@
 """The autopilot process: fly one mission over one MAVLink link.
 
 :class:`Flight` is the loop that does the I/O. It heartbeats at 1 Hz as an onboard controller;
-routes the flight controller's HEARTBEAT to the phase machine (:mod:`autopilot.flight.phases`,
-which decides what to ask and when to move on) and its COMMAND_ACK and STATUSTEXT to the command
-client (:mod:`autopilot.link.commands`); answers every new state with exactly one actuator
-command, the one its :class:`~autopilot.flight.companion.Companion` decides (zero thrust before
-take-off, which also feeds PX4's offboard setpoint requirement and the SITL's lockstep clock;
-the mission's control step; the abort's hold-trim), and, while flying, publishes the reference
+routes the flight controller's HEARTBEAT and AUTOPILOT_VERSION to the phase machine
+(:mod:`autopilot.flight.phases`, which decides what to ask and when to move on) and its
+COMMAND_ACK and STATUSTEXT to the command client (:mod:`autopilot.link.commands`); answers
+every new state with exactly one actuator command, the one its
+:class:`~autopilot.flight.companion.Companion` decides (zero thrust before take-off, which
+also feeds PX4's offboard setpoint requirement and the SITL's lockstep clock; the mission's
+control step; the abort's hold-trim), and, while flying, publishes the reference
 and the adaptive estimate (:mod:`autopilot.flight.publish`: every step in the tlog, at
 ``reference_wire_hz`` on the wire; after the command has left when the command is stamped, so
 the flight controller's physics runs meanwhile). States come from the
@@ -201,6 +202,8 @@ class Flight:
             self.phases.on_heartbeat(msg)
         elif mtype == "EXTENDED_SYS_STATE":
             self.phases.on_extended_sys_state(msg)
+        elif mtype == "AUTOPILOT_VERSION":
+            self.companion.autopilot_version(msg)
         elif mtype == "COMMAND_ACK":
             self.commands.on_ack(msg)
         elif mtype == "STATUSTEXT":

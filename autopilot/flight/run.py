@@ -7,9 +7,10 @@ and writes the run folder (default ``runs/<mission>-<timestamp>/``): ``autopilot
 unless disabled, ``report.json`` and the plots. Run folders are created atomically
 (``runs/<mission>-<timestamp>-2`` when two runs start in the same second); a ``--log`` folder
 that already holds a run is refused. ``summary.json`` keeps every STATUSTEXT of the flight
-controller and, after a loss-of-control abort, ``abort``. On a ``udpin`` endpoint the
-autopilot pins its peer to the first flight-controller HEARTBEAT, so another program that sends
-to its port neither receives its stream nor redirects its commands.
+controller, the firmware release it reported (``firmware_version``; ``firmware_refused`` when
+the output profile cannot fly it) and, after a loss-of-control abort, ``abort``. On a ``udpin``
+endpoint the autopilot pins its peer to the first flight-controller HEARTBEAT, so another
+program that sends to its port neither receives its stream nor redirects its commands.
 """
 
 from __future__ import annotations
@@ -28,7 +29,7 @@ from autopilot.config import MAX_FILE_BYTES, ConfigError
 from autopilot.flight.companion import AUTOPILOT_COMPONENT
 from autopilot.flight.config import FlightConfig
 from autopilot.flight.metrics import acceptance_verdict, tracking_metrics
-from autopilot.flight.phases import FlightError, StartRefused
+from autopilot.flight.phases import FirmwareRefused, FlightError, StartRefused
 from autopilot.flight.process import Flight
 from autopilot.link.commands import CommandError, CommandResult, command_name
 from autopilot.link.endpoint import MavLink
@@ -132,7 +133,7 @@ def fly(mission: Mission, endpoint: str, folder: Path, config: FlightConfig,
                        lock_peer=from_fc)
         flight = Flight(link, mission, config, progress, peer_gone)
         refusal: CommandError | None = None  # the FC refused a command: exit 2
-        refused = False
+        refused = firmware_refused = False
         try:
             result = flight.run()
             error = None
@@ -142,6 +143,7 @@ def fly(mission: Mission, endpoint: str, folder: Path, config: FlightConfig,
                     exc.__cause__.result is not CommandResult.NO_ACK:
                 refusal = exc.__cause__
             refused = isinstance(exc, StartRefused)
+            firmware_refused = isinstance(exc, FirmwareRefused)
             if require_signed and link.signing_guard.rejected:
                 error += (f"; dropped {link.signing_guard.rejected} unsigned or badly signed "
                           "packets (--require-signed: does the FC sign with this key?)")
@@ -153,7 +155,9 @@ def fly(mission: Mission, endpoint: str, folder: Path, config: FlightConfig,
         "output": config.output, "endpoint": endpoint, "seed": mission.seed,
         "mission_copy": copy,
         "signing": signing_key is not None, "require_signed": require_signed,
-        "versions": versions(), "run_folder": str(folder), **(extra or {}),
+        "versions": versions(), "run_folder": str(folder),
+        # the FC's AUTOPILOT_VERSION ("PX4 1.13.3", "unknown"; None: never asked, no FC)
+        "firmware_version": flight.phases.firmware.label, **(extra or {}),
     }
     if result is None:
         summary.update(completed=False, reason=error, passed=False, failures=[error],
@@ -164,6 +168,8 @@ def fly(mission: Mission, endpoint: str, folder: Path, config: FlightConfig,
                                   "remedy": refusal.remedy}
         if refused:
             summary["start_refused"] = True  # not flown: the mission's start pose is elsewhere
+        if firmware_refused:
+            summary["firmware_refused"] = True  # not armed: the output profile needs newer
     else:
         metrics = tracking_metrics(mission, result.log)
         passed, failures = acceptance_verdict(mission, metrics)

@@ -156,6 +156,7 @@ class _Pending:
     tries: int  # transmissions so far
     texts: list[str] = field(default_factory=list)  # the FC's STATUSTEXTs since then
     chunk: int = 0  # STATUSTEXT.id of the last text, 0 when not chunked
+    required: bool = True  # unanswered after every try: an error (False: a NO_ACK answer)
 
     @property
     def text(self) -> str | None:
@@ -194,12 +195,16 @@ class CommandClient:
         self._pending: dict[tuple[int, float], _Pending] = {}  # (command, param1) -> pending
         self._answers: dict[tuple[int, float], CommandAnswer] = {}
 
-    def send(self, command: int, *params: float) -> None:
-        """Send a COMMAND_LONG (up to seven params, the rest 0); forget its previous answer."""
+    def send(self, command: int, *params: float, required: bool = True) -> None:
+        """Send a COMMAND_LONG (up to seven params, the rest 0); forget its previous answer.
+
+        A command not ``required`` that goes unanswered every try gets the answer NO_ACK
+        instead of raising from :meth:`retry` (a question the flight goes on without).
+        """
         p = list(params) + [0.0] * (7 - len(params))
         msg = mavlink.MAVLink_command_long_message(*self.target, command, 0, *p)
         key = (command, float(p[0]))
-        self._pending[key] = _Pending(msg, self._clock(), 1)
+        self._pending[key] = _Pending(msg, self._clock(), 1, required=required)
         self._answers.pop(key, None)
         self._send(msg)
 
@@ -244,11 +249,15 @@ class CommandClient:
         Raises
         ------
         CommandError
-            NO_ACK: a command went unanswered ``tries`` times.
+            NO_ACK: a required command went unanswered ``tries`` times.
         """
         now = self._clock()
-        for key, pending in self._pending.items():
+        for key, pending in list(self._pending.items()):
             if now - pending.sent < self.retry_s:
+                continue
+            if pending.tries >= self.tries and not pending.required:
+                del self._pending[key]
+                self._answers[key] = CommandAnswer(key[0], CommandResult.NO_ACK, pending.text)
                 continue
             if pending.tries >= self.tries:
                 raise CommandError(CommandResult.NO_ACK, key[0], pending.text,

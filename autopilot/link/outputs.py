@@ -23,6 +23,12 @@ the six normalised outputs of :mod:`autopilot.vehicle.actuators`.
   own timeout; no mode change. Its messages are the same bytes as ``actuator-target``'s, so a
   log reader names them ``actuator-target``.
 
+A profile names the firmware versions it needs (:attr:`OutputProfile.needs`): the phase machine
+asks the flight controller's AUTOPILOT_VERSION in setup and refuses, before arming, a firmware
+older than that (:meth:`OutputProfile.firmware_refusal`); ``px4-actuator-set`` needs PX4 1.14,
+whose v1.13 takes the keepalive as an offboard signal and arms, but routes DO_SET_ACTUATOR to
+AUX1-3 of control group 3, none of the six outputs.
+
 A new profile is a subclass registered in :data:`PROFILE_CLASSES`; the CLI choices
 (:data:`PROFILES`), the log reader and replay pick it up from there.
 """
@@ -35,7 +41,12 @@ from typing import Any, ClassVar
 import numpy as np
 
 from autopilot.link.endpoint import mavlink
-from autopilot.link.protocol import RC_IGNORE_HIGH, RC_IGNORE_LOW
+from autopilot.link.protocol import (
+    RC_IGNORE_HIGH,
+    RC_IGNORE_LOW,
+    FirmwareVersion,
+    autopilot_name,
+)
 from autopilot.vehicle.actuators import (
     N_CONTROLS,
     controls_to_pwm,
@@ -66,6 +77,10 @@ class OutputProfile(ABC):
     uses_offboard_mode: ClassVar[bool] = True  # the flight controller must be in OFFBOARD
     stamped: ClassVar[bool] = False  # the message carries the answered state's time_usec
     firmware: ClassVar[str]  # the SITL personality of the firmware it targets (dualduct sim)
+    # {MAV_AUTOPILOT: (major, minor)} the oldest release it works on, per firmware (none: any)
+    needs: ClassVar[dict[int, tuple[int, int]]] = {}
+    needs_why: ClassVar[str] = ""  # the feature of that release it needs, in words
+    older_firmware: ClassVar[str] = ""  # the profile to fly on an older release
 
     def __init__(self, airframe: Airframe, target_system: int = 1,
                  target_component: int = 1) -> None:
@@ -98,6 +113,19 @@ class OutputProfile(ABC):
     def keepalive(self, mav: Any, time_usec: int) -> list[Any]:
         """Messages to send before this answer besides the actuator message (none here)."""
         return []
+
+    @classmethod
+    def firmware_refusal(cls, autopilot: int, version: FirmwareVersion | None) -> str | None:
+        """Why this profile cannot fly a flight controller of HEARTBEAT.autopilot ``autopilot``
+        running ``version``, or None: a firmware it names no release for, or an unknown version
+        (a flight controller that does not say is flown, not refused)."""
+        oldest = cls.needs.get(autopilot)
+        if oldest is None or version is None or version.release[:2] >= oldest:
+            return None
+        name = autopilot_name(autopilot)
+        instead = f": use --output {cls.older_firmware}" if cls.older_firmware else ""
+        return (f"{cls.name} needs {name} v{oldest[0]}.{oldest[1]} or newer ({cls.needs_why}); "
+                f"the flight controller runs {name} v{version}{instead}")
 
     @abstractmethod
     def decode(self, msg: Any) -> tuple[Controls, Controls] | None:
@@ -137,6 +165,12 @@ class Px4ActuatorSet(OutputProfile):
     name = "px4-actuator-set"
     firmware = "px4-1.14"
     message = "COMMAND_LONG"
+    # the "Peripheral via Actuator Set" output functions came with v1.14's dynamic control
+    # allocation (src/lib/mixer_module/functions/FunctionActuatorSet.hpp); v1.13's
+    # mavlink_receiver.cpp handle_message_command_both puts DO_SET_ACTUATOR on AUX1-3
+    needs = {mavlink.MAV_AUTOPILOT_PX4: (1, 14)}
+    needs_why = "actuator-set output functions"
+    older_firmware = "actuator-target"
     keepalive_period_us = 100_000  # 10 Hz: PX4 wants > 2 Hz and COM_OF_LOSS_T is 0.5..1 s
     keepalive_every = 25  # answers: the keepalive goes on while the state time stands still
     # SET_POSITION_TARGET_LOCAL_NED.type_mask: position, acceleration, yaw and yaw rate

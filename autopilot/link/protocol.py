@@ -7,6 +7,10 @@ the autopilot and the SITL speak.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
+from autopilot.link.dialect import mavlink
+
 # MAV_CMD_COMPONENT_ARM_DISARM param2 that skips the checks (arm) or disarms in the air:
 # PX4 Commander::handle_command, ArduPilot GCS_MAVLINK::handle_command_component_arm_disarm.
 FORCE_ARM_DISARM = 21196
@@ -48,3 +52,51 @@ def px4_main_mode(custom_mode: int) -> int:
 SERVO_FEEDBACK_ACTIVE = 0x3F
 SERVO_FEEDBACK_APPLIED = slice(0, 6)  # actuator[] of the applied normalised controls
 SERVO_FEEDBACK_ACTUAL = slice(6, 12)  # actuator[] of the actual states [N, N, rad x4]
+
+
+# AUTOPILOT_VERSION.flight_sw_version: major << 24 | minor << 16 | patch << 8 | type, the same
+# packing in PX4 (src/lib/version/version.c, ``version_tag_to_number``: 0xAABBCCTT, type dev
+# >= 0, alpha >= 64, beta >= 128, rc >= 192, release 255) and ArduPilot (GCS_Common.cpp,
+# ``GCS_MAVLINK::send_autopilot_version``: major, minor, patch, fw_type from AP_FWVersion).
+_VERSION_TYPES = ((255, ""), (192, "-rc"), (128, "-beta"), (64, "-alpha"), (0, "-dev"))
+_AUTOPILOT_NAMES = {mavlink.MAV_AUTOPILOT_PX4: "PX4",
+                    mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA: "ArduPilot"}
+
+
+@dataclass(frozen=True)
+class FirmwareVersion:
+    """A flight controller's firmware version, from AUTOPILOT_VERSION.flight_sw_version."""
+
+    major: int
+    minor: int
+    patch: int
+    type: int  # FIRMWARE_VERSION_TYPE byte: 255 official, 192.. rc, 128.. beta, 64.. alpha, dev
+
+    @property
+    def release(self) -> tuple[int, int, int]:
+        """(major, minor, patch), what a requirement compares (an rc of 1.14.0 is 1.14)."""
+        return self.major, self.minor, self.patch
+
+    def __str__(self) -> str:
+        suffix = next(s for floor, s in _VERSION_TYPES if self.type >= floor)
+        return f"{self.major}.{self.minor}.{self.patch}{suffix}"
+
+
+def decode_flight_sw_version(value: object) -> FirmwareVersion | None:
+    """The version packed in ``flight_sw_version``; None when it says nothing: not a uint32,
+    or major, minor and patch all 0 (a firmware that does not fill it in sends 0)."""
+    if isinstance(value, bool) or not isinstance(value, int) or not 0 <= value <= 0xFFFFFFFF:
+        return None
+    version = FirmwareVersion(value >> 24, (value >> 16) & 0xFF, (value >> 8) & 0xFF,
+                              value & 0xFF)
+    return None if version.release == (0, 0, 0) else version
+
+
+def autopilot_name(autopilot: int) -> str:
+    """A HEARTBEAT.autopilot (MAV_AUTOPILOT) as a user names it: "PX4", "ArduPilot", else
+    the enum's name less its prefix ("GENERIC")."""
+    if autopilot in _AUTOPILOT_NAMES:
+        return _AUTOPILOT_NAMES[autopilot]
+    entry = mavlink.enums["MAV_AUTOPILOT"].get(autopilot)
+    return entry.name.removeprefix("MAV_AUTOPILOT_") if entry is not None else \
+        f"autopilot {autopilot}"

@@ -3,6 +3,7 @@
 What it does, each rule from the ArduPilot source (file and function in the modules named;
 all of them in /work/notes/ardupilot-rules.md):
 
+* AUTOPILOT_VERSION on MAV_CMD_REQUEST_MESSAGE: 4.5.7 official (:data:`COPTER_SW_VERSION`).
 * HEARTBEAT: MAV_AUTOPILOT_ARDUPILOTMEGA, type from FRAME_CLASS (ArduCopter/system.cpp
   ``get_frame_mav_type``), custom_mode the ArduCopter mode number, base_mode as
   ``GCS_MAVLINK_Copter::base_mode`` (:mod:`~sitl.firmware.ardupilot_modes`); boots in STABILIZE.
@@ -63,6 +64,12 @@ ARDUPILOT_RATES_HZ = {M.MAVLINK_MSG_ID_HEARTBEAT: 1.0, M.MAVLINK_MSG_ID_SYS_STAT
                       ATTITUDE: 0.0, LOCAL_POSITION_NED: 0.0,
                       M.MAVLINK_MSG_ID_ATTITUDE_QUATERNION: 0.0,
                       M.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW: 0.0, M.MAVLINK_MSG_ID_RC_CHANNELS: 0.0}
+# AUTOPILOT_VERSION.flight_sw_version: ArduCopter 4.5.7, the release whose rules this reads,
+# official (FIRMWARE_VERSION_TYPE_OFFICIAL 255), packed as GCS_Common.cpp
+# ``GCS_MAVLINK::send_autopilot_version`` packs AP_FWVersion: major << 24 | minor << 16 |
+# patch << 8 | fw_type. ``handle_command_request_message`` queues it with ``send_message``, so
+# it follows the COMMAND_ACK, as the core sends it.
+COPTER_SW_VERSION = 0x040507FF
 CAP_MS_PER_LOOP_US = 1 / 800  # cap_message_interval: interval_ms*800 < loop_period_us
 
 
@@ -113,6 +120,7 @@ class ArduCopter(FlightController):
         telemetry = CopterTelemetry(plant, airframe, self.clock, self.status, self.outputs,
                                     self.counters)
         telemetry.fc = self
+        telemetry.flight_sw_version = COPTER_SW_VERSION
         self.publisher.telemetry = telemetry
         self.params.on_change("FRAME_CLASS", lambda _v: self._frame_changed())
         for name in self.params.names():

@@ -2,7 +2,8 @@
 
 COMMAND_LONG, and COMMAND_INT with x/y/z as params 5-7, addressed to us, each answered with a
 COMMAND_ACK: SET_MESSAGE_INTERVAL (interval us, -1 off, 0 default; on the link it arrives on),
-REQUEST_MESSAGE and REQUEST_AUTOPILOT_CAPABILITIES (the message follows its ACK),
+REQUEST_MESSAGE and REQUEST_AUTOPILOT_CAPABILITIES (the message follows its ACK, or comes
+before it where the personality says so: :attr:`CommandHandler.message_before_ack`),
 COMPONENT_ARM_DISARM and DO_SET_MODE (:mod:`sitl.firmware.commander`); anything else is
 UNSUPPORTED, and a non-finite param1/param2 DENIED (DO_SET_MODE checks its own). A command for
 another system or component gets no ACK (that one may answer). MAV_CMD_DO_SET_ACTUATOR is an
@@ -56,6 +57,8 @@ class CommandHandler:
         SET_MESSAGE_INTERVAL before looking at its streams (ArduPilot's rate cap), else None.
     """
 
+    message_before_ack = False  # a requested message goes out after its COMMAND_ACK
+
     def __init__(self, commander: Commander, publisher: Publisher, clock: SimClock,
                  params: ParameterTable,
                  interval_result: Callable[[float, float], int | None] | None = None) -> None:
@@ -89,6 +92,8 @@ class CommandHandler:
             result = self.commander.set_mode(p[0], p[1], p[2])
         else:
             result = M.MAV_RESULT_UNSUPPORTED
+        if peer.one_shot and self.message_before_ack:
+            self.publisher.publish_requested(peer)
         self.ack(peer, msg, result)
         if peer.one_shot:
             self.publisher.publish_requested(peer)

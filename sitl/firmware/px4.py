@@ -108,6 +108,10 @@ class Px4(FlightController):
         telemetry = self.publisher.telemetry
         telemetry.flight_sw_version = self.flight_sw_version
         telemetry.capabilities |= M.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE
+        # REQUEST_MESSAGE: the message before its COMMAND_ACK (mavlink_receiver.cpp,
+        # ``handle_request_message_command`` sends through the stream at once; ``acknowledge``
+        # publishes vehicle_command_ack, which the link sends later; stored v1.13-era source)
+        self.commands.message_before_ack = True
         params = self.params
         self.commander.params = params
         self.failsafe.params = params

@@ -39,7 +39,14 @@ _SENSORS = (M.MAV_SYS_STATUS_SENSOR_3D_GYRO | M.MAV_SYS_STATUS_SENSOR_3D_ACCEL
             | M.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS)
 _SERVO_CHANNELS = 16  # SERVO_OUTPUT_RAW servo1_raw..servo16_raw
 _ACTUATOR_STATUS_SIZE = 32  # ACTUATOR_OUTPUT_STATUS.actuator
-_VERSION = 0x00010000  # AUTOPILOT_VERSION.flight_sw_version: 0.1.0
+CORE_SW_VERSION = 0x00010000  # AUTOPILOT_VERSION.flight_sw_version of the core: 0.1.0 (dev)
+
+
+def autopilot_version_message(capabilities: int, flight_sw_version: int) -> Any:
+    """AUTOPILOT_VERSION with ``capabilities`` (MAV_PROTOCOL_CAPABILITY flags) and the packed
+    ``flight_sw_version`` (:func:`autopilot.link.protocol.decode_flight_sw_version`), the rest 0."""
+    return M.MAVLink_autopilot_version_message(capabilities, flight_sw_version, 0, 0, 0,
+                                               [0] * 8, [0] * 8, [0] * 8, 0, 0, 0)
 
 
 class Telemetry:
@@ -73,7 +80,7 @@ class Telemetry:
         # personality sets its own: GCSs pick the parameter encoding from the flags)
         self.capabilities = M.MAV_PROTOCOL_CAPABILITY_MAVLINK2 | \
             M.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
-        self.flight_sw_version = _VERSION
+        self.flight_sw_version = CORE_SW_VERSION
         self._state_step = -1  # step of the cached measurement
         self._state_msgs: dict[int, Any] = {}
         self._measured: Any = None
@@ -98,10 +105,7 @@ class Telemetry:
             return M.MAVLink_actuator_output_status_message(self.clock.time_usec,
                                                             SERVO_FEEDBACK_ACTIVE, values)
         if msg_id == M.MAVLINK_MSG_ID_AUTOPILOT_VERSION:
-            caps = self.capabilities
-            return M.MAVLink_autopilot_version_message(caps, self.flight_sw_version, 0, 0, 0,
-                                                       [0] * 8,
-                                                       [0] * 8, [0] * 8, 0, 0, 0)
+            return autopilot_version_message(self.capabilities, self.flight_sw_version)
         raise KeyError(msg_id)
 
     def _sys_status(self) -> Any:
