@@ -25,6 +25,7 @@ from processes import ENV, ROOT, Inbox, dualduct, short_mission, stop
 
 from autopilot.link.addresses import free_udp_port
 from autopilot.link.endpoint import MavLink, mavlink
+from autopilot.link.protocol import decode_flight_sw_version
 from autopilot.vehicle.airframe import load_airframe
 from sitl.firmware.ardupilot import ArduCopter
 from sitl.firmware.identity import COMPONENT_ID, SYSTEM_ID
@@ -145,6 +146,26 @@ def test_heartbeat_is_arducopters_and_nothing_streams_until_asked(copter) -> Non
     c.tick(60)  # 1.2 s
     got = {m.get_type() for m in c.drain()}
     assert got == {"HEARTBEAT", "ATTITUDE"}  # what was asked for, and nothing else
+
+
+def test_autopilot_version_follows_its_ack_with_arducopters_release(copter) -> None:
+    """GCS_Common.cpp: ``handle_command_request_message`` queues it (after the ACK),
+    ``send_autopilot_version`` packs 4.5.7 official."""
+    c = copter(stream=False)
+    c.drain()
+    c.deliver(c.client.mav.command_long_encode(1, 1, M.MAV_CMD_REQUEST_MESSAGE, 0,
+                                               M.MAVLINK_MSG_ID_AUTOPILOT_VERSION, 0, 0, 0, 0,
+                                               0, 0))
+    answer: list[Any] = []
+    deadline = time.monotonic() + WAIT
+    while len(answer) < 2:
+        assert time.monotonic() < deadline, f"only {answer}"
+        answer += [m for m in c.client.recv(WAIT)
+                   if m.get_type() in ("AUTOPILOT_VERSION", "COMMAND_ACK")]
+    ack, version = answer
+    assert ack.get_type() == "COMMAND_ACK" and ack.result == M.MAV_RESULT_ACCEPTED
+    assert version.get_type() == "AUTOPILOT_VERSION"
+    assert str(decode_flight_sw_version(version.flight_sw_version)) == "4.5.7"
 
 
 def test_an_interval_faster_than_the_scheduler_is_denied_with_arducopters_text(copter) -> None:

@@ -115,6 +115,26 @@ def test_unanswered_commands_are_resent_counting_confirmation_then_fail(client, 
         "NO_ACK"
 
 
+def test_an_unanswered_command_not_required_gets_no_ack_as_its_answer(client, sent,
+                                                                       clock) -> None:
+    """A question the flight goes on without (the firmware version): resent as any command,
+    then answered NO_ACK instead of failing the flight; a required one still fails."""
+    request = M.MAV_CMD_REQUEST_MESSAGE
+    client.send(request, M.MAVLINK_MSG_ID_AUTOPILOT_VERSION, required=False)
+    client.send(ARM, 1)
+    for _ in range(5):
+        clock.now += 0.5
+        client.retry()
+    assert len(sent) == 12 and client.answer(request, M.MAVLINK_MSG_ID_AUTOPILOT_VERSION) is None
+    clock.now += 0.5
+    with pytest.raises(CommandError) as err:  # the arming command: required
+        client.retry()
+    assert err.value.command == ARM
+    answer = client.answer(request, M.MAVLINK_MSG_ID_AUTOPILOT_VERSION)
+    assert answer is not None and answer.result is CommandResult.NO_ACK
+    assert not client.waiting(request)
+
+
 def test_a_refusal_names_the_result_and_the_firmwares_own_text(client) -> None:
     client.on_text("Mode OFFBOARD")  # before the command: not its reason
     client.send(ARM, 1)

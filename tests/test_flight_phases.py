@@ -39,6 +39,8 @@ M = mavlink
 COPTER_STABILIZE = 0  # ArduCopter's boot mode (mode.h)
 ARM, MODE = M.MAV_CMD_COMPONENT_ARM_DISARM, M.MAV_CMD_DO_SET_MODE
 INTERVAL = M.MAV_CMD_SET_MESSAGE_INTERVAL
+REQUEST, VERSION = M.MAV_CMD_REQUEST_MESSAGE, M.MAVLINK_MSG_ID_AUTOPILOT_VERSION
+PX4_1_14_0 = 0x010E00FF  # AUTOPILOT_VERSION.flight_sw_version of PX4 v1.14.0 (official)
 CUSTOM = M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
 ACCEPTED = M.MAV_RESULT_ACCEPTED
 DT = 0.004  # s between states (250 Hz)
@@ -54,7 +56,8 @@ class Rig:
     """A phase machine with its command client, fed and watched by the test."""
 
     def __init__(self, mission: Mission, offboard_mode: bool = True,
-                 config: FlightConfig | None = None) -> None:
+                 config: FlightConfig | None = None,
+                 firmware: Callable[..., str | None] | None = None) -> None:
         self.mission = mission
         self.now = 0.0  # s, wall clock
         self.t = 0.0  # s, state time
@@ -67,7 +70,8 @@ class Rig:
                                       clock=lambda: self.now)
         self.phases = FlightPhases(mission, config or FlightConfig(), self.commands,
                                    offboard_mode=offboard_mode, note=self.events.append,
-                                   clock=lambda: self.now, say=self.texts.append)
+                                   clock=lambda: self.now, say=self.texts.append,
+                                   firmware=firmware)
 
     def heartbeat(self, custom_mode: int = 0,
                   autopilot: int = M.MAV_AUTOPILOT_PX4) -> None:
@@ -104,6 +108,12 @@ class Rig:
         self.commands.on_ack(M.MAVLink_command_ack_message(
             command, result, 0, 0, 1, M.MAV_COMP_ID_ONBOARD_COMPUTER))
 
+    def version(self, flight_sw_version: int = PX4_1_14_0) -> None:
+        """The FC's answer to the version request: its ACK, then AUTOPILOT_VERSION."""
+        self.ack(REQUEST)
+        self.phases.firmware.on_autopilot_version(M.MAVLink_autopilot_version_message(
+            0, flight_sw_version, 0, 0, 0, [0] * 8, [0] * 8, [0] * 8, 0, 0, 0))
+
     def sent_commands(self) -> list[tuple[int, float, float]]:
         """(command, param1, param2) of every COMMAND_LONG sent so far."""
         return [(m.command, m.param1, m.param2) for m in self.sent]
@@ -113,6 +123,7 @@ class Rig:
         self.state()
         self.ack(INTERVAL)
         self.ack(INTERVAL)
+        self.version()
         self.state()
         assert self.phases.phase is Phase.OFFBOARD
 
@@ -139,9 +150,11 @@ def test_servo_feedback_is_asked_for_last_and_a_refusal_is_an_event(mission):
     rig = Rig(mission, config=FlightConfig(servo_feedback_hz=250.0))
     rig.heartbeat()
     rig.state()
-    assert rig.sent_commands()[-1] == (INTERVAL, M.MAVLINK_MSG_ID_ACTUATOR_OUTPUT_STATUS, 4000)
+    intervals = [c for c in rig.sent_commands() if c[0] == INTERVAL]
+    assert intervals[-1] == (INTERVAL, M.MAVLINK_MSG_ID_ACTUATOR_OUTPUT_STATUS, 4000)
     rig.ack(INTERVAL)
     rig.ack(INTERVAL)
+    rig.version()
     rig.state()
     assert rig.phases.phase is Phase.SETUP  # its answer is still awaited
     rig.ack(INTERVAL, M.MAV_RESULT_DENIED)  # a firmware without it (the SITL's ArduCopter)
@@ -162,14 +175,19 @@ def test_a_flight_goes_through_every_phase(mission) -> None:
     rig.state()
     rig.state()  # still waiting: not asked twice
     assert rig.sent_commands() == [(INTERVAL, M.MAVLINK_MSG_ID_ATTITUDE, interval_us),
-                                   (INTERVAL, M.MAVLINK_MSG_ID_LOCAL_POSITION_NED, interval_us)]
+                                   (INTERVAL, M.MAVLINK_MSG_ID_LOCAL_POSITION_NED, interval_us),
+                                   (REQUEST, VERSION, 0)]
     rig.ack(INTERVAL)
     rig.ack(INTERVAL)
     rig.state()
-    assert rig.phases.phase is Phase.OFFBOARD and rig.events[-1] == "streams at 250 Hz"
+    assert rig.phases.phase is Phase.SETUP  # the firmware version is still awaited
+    rig.version()
+    rig.state()
+    assert rig.phases.phase is Phase.OFFBOARD and rig.events[-2:] == ["firmware PX4 1.14.0",
+                                                                       "streams at 250 Hz"]
     while rig.phases.answered < SETPOINTS_BEFORE_OFFBOARD:  # PX4 wants setpoints first
         rig.state()
-        assert rig.sent_commands()[-1][0] == INTERVAL
+        assert rig.sent_commands()[-1][0] == REQUEST
     rig.state()
     assert rig.sent_commands()[-1] == (MODE, CUSTOM, PX4_MAIN_OFFBOARD)
     rig.ack(MODE)
@@ -198,7 +216,7 @@ def test_a_flight_goes_through_every_phase(mission) -> None:
     rig.ack(ARM)
     rig.state()
     assert rig.phases.phase is Phase.DONE and rig.events[-1] == "disarmed"
-    assert not rig.phases.flying and len(rig.sent) == 5
+    assert not rig.phases.flying and len(rig.sent) == 6
 
 
 def test_a_refused_stream_request_stops_the_flight(mission) -> None:
@@ -352,6 +370,7 @@ def test_a_phase_without_progress_times_out(mission, phase) -> None:
     if phase is not Phase.SETUP:
         rig.ack(INTERVAL)
         rig.ack(INTERVAL)
+        rig.version()
         rig.state()
     if phase is Phase.ARMING:
         for _ in range(SETPOINTS_BEFORE_OFFBOARD):
@@ -380,7 +399,7 @@ def test_the_rc_override_profile_arms_without_a_mode_change(mission) -> None:
     rig.states_while(lambda: rig.phases.phase is Phase.OFFBOARD, limit=20)
     assert rig.phases.answered == SETPOINTS_BEFORE_OFFBOARD + 1
     assert rig.events[-1] == "RC passthrough: no mode change"
-    assert [c for c, _, _ in rig.sent_commands()] == [INTERVAL, INTERVAL, ARM]
+    assert [c for c, _, _ in rig.sent_commands()] == [INTERVAL, INTERVAL, REQUEST, ARM]
 
 
 def test_a_flight_controller_already_in_offboard_is_not_asked_again(mission) -> None:
@@ -467,11 +486,12 @@ def test_a_pinned_mission_is_refused_before_the_mode_change_naming_the_offset(mi
     rig.t += DT
     rig.ack(INTERVAL)
     rig.ack(INTERVAL)
+    rig.version()
     with pytest.raises(StartRefused, match=r"^start is 2\.50 m N, 0\.00 m E, 0\.00 m D and "
                                            r"40 deg yaw from the mission's initial pose"):
         rig.phases.on_state(VehicleState(rig.t, (2.5, 0.0, 0.0), (0.0, 0.0, 0.0),
                                          (0.0, 0.0, 0.7), (0.0, 0.0, 0.0)))
-    assert [c for c, _, _ in rig.sent_commands()] == [INTERVAL, INTERVAL]  # no mode, no arm
+    assert [c for c, _, _ in rig.sent_commands()] == [INTERVAL, INTERVAL, REQUEST]  # no mode/arm
 
 
 def test_a_pinned_mission_at_its_initial_pose_arms_and_records_the_start(mission) -> None:
@@ -487,10 +507,112 @@ def test_streams_are_asked_for_at_the_heartbeat_before_any_state(mission) -> Non
     rig = Rig(mission, config=FlightConfig(position_rate_hz=125.0))
     rig.heartbeat()
     assert rig.sent_commands() == [(INTERVAL, M.MAVLINK_MSG_ID_ATTITUDE, 4000),
-                                   (INTERVAL, M.MAVLINK_MSG_ID_LOCAL_POSITION_NED, 8000)]
+                                   (INTERVAL, M.MAVLINK_MSG_ID_LOCAL_POSITION_NED, 8000),
+                                   (REQUEST, VERSION, 0)]
     rig.heartbeat()  # not asked again
-    assert len(rig.sent) == 2
+    assert len(rig.sent) == 3
     rig.ack(INTERVAL)
     rig.ack(INTERVAL)
+    rig.version()
     rig.state()
     assert rig.phases.phase is Phase.OFFBOARD
+
+
+# -- the firmware version ------------------------------------------------------------------
+
+PX4_1_13_3 = 0x010D03FF
+
+
+def _setup_answered(rig: Rig) -> None:
+    """The FC found and its two stream requests accepted; the version request open."""
+    rig.heartbeat()
+    rig.state()
+    rig.ack(INTERVAL)
+    rig.ack(INTERVAL)
+
+
+def test_px4_113_is_refused_for_px4_actuator_set_before_the_mode_change(mission) -> None:
+    from autopilot.flight.phases import FirmwareRefused
+    from autopilot.link.outputs import Px4ActuatorSet
+
+    rig = Rig(mission, firmware=Px4ActuatorSet.firmware_refusal)
+    _setup_answered(rig)
+    # PX4's order: the message before its ACK (mavlink_receiver.cpp)
+    rig.phases.firmware.on_autopilot_version(M.MAVLink_autopilot_version_message(
+        0, PX4_1_13_3, 0, 0, 0, [0] * 8, [0] * 8, [0] * 8, 0, 0, 0))
+    with pytest.raises(FirmwareRefused, match=r"^px4-actuator-set needs PX4 v1\.14 or newer "
+                                              r".*runs PX4 v1\.13\.3: use --output "
+                                              r"actuator-target$"):
+        rig.state()
+    assert rig.events[-1] == "firmware PX4 1.13.3" and rig.phases.firmware.label == "PX4 1.13.3"
+    assert [c for c, _, _ in rig.sent_commands()] == [INTERVAL, INTERVAL, REQUEST]  # no arm
+
+
+def test_px4_114_and_other_firmwares_fly_px4_actuator_set(mission) -> None:
+    from autopilot.link.outputs import Px4ActuatorSet
+
+    for autopilot, raw in ((M.MAV_AUTOPILOT_PX4, PX4_1_14_0),
+                           (M.MAV_AUTOPILOT_ARDUPILOTMEGA, PX4_1_13_3)):  # not PX4: no check
+        rig = Rig(mission, firmware=Px4ActuatorSet.firmware_refusal)
+        rig.heartbeat(autopilot=autopilot)
+        rig.state()
+        rig.ack(INTERVAL)
+        rig.ack(INTERVAL)
+        rig.version(raw)
+        rig.state()
+        assert rig.phases.phase is Phase.OFFBOARD
+
+
+@pytest.mark.parametrize(("answer", "why"), [
+    (M.MAV_RESULT_UNSUPPORTED, "REQUEST_MESSAGE AUTOPILOT_VERSION UNSUPPORTED"),
+    (M.MAV_RESULT_DENIED, "REQUEST_MESSAGE AUTOPILOT_VERSION DENIED"),
+    (None, "flight_sw_version 0x00000000"),  # answered with a zero version
+])
+def test_a_flight_controller_that_does_not_tell_its_version_is_flown(mission, answer,
+                                                                     why) -> None:
+    from autopilot.link.outputs import Px4ActuatorSet
+
+    rig = Rig(mission, firmware=Px4ActuatorSet.firmware_refusal)
+    _setup_answered(rig)
+    if answer is None:
+        rig.version(0)
+    else:
+        rig.ack(REQUEST, answer)
+    rig.state()
+    assert rig.phases.phase is Phase.OFFBOARD and rig.phases.firmware.label == "unknown"
+    assert f"firmware version unknown ({why}): flying on" in rig.events
+
+
+def test_an_unanswered_version_request_is_retried_then_flown_as_unknown(mission) -> None:
+    rig = Rig(mission)
+    _setup_answered(rig)
+    for _ in range(5):  # the command client's retries, 0.5 s apart, all unanswered
+        rig.now += 0.5
+        rig.commands.retry()
+        rig.state()
+        assert rig.phases.phase is Phase.SETUP
+    assert [c for c, _, _ in rig.sent_commands()].count(REQUEST) == 6
+    rig.now += 0.5
+    rig.commands.retry()  # the sixth try unanswered: NO_ACK, not an error
+    rig.state()
+    assert rig.phases.phase is Phase.OFFBOARD
+    assert "firmware version unknown (REQUEST_MESSAGE AUTOPILOT_VERSION NO_ACK): flying on" \
+        in rig.events
+
+
+def test_an_accepted_request_without_the_message_is_asked_again(mission) -> None:
+    from autopilot.flight.phases import VERSION_REQUESTS, VERSION_WAIT_S
+
+    rig = Rig(mission)
+    _setup_answered(rig)
+    for n in range(1, VERSION_REQUESTS + 1):
+        rig.ack(REQUEST)  # accepted, but the AUTOPILOT_VERSION is lost
+        rig.state()
+        assert rig.phases.phase is Phase.SETUP
+        rig.now += VERSION_WAIT_S
+        rig.state()
+        assert [c for c, _, _ in rig.sent_commands()].count(REQUEST) == min(
+            n + 1, VERSION_REQUESTS)
+    assert rig.phases.phase is Phase.OFFBOARD
+    assert rig.events[-2] == (f"firmware version unknown (no AUTOPILOT_VERSION after "
+                              f"{VERSION_REQUESTS} accepted requests): flying on")

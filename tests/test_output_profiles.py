@@ -16,10 +16,18 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from autopilot.link.endpoint import mavlink
-from autopilot.link.outputs import PROFILE_CLASSES, PROFILES, OutputProfile, output_profile
+from autopilot.link.outputs import (
+    PROFILE_CLASSES,
+    PROFILES,
+    OutputProfile,
+    Px4ActuatorSet,
+    output_profile,
+)
+from autopilot.link.protocol import decode_flight_sw_version
 from autopilot.vehicle.airframe import Airframe, load_airframe
 
 pytestmark = pytest.mark.unit
+M = mavlink
 
 DEFAULT = load_airframe("default")
 # outputs on channels 9-14, every other one reversed: the high-channel ignore value and the
@@ -131,3 +139,39 @@ def test_registry_and_factory():
 def test_unknown_profile_names_the_choices():
     with pytest.raises(ValueError, match="unknown output profile 'mavros'.*actuator-target"):
         output_profile("mavros", DEFAULT)
+
+
+# -- the firmware a profile needs ------------------------------------------------------------
+
+@pytest.mark.parametrize(("raw", "text", "release"), [
+    (0x010D03FF, "1.13.3", (1, 13, 3)),  # PX4 v1.13.3, the SITL's px4-1.13
+    (0x010E00C0, "1.14.0-rc", (1, 14, 0)),  # a release candidate (type 192)
+    (0x010E0081, "1.14.0-beta", (1, 14, 0)),  # beta: 128..191 (version.c)
+    (0x040507FF, "4.5.7", (4, 5, 7)),  # ArduCopter 4.5.7
+    (0x00010000, "0.1.0-dev", (0, 1, 0)),  # the SITL core's own
+])
+def test_flight_sw_version_decodes_major_minor_patch_and_type(raw, text, release) -> None:
+    version = decode_flight_sw_version(raw)
+    assert version is not None and str(version) == text and version.release == release
+
+
+@pytest.mark.parametrize("raw", [0, 0xFF, 0x000000C0, -1, 1 << 32, 1.5e7, None, "0x010D03FF",
+                                 True])
+def test_a_zero_or_malformed_flight_sw_version_is_unknown(raw) -> None:
+    assert decode_flight_sw_version(raw) is None
+
+
+def test_px4_actuator_set_refuses_px4_before_1_14_naming_the_release_and_the_fix() -> None:
+    px4, ardupilot = M.MAV_AUTOPILOT_PX4, M.MAV_AUTOPILOT_ARDUPILOTMEGA
+    refusal = Px4ActuatorSet.firmware_refusal(px4, decode_flight_sw_version(0x010D03FF))
+    assert refusal == ("px4-actuator-set needs PX4 v1.14 or newer (actuator-set output "
+                       "functions); the flight controller runs PX4 v1.13.3: use --output "
+                       "actuator-target")
+    for raw in (0x010E00FF, 0x010E00C0, 0x010F0200, 0x020000FF):  # 1.14, its rc, 1.15.2, 2.0
+        assert Px4ActuatorSet.firmware_refusal(px4, decode_flight_sw_version(raw)) is None
+    assert Px4ActuatorSet.firmware_refusal(px4, None) is None  # unknown: flown
+    old = decode_flight_sw_version(0x010D03FF)
+    assert Px4ActuatorSet.firmware_refusal(ardupilot, old) is None  # not PX4: not checked
+    for cls in PROFILE_CLASSES.values():  # the other profiles need no release
+        if cls is not Px4ActuatorSet:
+            assert cls.firmware_refusal(px4, old) is None

@@ -39,6 +39,7 @@ def test_px4_actuator_set_flies_px4_114_with_the_keepalive(tmp_path: Path) -> No
                        "--no-report")
     s = summary(folder)
     assert s["passed"], s["failures"]
+    assert s["firmware_version"] == "PX4 1.14.0"  # asked in setup, and flown
     sent = [m for m in read_tlog(folder / "autopilot.tlog")
             if m.get_type() in ("SET_POSITION_TARGET_LOCAL_NED", "COMMAND_LONG")]
     keepalives = [m.time_boot_ms for m in sent if m.get_type() == "SET_POSITION_TARGET_LOCAL_NED"]
@@ -71,18 +72,26 @@ def test_actuator_target_on_px4_114_is_refused_with_exit_2_and_what_to_change(tm
                             "remedy": s["refused"]["remedy"]}
 
 
-def test_px4_actuator_set_on_px4_113_never_moves_the_outputs(tmp_path: Path) -> None:
-    """v1.13 takes the keepalive as the offboard signal and arms, but DO_SET_ACTUATOR drives
-    AUX1-3 of control group 3 there, not the six outputs: the vehicle stays down and the
-    autopilot aborts on saturation (the README says: this profile needs v1.14+)."""
+def test_px4_actuator_set_on_px4_113_is_refused_before_arming_naming_the_version(
+        tmp_path: Path) -> None:
+    """v1.13 would take the keepalive as the offboard signal and arm, but drive none of the
+    six outputs with DO_SET_ACTUATOR (AUX1-3 of control group 3 there): the autopilot asks the
+    firmware version in setup and refuses, exit 2, before any mode change or arming."""
     r = dualduct("sim", str(short_mission(tmp_path)), "--firmware", "px4-1.13", "--output",
                  "px4-actuator-set", "--log", str(tmp_path / "run"), "--no-report", timeout=120)
-    assert r.returncode == 3, r.stdout[-2000:]
+    assert r.returncode == 2, r.stdout[-2000:] + r.stderr[-2000:]
+    assert "px4-actuator-set needs PX4 v1.14 or newer (actuator-set output functions); the " \
+           "flight controller runs PX4 v1.13.3: use --output actuator-target" in r.stdout
     s = summary(tmp_path / "run")
-    assert "allocation saturated" in s["abort"]["reason"]
-    servo = [m for m in read_tlog(tmp_path / "run" / "sitl.tlog")
-             if m.get_type() == "SERVO_OUTPUT_RAW"]
-    assert servo and all(m.servo1_raw == m.servo2_raw == 1000 for m in servo)  # thrust cut
+    assert s["firmware_refused"] and s["firmware_version"] == "PX4 1.13.3"
+    assert any(e.endswith("firmware PX4 1.13.3") for e in s["events"])
+    sent = [m for m in read_tlog(tmp_path / "run" / "autopilot.tlog")
+            if m.get_type() == "COMMAND_LONG"]
+    assert M.MAV_CMD_REQUEST_MESSAGE in {m.command for m in sent}
+    assert not {M.MAV_CMD_COMPONENT_ARM_DISARM, M.MAV_CMD_DO_SET_MODE} & {m.command for m in sent}
+    beats = [m for m in read_tlog(tmp_path / "run" / "sitl.tlog")
+             if m.get_type() == "HEARTBEAT"]
+    assert beats and not any(m.base_mode & M.MAV_MODE_FLAG_SAFETY_ARMED for m in beats)
 
 
 def test_a_parameter_set_by_a_gcs_changes_what_px4_114_arms_with(tmp_path: Path) -> None:

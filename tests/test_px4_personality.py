@@ -21,7 +21,7 @@ from processes import Inbox
 from autopilot.link.addresses import free_udp_port
 from autopilot.link.endpoint import MavLink, mavlink
 from autopilot.link.outputs import Px4ActuatorSet
-from autopilot.link.protocol import PX4_MAIN_OFFBOARD, px4_main_mode
+from autopilot.link.protocol import PX4_MAIN_OFFBOARD, decode_flight_sw_version, px4_main_mode
 from autopilot.vehicle.actuators import from_actuator_set
 from autopilot.vehicle.airframe import load_airframe
 from sitl.firmware.identity import COMPONENT_ID, SYSTEM_ID
@@ -167,9 +167,18 @@ def test_heartbeat_is_px4s_and_parameters_use_px4_names(cls: type[Px4]) -> None:
         assert answer.param_type == M.MAV_PARAM_TYPE_INT32 and answer.param_value == bytewise(1)
         bench.deliver(bench.command(M.MAV_CMD_REQUEST_MESSAGE,
                                     M.MAVLINK_MSG_ID_AUTOPILOT_VERSION))
-        version = bench.expect("AUTOPILOT_VERSION")
+        answer: list[Any] = []  # PX4 sends the message, then the ACK (px4.py, Px4.__init__)
+        deadline = time.monotonic() + WAIT
+        while len(answer) < 2:
+            assert time.monotonic() < deadline, f"only {answer}"
+            answer += [m for m in bench.client.recv(WAIT)
+                       if m.get_type() in ("AUTOPILOT_VERSION", "COMMAND_ACK")]
+        version, ack = answer
+        assert version.get_type() == "AUTOPILOT_VERSION" and ack.get_type() == "COMMAND_ACK"
+        assert ack.command == M.MAV_CMD_REQUEST_MESSAGE and ack.result == M.MAV_RESULT_ACCEPTED
         assert version.capabilities & M.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE
-        assert version.flight_sw_version >> 16 == {Px4v113: 0x010D, Px4v114: 0x010E}[cls]
+        assert str(decode_flight_sw_version(version.flight_sw_version)) == \
+            {Px4v113: "1.13.3", Px4v114: "1.14.0"}[cls]
     finally:
         bench.close()
 
