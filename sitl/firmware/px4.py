@@ -21,6 +21,8 @@ Rules, each from the PX4/PX4-Autopilot source (notes/px4-rules.md has the readin
   (:mod:`~sitl.firmware.px4_params`), their changes take effect at once.
 * RC_CHANNELS_OVERRIDE and HIL_ACTUATOR_CONTROLS drive no output on PX4 (RC input, HIL only):
   ignored.
+* AUTOPILOT_VERSION (REQUEST_MESSAGE): ``flight_sw_version`` 1.13.3 / 1.14.0 official, sent
+  before the request's COMMAND_ACK (``handle_request_message_command``).
 
 Per version, how the six outputs follow the companion:
 
