@@ -25,6 +25,7 @@ from autopilot.control.model import ControlModel
 from autopilot.frames import reference_to_thesis
 from autopilot.vehicle.airframe import load_airframe
 from sitl.campaign.adaptation import CHANNELS, channel_acceleration
+from sitl.campaign.plots import estimate_vs_bound
 from sitl.campaign.run import fly_run
 from sitl.campaign.sampling import draw_run
 from sitl.campaign.spec import load_campaign
@@ -145,9 +146,11 @@ def _constant_run() -> int:
     raise AssertionError("no constant draw")
 
 
-def test_on_the_sitl_plant_the_campaign_rows_show_the_estimate_following_the_bound():
+def test_on_the_sitl_plant_the_campaign_rows_show_the_estimate_following_the_bound(tmp_path):
     index = _constant_run()
     sigma, capped = (fly_run(SPEC, index, law) for law in ("sigma", "capped"))
+    png = estimate_vs_bound([sigma, capped], ["sigma", "capped"], FACTOR, tmp_path / "e.png")
+    assert png.stat().st_size > 20_000  # two laws' panels drawn
     assert sigma["passed"], sigma["reason"]
     for ch in CHANNELS:
         bound, settled, after = (sigma[f"{k}_{ch}"] for k in ("bound", "rho_hat",

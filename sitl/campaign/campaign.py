@@ -9,6 +9,7 @@ already in ``results.csv``; a folder of another campaign is refused unless ``res
 from __future__ import annotations
 
 import json
+import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -126,6 +127,14 @@ def _plots(spec: CampaignSpec, rows: list[dict[str, Any]], folder: Path,
     ranked = list(influence(first, spec.varied))
     if len(ranked) >= 2:
         out.append(plots.scatter(rows, laws[0], (ranked[0], ranked[1]), folder / "scatter.png"))
+    adapted = [law for law in laws if any(r["law"] == law and r.get("bound_north", 0.0) > 0.0
+                                          and math.isfinite(r.get("rho_hat_north", math.nan))
+                                          for r in rows)]
+    if adapted:
+        factor = spec.mission_data.get("controller", {}).get("adaptive", {}).get(
+            "leakage_factor")
+        out.append(plots.estimate_vs_bound(rows, adapted, factor,
+                                           folder / "estimate_vs_bound.png"))
     return out
 
 

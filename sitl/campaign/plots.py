@@ -5,7 +5,10 @@
 * ``pass_rate.png``: the pass rate against each varied parameter
   (:func:`sitl.campaign.summary.binned_pass_rate`, one line per law);
 * ``scatter.png``: the runs of the first law over the two most influential parameters
-  (:func:`sitl.campaign.summary.influence`), passed and failed apart.
+  (:func:`sitl.campaign.summary.influence`), passed and failed apart;
+* ``estimate_vs_bound.png`` (campaigns with an injected disturbance and the per-channel
+  adaptive law): each law's settled rho_hat_j against the bound |M^-1 d|_j and, below, what it
+  fell to after the disturbance stopped (:mod:`sitl.campaign.adaptation`).
 """
 
 from __future__ import annotations
@@ -17,6 +20,7 @@ from typing import Any
 import numpy as np
 
 from autopilot.analysis.plots import plt, save
+from sitl.campaign.adaptation import CHANNELS
 from sitl.campaign.summary import binned_pass_rate
 
 
@@ -80,4 +84,35 @@ def scatter(rows: list[dict[str, Any]], law: str, pair: tuple[str, str], path: P
     ax.set_title(f"{law}: the two most influential parameters")
     ax.grid(True, alpha=0.3)
     ax.legend(loc="best", fontsize=8)
+    return save(fig, path)
+
+
+def estimate_vs_bound(rows: list[dict[str, Any]], laws: list[str], factor: float | None,
+                      path: Path) -> Path:
+    """Settled estimate (top) and estimate after the stop (bottom) against the bound, per law.
+
+    ``factor`` draws the line rho = factor x bound (the missions' ``leakage_factor``).
+    """
+    fig, axes = plt.subplots(2, len(laws), figsize=(4.2 * len(laws), 7.0), squeeze=False)
+    for col, law in enumerate(laws):
+        sub = [r for r in rows if r["law"] == law]
+        top, bottom = axes[0, col], axes[1, col]
+        peak = 0.0
+        for ch in CHANNELS:
+            b = _column(sub, f"bound_{ch}")
+            peak = max(peak, float(np.nanmax(b)) if b.size else 0.0)
+            top.plot(b, _column(sub, f"rho_hat_{ch}"), ".", ms=3, label=ch)
+            bottom.plot(b, _column(sub, f"rho_hat_after_{ch}"), ".", ms=3, label=ch)
+        for ax in (top, bottom):
+            ax.plot([0.0, peak], [0.0, peak], "k:", lw=1, label="= bound")
+            if factor is not None:
+                ax.plot([0.0, peak], [0.0, factor * peak], "k--", lw=1,
+                        label=f"{factor:g} x bound")
+            ax.grid(True, alpha=0.3)
+            ax.set_xlabel("bound |M^-1 d|_j [rad/s^2, m/s^2]")
+        top.set_title(f"{law}: while d acts")
+        bottom.set_title(f"{law}: after d stopped")
+        top.set_ylabel("rho_hat_j, settled")
+        bottom.set_ylabel("rho_hat_j, end of the scored windows")
+    axes[0, 0].legend(loc="upper left", fontsize=7)
     return save(fig, path)
