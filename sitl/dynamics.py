@@ -256,12 +256,30 @@ def rk4_step(x: Sequence[float], k: tuple[float, ...], dt: float) -> tuple[float
 
 
 def ground_contact(x: Sequence[float], friction: float, mass: float, lever: float, ixx: float,
-                   iyy: float, izz: float) -> tuple[float, ...]:
-    """Project a state at or below the ground (z >= 0 NED) onto it.
+                   iyy: float, izz: float, gear: float, settle: float,
+                   rest: tuple[float, float, float]) -> tuple[float, ...]:
+    """Project a state at or below the ground (z >= 0 NED) onto it, standing on its gear.
 
-    The contact is inelastic: the ground removes the downward velocity, and the normal
-    impulse per unit mass j bounds Coulomb friction on sliding and, with the lever arm, on
-    rotation. The vehicle does not tip over.
+    The contact is inelastic: the ground removes the downward velocity. That removed velocity
+    j is the normal impulse per unit mass of the step: in resting contact it is what gravity
+    less the thrust's vertical part added over the step (N = m j / dt), and it is zero when
+    the thrust carries the weight. The normal impulse m j bounds, per step:
+
+    * Coulomb friction on sliding (velocity change at most ``friction`` j) and on yaw
+      (angular impulse at most ``friction`` m j ``lever``);
+    * the landing gear's angular impulse on roll and pitch. The feet stand at the corners of
+      a square of half-width ``gear`` in the body x-y plane, so the ground's moment about each
+      body axis x and y is at most N ``gear`` (all of N on one side). The gear drives the body
+      z axis to ``rest`` (level on flat ground) inelastically: it sets the roll and pitch rates
+      to those that turn the body z axis onto ``rest`` along the shortest arc at the tilt
+      angle / ``settle`` (so the tilt decays as exp(-t / settle), without overshoot while the
+      step is shorter than ``settle``), each rate change bounded by m j ``gear`` / I. A
+      moment beyond N ``gear`` (thrust near the weight, a push) tips the vehicle or lifts a
+      side instead. With the body z axis pointing out of the ground (on its side or back) the
+      feet are in the air: roll and pitch then get the Coulomb friction of yaw.
+
+    There is no spring and no tipping-over angle: the vehicle is a rigid body whose centre of
+    mass stays at z = 0 while it rests.
 
     Parameters
     ----------
@@ -275,6 +293,13 @@ def ground_contact(x: Sequence[float], friction: float, mass: float, lever: floa
         Lever arm of the rotational friction [m].
     ixx, iyy, izz : float
         Body inertias [kg m^2].
+    gear : float
+        Half-width of the gear's support square [m].
+    settle : float
+        Time constant of the levelling [s], longer than the step.
+    rest : (float, float, float)
+        Unit vector NED the body z axis takes at rest: (0, 0, 1) on flat ground, the ground's
+        downward normal on a slope.
 
     Returns
     -------
@@ -288,7 +313,27 @@ def ground_contact(x: Sequence[float], friction: float, mass: float, lever: floa
     speed = math.hypot(vx, vy)
     scale = max(0.0, 1.0 - dv / speed) if speed > 0.0 else 0.0
     dw = dv * mass * lever
-    p = math.copysign(max(0.0, abs(p) - dw / ixx), p)
-    q = math.copysign(max(0.0, abs(q) - dw / iyy), q)
     r = math.copysign(max(0.0, abs(r) - dw / izz), r)
+    # body z axis in NED, the third column of R (FRD -> NED)
+    zx = 2.0 * (qx * qz + qw * qy)
+    zy = 2.0 * (qy * qz - qw * qx)
+    zz = 1.0 - 2.0 * (qx * qx + qy * qy)
+    nx, ny, nz = rest
+    if zx * nx + zy * ny + zz * nz <= 0.0:  # feet in the air: friction alone
+        p = math.copysign(max(0.0, abs(p) - dw / ixx), p)
+        q = math.copysign(max(0.0, abs(q) - dw / iyy), q)
+        return (px, py, 0.0, vx * scale, vy * scale, vz, qw, qx, qy, qz, p, q, r)
+    # axis z x n turns z onto n; scaled so that its length is tilt / settle
+    ex, ey, ez = zy * nz - zz * ny, zz * nx - zx * nz, zx * ny - zy * nx
+    sin_tilt = math.sqrt(ex * ex + ey * ey + ez * ez)
+    tilt = math.atan2(sin_tilt, zx * nx + zy * ny + zz * nz)
+    gain = (tilt / sin_tilt if sin_tilt > 1e-12 else 1.0) / settle
+    # the target rates in body axes: R^T (gain e), its x and y rows
+    wx = ((1.0 - 2.0 * (qy * qy + qz * qz)) * ex + 2.0 * (qx * qy + qw * qz) * ey
+          + 2.0 * (qx * qz - qw * qy) * ez) * gain
+    wy = (2.0 * (qx * qy - qw * qz) * ex + (1.0 - 2.0 * (qx * qx + qz * qz)) * ey
+          + 2.0 * (qy * qz + qw * qx) * ez) * gain
+    support = mass * j * gear  # N s m, the most angular impulse the feet give per axis
+    p += max(-support, min(support, ixx * (wx - p))) / ixx
+    q += max(-support, min(support, iyy * (wy - q))) / iyy
     return (px, py, 0.0, vx * scale, vy * scale, vz, qw, qx, qy, qz, p, q, r)

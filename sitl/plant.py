@@ -29,7 +29,14 @@ Loads, all in body FRD:
 * body drag -(k_lin v + k_quad |v| v) per body axis on the air-relative velocity;
 * the generalized disturbance d(t) of (3.49): body torque and NED force;
 * gravity, and ground contact at z = 0 NED: a constraint applied after each step (inelastic,
-  Coulomb friction on sliding and, with lever arm l, on rotation; no tipping over).
+  Coulomb friction on sliding and yaw, with lever arm l; the landing gear, a square of
+  half-width ``gear_half_width``, levels roll and pitch with at most N x half-width, so a
+  large enough moment tips the vehicle or lifts a side: :func:`~sitl.dynamics.ground_contact`).
+
+The ground is flat, except under a start on the ground: a start pose tilted in roll or pitch
+stands on a pad sloped to that attitude (the gear holds it there, as on a ramp; a flat pad
+would drop it level at once). The slope ends at the first lift-off: touchdowns are on flat
+ground. This keeps a tilted start tilted for the flight controller's pre-arm level check.
 
 Integration: fixed-step RK4 of the rigid body with the actuator-driven loads, wind and d(t)
 held over the step (zero-order hold at the step midpoint), quaternion renormalised each step.
@@ -70,6 +77,11 @@ from sitl.scenario import InitialState, SimConfig
 from sitl.sensors import Sensors
 from sitl.wrench import Wrench, wrench_by_effect
 
+LEVELLING_S = 0.1  # s, time constant of the gear's levelling (sitl.dynamics.ground_contact):
+# about the time the default airframe takes to fall a few degrees onto its gear about one foot,
+# sqrt(2 theta (I + m w^2) / (m g w)) = 0.14 s at theta = 7.5 deg
+FLAT = (0.0, 0.0, 1.0)  # body z axis NED at rest on flat ground
+
 
 class Plant:
     """The dual-duct vehicle: rigid body, actuators, environment and sensors.
@@ -108,7 +120,9 @@ class Plant:
         self._body = (*drag.linear_n_s_m, *drag.quadratic_n_s2_m2, self._drag, self._inv_m,
                       af.ixx, af.iyy, af.izz)
         self._still = external_loads((0.0, 0.0, 0.0), (0.0, 0.0, 0.0), self._inv_m, af.gravity)
-        self._contact = (config.ground.friction, af.mass, af.l, af.ixx, af.iyy, af.izz)
+        self._contact = (config.ground.friction, af.mass, af.l, af.ixx, af.iyy, af.izz,
+                         af.gear_half_width, max(LEVELLING_S, 2.0 * self.dt))
+        self._rest = FLAT  # body z axis NED the gear holds on the ground under the vehicle
         self.reset()
 
     # --- state ---------------------------------------------------------------------------
@@ -131,6 +145,7 @@ class Plant:
         if self.on_ground:
             x[2] = 0.0
         self._x: tuple[float, ...] = tuple(x)
+        self._rest = self._start_pad()
         self.sensors.reset()
 
     def set_state(self, state: PlantState) -> None:
@@ -148,7 +163,17 @@ class Plant:
         self.actuators.hold((*state.thrust, *state.alpha, *state.beta),
                             (*state.thrust_rate, *state.alpha_rate, *state.beta_rate))
         self.on_ground = bool(self.effects.ground and self._x[2] >= 0.0)
+        self._rest = self._start_pad()
         self.sensors.reset()
+
+    def _start_pad(self) -> tuple[float, float, float]:
+        """The ground's rest direction of the body z axis under a start: the start's own body
+        z axis on the ground (a pad sloped to its roll and pitch), flat in the air."""
+        if not self.on_ground:
+            return FLAT
+        _, _, _, _, _, _, qw, qx, qy, qz = self._x[:10]
+        return (2.0 * (qx * qz + qw * qy), 2.0 * (qy * qz - qw * qx),
+                1.0 - 2.0 * (qx * qx + qy * qy))
 
     @property
     def t(self) -> float:
@@ -223,7 +248,11 @@ class Plant:
             ext = self._still
         x = self._rk4(self._x, held_inputs(loads, ext, wind, self._body), dt)
         self.on_ground = fx.ground and x[2] >= 0.0
-        self._x = ground_contact(x, *self._contact) if self.on_ground else x
+        if self.on_ground:
+            self._x = ground_contact(x, *self._contact, self._rest)
+        else:
+            self._x = x
+            self._rest = FLAT  # the start's pad is left behind: every touchdown is on flat ground
         self._steps += 1
 
     # --- evaluation at an arbitrary state (tests, analysis) --------------------------------

@@ -8,8 +8,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
 
 from sitl.actuator_dynamics import lag_slew_clip
+from autopilot.frames import euler_to_quaternion
 from sitl.dynamics import external_loads, ground_contact, held_inputs, rk4_step
 
 pytestmark = pytest.mark.unit
@@ -18,6 +21,8 @@ SITL = Path(__file__).resolve().parent.parent / "sitl"
 NO_LOADS = (0.0,) * 9
 MASS, IXX, IYY, IZZ = 2.0, 0.05, 0.08, 0.1
 BODY = (0.0,) * 6 + (False, 1.0 / MASS, IXX, IYY, IZZ)  # no drag
+GEAR, SETTLE, FLAT = 0.3, 0.1, (0.0, 0.0, 1.0)  # m, s, body z axis NED at rest
+DT = 1e-3  # s
 
 
 def inputs(loads: tuple[float, ...] = NO_LOADS, gravity: float = 9.8) -> tuple[float, ...]:
@@ -73,22 +78,98 @@ def test_rk4_step_applies_the_stored_momentum_as_a_gyroscopic_moment() -> None:
 
 
 def test_ground_contact_stops_the_fall_and_bounds_friction_by_the_impulse() -> None:
-    friction, lever = 0.5, 0.001  # a short lever: rates slowed, not stopped
+    friction, lever, gear = 0.5, 0.001, 0.002  # short levers: rates slowed, not stopped
     x = (1.0, 2.0, 0.01, 3.0, 4.0, 2.0, 1.0, 0.0, 0.0, 0.0, 0.4, -0.3, 0.2)
-    g = ground_contact(x, friction, MASS, lever, IXX, IYY, IZZ)
+    g = ground_contact(x, friction, MASS, lever, IXX, IYY, IZZ, gear, SETTLE, FLAT)
     assert g[2] == 0.0 and g[5] == 0.0
     # horizontal speed 5 m/s loses friction * 2 m/s, direction kept
     assert math.hypot(g[3], g[4]) == pytest.approx(5.0 - friction * 2.0)
     assert g[3] / g[4] == pytest.approx(3.0 / 4.0)
-    dw = friction * 2.0 * MASS * lever
-    assert g[10:13] == pytest.approx((max(0.0, 0.4 - dw / IXX), -max(0.0, 0.3 - dw / IYY),
+    # level: the gear stops roll and pitch with the normal impulse m j times its half-width,
+    # yaw keeps Coulomb friction
+    support, dw = 2.0 * MASS * gear, friction * 2.0 * MASS * lever
+    assert g[10:13] == pytest.approx((max(0.0, 0.4 - support / IXX),
+                                      -max(0.0, 0.3 - support / IYY),
                                       max(0.0, 0.2 - dw / IZZ)))
 
 
 def test_ground_contact_lets_a_rising_vehicle_go_without_friction() -> None:
     x = (0.0, 0.0, 0.0, 1.0, 0.0, -0.5, 1.0, 0.0, 0.0, 0.0, 0.1, 0.0, 0.0)
-    g = ground_contact(x, 0.8, MASS, 0.3, IXX, IYY, IZZ)
+    g = ground_contact(x, 0.8, MASS, 0.3, IXX, IYY, IZZ, GEAR, SETTLE, FLAT)
     assert g[3] == 1.0 and g[5] == -0.5 and g[10] == 0.1
+
+
+def tilt(x: tuple[float, ...]) -> float:
+    """Angle [rad] between the body z axis and NED down."""
+    qx, qy = x[7], x[8]
+    return math.acos(max(-1.0, min(1.0, 1.0 - 2.0 * (qx * qx + qy * qy))))
+
+
+def rest_on_the_ground(roll: float, pitch: float, thrust: float, moment: float = 0.0,
+                       seconds: float = 1.0) -> list[tuple[float, ...]]:
+    """Every state of a vehicle set down tilted on flat ground, thrust [N] along body -z and a
+    body pitch moment [N m] held, RK4 then the ground each step."""
+    k = inputs((0.0, 0.0, -thrust, 0.0, moment, 0.0) + (0.0,) * 3)
+    x: tuple[float, ...] = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+                            *euler_to_quaternion(roll, pitch, 0.3), 0.5, -0.4, 0.1)
+    states = []
+    for _ in range(round(seconds / DT)):
+        x = rk4_step(x, k, DT)
+        if x[2] >= 0.0:
+            x = ground_contact(x, 0.5, MASS, 0.3, IXX, IYY, IZZ, GEAR, SETTLE, FLAT)
+        states.append(x)
+    return states
+
+
+@pytest.mark.parametrize("thrust_of_weight", [0.0, 0.5])
+def test_a_tilted_vehicle_on_its_gear_falls_level_and_stops_there(
+        thrust_of_weight: float) -> None:
+    states = rest_on_the_ground(math.radians(20.0), math.radians(-10.0),
+                                thrust_of_weight * MASS * 9.8)
+    tilts = [tilt(x) for x in states]
+    # ten settling times (1 s): level to within 0.01 deg and at rest
+    assert math.degrees(tilts[-1]) < 0.01
+    assert max(abs(w) for w in states[-1][10:12]) < 1e-3
+    # without ringing, once the feet have taken the initial rates out (m g dt w per step)
+    late = tilts[10:]
+    assert all(b <= a + 1e-9 for a, b in zip(late, late[1:], strict=False))
+    assert all(x[2] == 0.0 for x in states)
+
+
+def test_thrust_near_the_weight_leaves_the_gear_little_to_hold_a_moment_with() -> None:
+    # 0.5 N m of pitch moment: the gear holds it with half the weight on the feet (support
+    # N w = 2.9 N m), and tips with 1 % of it (0.06 N m) until the lifted side carries enough
+    moment, weight = 0.5, MASS * 9.8
+    held = rest_on_the_ground(0.0, 0.0, 0.5 * weight, moment)
+    tipped = rest_on_the_ground(0.0, 0.0, 0.99 * weight, moment)
+    assert max(math.degrees(tilt(x)) for x in held[100:]) < 0.1
+    assert math.degrees(tilt(tipped[-1])) > 10.0
+
+
+unit = st.floats(-1.0, 1.0)
+
+
+@settings(max_examples=300, deadline=None)
+@given(q=st.tuples(unit, unit, unit, unit).filter(lambda v: sum(c * c for c in v) > 0.01),
+       rates=st.tuples(*(st.floats(-20.0, 20.0),) * 3), vz=st.floats(-1.0, 3.0),
+       gear=st.floats(0.01, 1.0), inertia=st.tuples(*(st.floats(0.01, 1.0),) * 3),
+       slope=st.floats(0.0, 0.5))
+def test_the_gear_never_gives_more_than_the_normal_impulse_times_its_half_width(
+        q: tuple[float, ...], rates: tuple[float, ...], vz: float, gear: float,
+        inertia: tuple[float, ...], slope: float) -> None:
+    n = math.sqrt(sum(c * c for c in q))
+    qw, qx, qy, qz = (c / n for c in q)
+    rest = (math.sin(slope), 0.0, math.cos(slope))
+    body_z = (2.0 * (qx * qz + qw * qy), 2.0 * (qy * qz - qw * qx), 1.0 - 2.0 * (qx * qx + qy * qy))
+    assume(sum(a * b for a, b in zip(body_z, rest, strict=True)) > 0.0)  # standing on its feet
+    x = (0.0, 0.0, 0.0, 0.0, 0.0, vz, qw, qx, qy, qz, *rates)
+    g = ground_contact(x, 0.5, MASS, 0.3, *inertia, gear, SETTLE, rest)
+    support = MASS * max(vz, 0.0) * gear  # N s m
+    for axis in (0, 1):
+        rounding = 1e-12 * inertia[axis] * (1.0 + abs(x[10 + axis]))  # of p + dp - p
+        assert abs(inertia[axis] * (g[10 + axis] - x[10 + axis])) <= support + rounding
+    # yaw: Coulomb friction alone, never a speed-up
+    assert abs(g[12]) <= abs(x[12]) and g[12] * x[12] >= 0.0
 
 
 def test_lag_slew_clip_follows_the_exact_lag_then_the_slew_and_range_limits() -> None:

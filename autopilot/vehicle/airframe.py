@@ -56,6 +56,7 @@ class Airframe:
     l: float  # m, lateral distance of each duct pivot from the centre line  # noqa: E741
     s: float  # m, longitudinal pivot offset (forward of the centre of mass)
     h: float  # m, vertical pivot offset (above the centre of mass, thesis z up)
+    gear_half_width: float  # m, half-width of the landing gear's square support polygon
     c: float  # m, fan drag torque per newton of thrust
     k_t: float  # N s^2, thrust coefficient, T = k_t w^2
     rotor_inertia: float  # kg m^2, fan rotor about its spin axis
@@ -168,6 +169,7 @@ def airframe_from_dict(data: object, source: str) -> Airframe:
     arm = geo.number("l", positive=True, maximum=10)
     s = geo.number("s", minimum=-10, maximum=10)
     h = geo.number("h", minimum=-10, maximum=10)
+    gear = geo.number("gear_half_width", arm, positive=True, maximum=10)  # feet under the pivots
     geo.done()
     fan = top.section("fan")
     c = fan.number("drag_torque_ratio_m", minimum=0, maximum=1)
@@ -190,7 +192,7 @@ def airframe_from_dict(data: object, source: str) -> Airframe:
             raise ConfigError(source, f"actuators.{key}", "range must lie within -180..180 deg")
     outputs = _outputs(top)
     top.done()
-    frame = Airframe(name, mass, gravity, ixx, iyy, izz, arm, s, h, c, k_t, i_r, i_d,
+    frame = Airframe(name, mass, gravity, ixx, iyy, izz, arm, s, h, gear, c, k_t, i_r, i_d,
                      thrust, alpha, beta, outputs, source)
 
     if np.linalg.cond(input_matrix(frame)) > 1e12:

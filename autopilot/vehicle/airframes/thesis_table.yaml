@@ -12,6 +12,8 @@ geometry_m:
   l: 0.675                   # thesis Table 1, half distance between duct pivots
   s: 0.10                    # thesis Table 1
   h: 0.8                     # thesis Table 1
+  gear_half_width: 0.675     # ASSUMED: feet at (+-w, +-w) in the body's x-y plane, under the
+                             # pivots (default l); the ground's support moment is N w at most
 fan:
   drag_torque_ratio_m: 0.02        # ASSUMED: c, drag torque [N m] per newton of thrust
   thrust_coefficient_n_s2: 9.0e-5  # ASSUMED: k_T, T = k_T w^2 (about 580 rad/s at 30 N)
