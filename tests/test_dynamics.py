@@ -239,8 +239,10 @@ def test_the_compiled_step_matches_the_python_step_to_1e_12() -> None:
     assert worst <= 1e-12
 
 
+@pytest.mark.parametrize("altitude, thrust_of_weight", [(10.0, 1.0), (0.05, 0.4)])
 def test_a_plant_on_the_compiled_step_flies_the_python_plant_to_1e_12(
-        monkeypatch: pytest.MonkeyPatch) -> None:
+        monkeypatch: pytest.MonkeyPatch, altitude: float, thrust_of_weight: float) -> None:
+    # in the air, and set down tilted onto its gear (the contact is Python in both plants)
     pytest.importorskip("numba", reason="the fast extra (numba) is not installed")
     from autopilot.types import ActuatorCommand
     from autopilot.vehicle.airframe import load_airframe
@@ -252,14 +254,16 @@ def test_a_plant_on_the_compiled_step_flies_the_python_plant_to_1e_12(
     config = SimConfig(wind=WindConfig(mean_m_s=(3.0, 1.0, 0.0)),
                        disturbance=DisturbanceConfig(torque_n_m=(0.2, 0.2, 0.2),
                                                      force_n=(5.0, 5.0, 5.0)),
-                       initial=InitialState(position_m=(0.0, 0.0, -10.0)))
+                       initial=InitialState(position_m=(0.0, 0.0, -altitude),
+                                            attitude_rad=(0.2, -0.1, 0.0)))
     plants = []
     for choice in ("off", "on"):
         monkeypatch.setenv(JIT_ENV, choice)
         plants.append(Plant(airframe, config, seed=2))
     python, compiled = plants
     assert compiled._rk4 is not python._rk4
-    hover = airframe.weight / 2
+    hover = thrust_of_weight * airframe.weight / 2
+    landed = False
     for k in range(50):
         wobble = 0.05 * math.sin(0.3 * k)
         cmd = ActuatorCommand((hover * (1 + wobble), hover * (1 - wobble)), (wobble, -wobble),
@@ -267,5 +271,7 @@ def test_a_plant_on_the_compiled_step_flies_the_python_plant_to_1e_12(
         for plant in plants:
             plant.set_command(cmd)
             plant.step(20)
+        landed = landed or python.on_ground
     np.testing.assert_allclose(compiled._x, python._x, rtol=0, atol=1e-12)
-    assert python._x[2] != -10.0  # it moved
+    assert python._x[2] != -altitude  # it moved
+    assert landed == (thrust_of_weight < 1.0)

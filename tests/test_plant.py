@@ -111,6 +111,42 @@ def test_ground_friction_stops_a_sliding_vehicle(airframe: Airframe) -> None:
     assert s.position[0] == pytest.approx(2.0 ** 2 / (2 * mu * G), rel=1e-2)
 
 
+def test_a_tilted_start_on_the_ground_stands_on_a_pad_sloped_to_it(airframe: Airframe) -> None:
+    tilted = InitialState(attitude_rad=(math.radians(25.0), math.radians(-5.0), 1.0))
+    plant = Plant(airframe, SimConfig(initial=tilted), seed=0)
+    plant.set_command(hold(0.3 * airframe.weight))
+    plant.step(1000)
+    s = plant.vehicle_state()
+    assert plant.on_ground
+    assert s.attitude[0:2] == pytest.approx((math.radians(25.0), math.radians(-5.0)), abs=1e-4)
+
+
+def test_a_vehicle_set_down_tilted_on_flat_ground_falls_level_on_its_gear(
+        airframe: Airframe) -> None:
+    # what the pad above is not: 2 cm above the ground, the vehicle lands on flat ground
+    dropped = InitialState(position_m=(0.0, 0.0, -0.02),
+                           attitude_rad=(math.radians(15.0), math.radians(-7.0), 1.0))
+    plant = Plant(airframe, SimConfig(initial=dropped), seed=0)
+    plant.step(1500)
+    s = plant.vehicle_state()
+    assert plant.on_ground
+    assert max(abs(a) for a in s.attitude[0:2]) < math.radians(0.05)
+    assert max(abs(w) for w in s.rates[0:2]) < 1e-3
+
+
+def test_the_start_pad_is_left_behind_at_lift_off(airframe: Airframe) -> None:
+    tilted = InitialState(attitude_rad=(math.radians(10.0), 0.0, 0.0))
+    plant = Plant(airframe, SimConfig(initial=tilted), seed=0)
+    plant.set_command(hold(0.6 * airframe.weight))
+    plant.step(300)
+    assert not plant.on_ground
+    plant.set_command(hold(0.0))
+    plant.step(1500)
+    s = plant.vehicle_state()
+    assert plant.on_ground
+    assert max(abs(a) for a in s.attitude[0:2]) < math.radians(0.05)
+
+
 # --- hover trim ------------------------------------------------------------------------------
 
 def test_level_hover_trim_holds_altitude(airframe: Airframe) -> None:
