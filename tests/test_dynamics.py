@@ -11,8 +11,8 @@ import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
-from sitl.actuator_dynamics import lag_slew_clip
 from autopilot.frames import euler_to_quaternion
+from sitl.actuator_dynamics import lag_slew_clip
 from sitl.dynamics import external_loads, ground_contact, held_inputs, rk4_step
 
 pytestmark = pytest.mark.unit
