@@ -12,7 +12,8 @@ One physics step is, in order:
 4. :func:`rk4_step` -- classic RK4 of :func:`rigid_body_derivative` (drag on the
    air-relative velocity, Newton in NED, Euler's equations with the stored momentum,
    quaternion kinematics), quaternion renormalised;
-5. :func:`ground_contact` -- the ground as a constraint after the step.
+5. :func:`ground_contact` -- the ground as a constraint after the step, the vehicle standing
+   on its landing gear.
 
 The rigid-body state is the 13-tuple (x, y, z, vx, vy, vz, qw, qx, qy, qz, p, q, r): position
 [m] and velocity [m/s] NED, the quaternion rotating FRD to NED, body rates [rad/s] FRD.

@@ -46,7 +46,7 @@ YAML schema (defaults shown)::
         velocity_bias_m_s: [0, 0, 0]       # m/s
         latency_s: 0.0                     # s, age of every published sample
       ground:
-        friction: 0.5                      # Coulomb coefficient, translation and rotation
+        friction: 0.5                      # Coulomb coefficient, translation and yaw
       faults:                              # injected by the SITL's flight controller
         telemetry_freeze:                  # no ATTITUDE/LOCAL_POSITION_NED to the companion
           - {start_s: 10, duration_s: 1}   # s sim time; physics and the GCS stream go on
@@ -56,7 +56,8 @@ YAML schema (defaults shown)::
     initial:
       position_m: [0, 0, 0]                # m, NED; z < 0 starts in the air, 0 on the ground
       velocity_m_s: [0, 0, 0]              # m/s, NED
-      attitude_deg: [0, 0, 0]              # deg, roll, pitch, yaw (ZYX)
+      attitude_deg: [0, 0, 0]              # deg, roll, pitch, yaw (ZYX); tilted on the ground:
+                                           # a pad sloped to it, until lift-off
       rates_deg_s: [0, 0, 0]               # deg/s, body FRD p, q, r
 
 To add a subsection, add a frozen dataclass, a field on :class:`SimConfig` and one
@@ -159,9 +160,10 @@ class SensorConfig:
 
 @dataclass(frozen=True)
 class GroundConfig:
-    """Flat ground at z = 0 NED: inelastic contact with Coulomb friction."""
+    """Flat ground at z = 0 NED: inelastic contact with Coulomb friction, the vehicle on its
+    landing gear (airframe ``gear_half_width``; :func:`sitl.dynamics.ground_contact`)."""
 
-    friction: float = 0.5  # friction coefficient (translation; rotation with lever arm l)
+    friction: float = 0.5  # friction coefficient (translation; yaw with lever arm l)
 
 
 @dataclass(frozen=True)
