@@ -25,6 +25,15 @@ def test_packaged_airframes_load_with_thesis_values():
     assert [c.function for c in d.outputs] == ["T1", "T2", "alpha1", "alpha2", "beta1", "beta2"]
 
 
+def test_the_gear_half_width_is_read_and_defaults_to_the_pivot_distance(raw):
+    assert load_airframe("default").gear_half_width == 0.675
+    raw["geometry_m"]["gear_half_width"] = 0.4
+    assert airframe_from_dict(raw, "wide.yaml").gear_half_width == 0.4
+    raw["geometry_m"].pop("gear_half_width")
+    raw["geometry_m"]["l"] = 0.5
+    assert airframe_from_dict(raw, "no_gear.yaml").gear_half_width == 0.5
+
+
 @pytest.mark.parametrize("mutate, field", [
     (lambda r: r.update(colour="red"), "colour"),
     (lambda r: r.pop("mass_kg"), "mass_kg"),
@@ -36,6 +45,7 @@ def test_packaged_airframes_load_with_thesis_values():
     (lambda r: r["actuators"]["thrust_n"].update(min=-5.0), "actuators.thrust_n.min"),
     (lambda r: r["actuators"]["thrust_n"].update(min=2.0), "actuators.thrust_n.min"),
     (lambda r: r["fan"].update(drag_torque_ratio_m=0.0), "fan.drag_torque_ratio_m"),
+    (lambda r: r["geometry_m"].update(gear_half_width=0.0), "geometry_m.gear_half_width"),
     (lambda r: r["outputs"][0].update(function="T3"), "outputs[0].function"),
     (lambda r: r["outputs"][1].update(channel=1), "outputs"),
     (lambda r: r["outputs"][2].update(pwm_trim=2100), "outputs[2].pwm_trim"),
