@@ -79,7 +79,9 @@ from sitl.wrench import Wrench, wrench_by_effect
 
 LEVELLING_S = 0.1  # s, time constant of the gear's levelling (sitl.dynamics.ground_contact):
 # about the time the default airframe takes to fall a few degrees onto its gear about one foot,
-# sqrt(2 theta (I + m w^2) / (m g w)) = 0.14 s at theta = 7.5 deg
+# sqrt(2 theta (I + m w^2) / (m g w)) = 0.14 s at theta = 7.5 deg. Touchdowns of draws past the
+# pitch authority depend on it: at 0.05 s the controller's rate damping, fighting the levelling,
+# bounced 4 of the first 30 draws of campaigns/pitch_hover_30_laws.yaml (adaptive) off the ground
 FLAT = (0.0, 0.0, 1.0)  # body z axis NED at rest on flat ground
 
 

@@ -113,6 +113,16 @@ def test_a_run_flies_in_process_and_repeats_exactly(tmp_path):
     assert c["rms_position_m"] != a["rms_position_m"]
 
 
+def test_a_draw_past_the_pitch_authority_still_lands_on_its_gear_and_disarms():
+    # run 5 of the shipped campaign: the centre of mass 2.7 cm aft and 2.1 cm low; the vehicle
+    # hovers pitched -7 deg, and on a plant without landing gear it stayed so on the ground,
+    # thrust above the weight, until "no touchdown and disarm in time"
+    spec = load_campaign(ROOT / "campaigns" / "pitch_hover_30_laws.yaml")
+    row = fly_run(spec, 5, "adaptive")
+    assert row["com_s_m"] < -0.02 and row["com_h_m"] > 0.02
+    assert row["completed"] and "no touchdown" not in row["reason"]
+
+
 def test_an_impossible_draw_is_a_failed_row_not_a_crash(tmp_path):
     spec = _spec(tmp_path)
     docs = run_documents(spec, 0, "adaptive")
