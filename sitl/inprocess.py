@@ -31,8 +31,9 @@ from typing import Any
 
 from autopilot.flight.companion import Companion
 from autopilot.flight.config import FlightConfig
+from autopilot.flight.errors import FlightError
 from autopilot.flight.metrics import acceptance_verdict, tracking_metrics
-from autopilot.flight.phases import FlightError, Phase
+from autopilot.flight.phases import Phase
 from autopilot.flight.step import FlightLog
 from autopilot.link.commands import CommandError
 from autopilot.link.endpoint import mavlink

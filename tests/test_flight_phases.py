@@ -13,10 +13,10 @@ from pathlib import Path
 import pytest
 
 from autopilot.flight.config import FlightConfig
+from autopilot.flight.errors import FlightError
 from autopilot.flight.phases import (
     PHASE_TIMEOUT_S,
     SETPOINTS_BEFORE_OFFBOARD,
-    FlightError,
     FlightPhases,
     Phase,
 )
@@ -479,7 +479,7 @@ def _pinned(mission: Mission) -> Mission:
 
 
 def test_a_pinned_mission_is_refused_before_the_mode_change_naming_the_offset(mission) -> None:
-    from autopilot.flight.phases import StartRefused
+    from autopilot.flight.errors import StartRefused
 
     rig = Rig(_pinned(mission))
     rig.heartbeat()
@@ -532,7 +532,7 @@ def _setup_answered(rig: Rig) -> None:
 
 
 def test_px4_113_is_refused_for_px4_actuator_set_before_the_mode_change(mission) -> None:
-    from autopilot.flight.phases import FirmwareRefused
+    from autopilot.flight.errors import FirmwareRefused
     from autopilot.link.outputs import Px4ActuatorSet
 
     rig = Rig(mission, firmware=Px4ActuatorSet.firmware_refusal)
@@ -601,7 +601,7 @@ def test_an_unanswered_version_request_is_retried_then_flown_as_unknown(mission)
 
 
 def test_an_accepted_request_without_the_message_is_asked_again(mission) -> None:
-    from autopilot.flight.phases import VERSION_REQUESTS, VERSION_WAIT_S
+    from autopilot.flight.firmware import VERSION_REQUESTS, VERSION_WAIT_S
 
     rig = Rig(mission)
     _setup_answered(rig)

@@ -33,8 +33,9 @@ from typing import Any
 
 from autopilot.flight.companion import Companion
 from autopilot.flight.config import FlightConfig
+from autopilot.flight.errors import FlightError
 from autopilot.flight.failsafe import trim_controls
-from autopilot.flight.phases import FlightError, Phase
+from autopilot.flight.phases import Phase
 from autopilot.flight.publish import on_the_wire, reference_messages
 from autopilot.flight.step import FlightLog
 from autopilot.link.commands import CommandError

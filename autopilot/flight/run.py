@@ -28,8 +28,8 @@ from autopilot import __version__
 from autopilot.config import MAX_FILE_BYTES, ConfigError
 from autopilot.flight.companion import AUTOPILOT_COMPONENT
 from autopilot.flight.config import FlightConfig
+from autopilot.flight.errors import FirmwareRefused, FlightError, StartRefused
 from autopilot.flight.metrics import acceptance_verdict, tracking_metrics
-from autopilot.flight.phases import FirmwareRefused, FlightError, StartRefused
 from autopilot.flight.process import Flight
 from autopilot.link.commands import CommandError, CommandResult, command_name
 from autopilot.link.endpoint import MavLink
