@@ -170,13 +170,15 @@ def path_figure(position: np.ndarray, reference: np.ndarray | None, title: str) 
 
 
 def series_figure(t: np.ndarray, series: dict[str, np.ndarray], ylabel: str,
-                  title: str) -> plt.Figure:
-    """One panel of named time series (e.g. rho_hat logged and replayed)."""
+                  title: str, styles: tuple[str, ...] = ("b-", "r--", "g-", "k:"),
+                  ) -> plt.Figure:
+    """One panel of named time series (e.g. rho_hat logged and replayed), drawn in
+    ``styles`` in order and in matplotlib's colour cycle beyond them."""
     fig, ax = plt.subplots(1, 1, figsize=(7, 2.8))
-    styles = ("b-", "r--", "g-", "k:")
     for i, (label, values) in enumerate(series.items()):
         ax.plot(t if len(t) == len(values) else np.linspace(t[0], t[-1], len(values)), values,
-                styles[i] if i < len(styles) else "-", label=label, lw=1.0 if i >= 2 else 1.5)
+                styles[i] if i < len(styles) else f"C{i % 10}-", label=label,
+                lw=1.0 if i >= 2 else 1.5)
     ax.set_ylabel(ylabel)
     ax.grid(True, alpha=0.3)
     _finish(np.array([ax]), title)

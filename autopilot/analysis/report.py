@@ -194,6 +194,7 @@ def _rate_saturation(controls: np.ndarray, t: np.ndarray, airframe: Airframe) ->
 
 
 RHO_CHANNELS = ("roll", "pitch", "yaw", "north", "east", "down")  # thesis order, NED names
+_CHANNEL_STYLES = ("C2-", "C3-", "C4-", "C5-", "C6-", "C8-")  # apart from logged and replayed
 
 
 def _rho_channels(run: ShadowRun) -> dict[str, np.ndarray] | None:
@@ -294,7 +295,9 @@ def write_plots(run: ShadowRun, out_dir: Path) -> list[str]:
     channels = _rho_channels(run)
     if channels is not None:  # the per-channel law: each channel's estimate, replayed
         rho = {**rho, **{f"replayed {k}": v for k, v in channels.items()}}
-    figures["rho_hat"] = plots.series_figure(t, rho, "rho_hat", f"adaptive estimate, {name}")
+    figures["rho_hat"] = plots.series_figure(
+        t, rho, "rho_hat", f"adaptive estimate, {name}",
+        ("b-", "r--")[:len(rho) - len(channels or {})] + _CHANNEL_STYLES)
     at_limit = limit_mask(controls)
     figures["saturation"] = plots.saturation_figure(
         t, at_limit, np.asarray(run.log.saturated, dtype=bool), CONTROL_NAMES,
