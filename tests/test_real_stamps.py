@@ -159,7 +159,8 @@ def test_a_mission_pinned_to_absolute_coordinates_is_refused_naming_the_offset(t
     assert summary["reason"].startswith("start is 2.50 m N, 0.00 m E, 0.00 m D and 40 deg "
                                         "yaw from the mission's initial pose")
     sent = [m for m in read_tlog(folder / "sitl.tlog") if m.get_type() == "COMMAND_LONG"]
-    assert {m.command for m in sent} == {511}  # SET_MESSAGE_INTERVAL only: no mode, no arm
+    # SET_MESSAGE_INTERVAL and REQUEST_MESSAGE (AUTOPILOT_VERSION) only: no mode, no arm
+    assert {m.command for m in sent} == {511, 512}
     # within its tolerance the same mission flies
     r, _ = sim(tmp_path / "near", mission, "--start-offset", "0.3", "0", "5")
     assert r.returncode == 0, r.stdout[-2000:]
