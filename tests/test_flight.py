@@ -59,7 +59,13 @@ def test_each_output_profile_flies_the_30_degree_hover(profile, tmp_path):
     # replay of this very log reproduces every command sent in this profile
     report = summary["report"]
     assert report["shadow"]["match"] and report["shadow"]["compared"] > 10000
-    assert len(report["plots"]) == len(PLOTS) and (tmp_path / "report.json").exists()
+    full = json.loads((tmp_path / "report.json").read_text())
+    # ArduCopter has no ACTUATOR_OUTPUT_STATUS (the request is refused): no servo feedback,
+    # so no commanded-against-achieved plot; PX4's SITL gives it
+    feedback = "note" not in full["actuators"]["tilt_tracking"]
+    assert feedback == profile.startswith("px4")
+    assert sorted(report["plots"]) == sorted(f"{p}.png" for p in PLOTS
+                                             if feedback or p != "tilt_tracking")
     assert (tmp_path / "mission.yaml").read_text() == mission.read_text()
     # the SITL obeyed this profile's messages: its summary line counts no rejects
     assert "rejected 0" in summary["sitl"]
