@@ -1,6 +1,7 @@
 """Control laws behind the common interface: wrapping, configuration, adaptive behaviour."""
 
 import math
+from dataclasses import replace
 
 import pytest
 
@@ -133,3 +134,27 @@ def test_adaptive_filter_and_gain_options_are_validated():
         controller_config(Section({"adaptive": {"max_gain_per_s": 0}}, "m.yaml", "controller"))
     cfg = controller_config(Section({}, "m.yaml", "controller")).adaptive
     assert cfg.q_filter == (0.0,) * 6 and cfg.max_gain == (math.inf,) * 6  # thesis behaviour
+
+
+def test_pid_integrators_restart_on_the_ground_but_not_in_a_take_off(model):
+    """A torque learnt in flight is dropped in ground contact (ArduCopter resets its I terms
+    once landed); a climbing reference near the ground keeps integrating (lift-off)."""
+    pitched = VehicleState(0.0, (0.0, 0.0, -0.02), (0.0, 0.0, 0.0), (0.0, 0.05, 0.0),
+                           (0.0, 0.0, 0.0))
+
+    def fly(ref: Reference, steps: int = 50) -> list:
+        c = make_controller(controller_config(Section({"law": "pid"}, "m")), model)
+        out = []
+        for k in range(steps):
+            out.append(c.update(k * 0.004, replace(pitched, t=k * 0.004), ref).command.beta)
+        return out
+
+    level = (0.0, 0.0, 0.0)
+    air = fly(Reference(position=(0.0, 0.0, -0.02), attitude=level))
+    ground = fly(Reference(position=(0.0, 0.0, -0.02), attitude=level, near_ground=True))
+    climb = fly(Reference(position=(0.0, 0.0, -0.02), velocity=(0.0, 0.0, -0.5),
+                          attitude=level, near_ground=True))
+    # the attitude error is the same each step: only an integrator makes the command grow
+    assert abs(air[-1][0] - air[1][0]) > 1e-4
+    assert ground[-1] == ground[1]
+    assert abs(climb[-1][0] - climb[1][0]) > 1e-4

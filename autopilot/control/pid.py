@@ -55,11 +55,12 @@ class CascadedPid:
 
     def _pid(self, err: list[float], kp: tuple[float, ...], ki: tuple[float, ...],
              kd: tuple[float, ...], integ: list[float], prev: list[float] | None,
-             dt: float) -> list[float]:
+             dt: float, hold: bool = False) -> list[float]:
         lim = self.gains.integrator_limit
         out = []
         for j in range(3):
-            integ[j] = max(-lim, min(lim, integ[j] + ki[j] * err[j] * dt))
+            if not hold:
+                integ[j] = max(-lim, min(lim, integ[j] + ki[j] * err[j] * dt))
             deriv = 0.0 if prev is None or dt <= 0.0 else (err[j] - prev[j]) / dt
             out.append(kp[j] * err[j] + integ[j] + kd[j] * deriv)
         return out
@@ -75,7 +76,16 @@ class CascadedPid:
         # translation: inertial (thesis axes)
         vel_sp = [qd_dot[3 + j] - g.pos_p[j] * e[3 + j] for j in range(3)]
         vel_err = [vel_sp[j] - qdot[3 + j] for j in range(3)]
-        acc = self._pid(vel_err, g.vel_p, g.vel_i, g.vel_d, self._i_vel, self._prev_vel_err, dt)
+        # on the ground the integrators restart from zero, as ArduCopter's once landed
+        # (ArduCopter/mode.cpp Mode::make_safe_ground_handling resets the rate controller's I
+        # terms): a torque learnt in flight is wrong against the gear, and this vehicle buys
+        # torque with thrust. Ground contact: a reference near the ground that is not climbing
+        # (a take-off needs its integrators from lift-off, its centre of mass off the pivots)
+        hold = reference.near_ground and reference.velocity[2] >= 0.0
+        if hold:
+            self._i_vel, self._i_rate = [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]
+        acc = self._pid(vel_err, g.vel_p, g.vel_i, g.vel_d, self._i_vel, self._prev_vel_err, dt,
+                        hold)
         self._prev_vel_err = vel_err
         acc = [acc[j] + qd_ddot[3 + j] for j in range(3)]
         # rotation: angle error -> Euler-rate set-point -> body-rate set-point
@@ -86,7 +96,7 @@ class CascadedPid:
         rates = euler_rates_to_body_rates(euler, (qdot[0], qdot[1], qdot[2]))
         rate_err = [rate_sp[j] - rates[j] for j in range(3)]
         ang_acc = self._pid(rate_err, g.rate_p, g.rate_i, g.rate_d, self._i_rate,
-                            self._prev_rate_err, dt)
+                            self._prev_rate_err, dt, hold)
         self._prev_rate_err = rate_err
         m, inertia = self.model.mass, self.model.inertia
         r = rotation(*euler)
