@@ -116,6 +116,20 @@ class Inbox:
             assert remaining > 0, f"no {mtype}"
             self.take(self.client.recv(remaining))
 
+    def arrivals(self, mtypes: tuple[str, ...], n: int) -> list[Any]:
+        """The next ``n`` messages of any of ``mtypes``, in the order they came."""
+        deadline = time.monotonic() + self.wait_s
+        got: list[Any] = []
+        while True:
+            for m in [m for m in self._unseen if m.get_type() in mtypes][:n - len(got)]:
+                self._unseen.remove(m)
+                got.append(m)
+            if len(got) == n:
+                return got
+            remaining = deadline - time.monotonic()
+            assert remaining > 0, f"only {got}"
+            self.take(self.client.recv(remaining))
+
     def take(self, msgs: list[Any]) -> None:
         """Keep newly received messages for :meth:`expect`."""
         self._unseen.extend(msgs)

@@ -156,13 +156,7 @@ def test_autopilot_version_follows_its_ack_with_arducopters_release(copter) -> N
     c.deliver(c.client.mav.command_long_encode(1, 1, M.MAV_CMD_REQUEST_MESSAGE, 0,
                                                M.MAVLINK_MSG_ID_AUTOPILOT_VERSION, 0, 0, 0, 0,
                                                0, 0))
-    answer: list[Any] = []
-    deadline = time.monotonic() + WAIT
-    while len(answer) < 2:
-        assert time.monotonic() < deadline, f"only {answer}"
-        answer += [m for m in c.client.recv(WAIT)
-                   if m.get_type() in ("AUTOPILOT_VERSION", "COMMAND_ACK")]
-    ack, version = answer
+    ack, version = c.arrivals(("AUTOPILOT_VERSION", "COMMAND_ACK"), 2)
     assert ack.get_type() == "COMMAND_ACK" and ack.result == M.MAV_RESULT_ACCEPTED
     assert version.get_type() == "AUTOPILOT_VERSION"
     assert str(decode_flight_sw_version(version.flight_sw_version)) == "4.5.7"

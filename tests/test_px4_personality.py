@@ -167,13 +167,8 @@ def test_heartbeat_is_px4s_and_parameters_use_px4_names(cls: type[Px4]) -> None:
         assert answer.param_type == M.MAV_PARAM_TYPE_INT32 and answer.param_value == bytewise(1)
         bench.deliver(bench.command(M.MAV_CMD_REQUEST_MESSAGE,
                                     M.MAVLINK_MSG_ID_AUTOPILOT_VERSION))
-        answer: list[Any] = []  # PX4 sends the message, then the ACK (px4.py, Px4.__init__)
-        deadline = time.monotonic() + WAIT
-        while len(answer) < 2:
-            assert time.monotonic() < deadline, f"only {answer}"
-            answer += [m for m in bench.client.recv(WAIT)
-                       if m.get_type() in ("AUTOPILOT_VERSION", "COMMAND_ACK")]
-        version, ack = answer
+        # PX4 sends the message, then the ACK (px4.py, Px4.__init__)
+        version, ack = bench.arrivals(("AUTOPILOT_VERSION", "COMMAND_ACK"), 2)
         assert version.get_type() == "AUTOPILOT_VERSION" and ack.get_type() == "COMMAND_ACK"
         assert ack.command == M.MAV_CMD_REQUEST_MESSAGE and ack.result == M.MAV_RESULT_ACCEPTED
         assert version.capabilities & M.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE

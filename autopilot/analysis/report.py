@@ -292,12 +292,12 @@ def write_plots(run: ShadowRun, out_dir: Path) -> list[str]:
         keys = {int(k): v for k, v in zip(logged[0], logged[1], strict=True)}
         if all(int(k) in keys for k in run.keys):
             rho = {"logged": np.array([keys[int(k)] for k in run.keys]), **rho}
+    styles = ("b-", "r--")[:len(rho)] + _CHANNEL_STYLES  # logged and/or replayed first
     channels = _rho_channels(run)
     if channels is not None:  # the per-channel law: each channel's estimate, replayed
         rho = {**rho, **{f"replayed {k}": v for k, v in channels.items()}}
-    figures["rho_hat"] = plots.series_figure(
-        t, rho, "rho_hat", f"adaptive estimate, {name}",
-        ("b-", "r--")[:len(rho) - len(channels or {})] + _CHANNEL_STYLES)
+    figures["rho_hat"] = plots.series_figure(t, rho, "rho_hat", f"adaptive estimate, {name}",
+                                             styles)
     at_limit = limit_mask(controls)
     figures["saturation"] = plots.saturation_figure(
         t, at_limit, np.asarray(run.log.saturated, dtype=bool), CONTROL_NAMES,

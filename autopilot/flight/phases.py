@@ -208,9 +208,9 @@ class FlightPhases:
 
     def on_state(self, state: VehicleState) -> None:
         """Take a new state, which the caller answers with exactly one actuator command."""
-        step = getattr(self, f"_{self.phase.value}", None)  # the phase's step (not CONNECT, DONE)
+        step = _STEPS.get(self.phase)  # none in CONNECT and DONE
         if step is not None:
-            step(state)
+            step(self, state)
         self.answered += 1
 
     def check_progress(self, now: float) -> None:
@@ -365,3 +365,11 @@ class FlightPhases:
             self._forced_disarm = True
             self._note(f"disarm refused ({answer.result.name}): forcing")
             self.commands.send(arm, 0, FORCE_ARM_DISARM)
+
+
+# each phase's step, taken by FlightPhases.on_state
+_STEPS: dict[Phase, Callable[[FlightPhases, VehicleState], None]] = {
+    Phase.SETUP: FlightPhases._setup, Phase.OFFBOARD: FlightPhases._offboard,
+    Phase.ARMING: FlightPhases._arming, Phase.FLYING: FlightPhases._flying,
+    Phase.LANDING: FlightPhases._landing, Phase.ABORTING: FlightPhases._aborting,
+    Phase.DISARMING: FlightPhases._disarming}

@@ -120,6 +120,12 @@ def adaptation_metrics(mission: Mission, log: FlightLog, config: DisturbanceConf
     return {k: float(v) for k, v in out.items()}
 
 
+def has_estimate_and_bound(row: dict[str, Any]) -> bool:
+    """The row flew the per-channel estimate against an injected disturbance."""
+    return math.isfinite(row.get("rho_hat_roll", math.nan)) and \
+        any(row.get(f"bound_{ch}", 0.0) > 0.0 for ch in CHANNELS)
+
+
 def adaptation_summary(rows: list[dict[str, Any]], laws: list[str],
                        min_bound: float = 0.05) -> dict[str, Any]:
     """Per law, disturbance kind and channel: rho_hat / bound and rho_hat_after / rho_hat.
@@ -133,7 +139,7 @@ def adaptation_summary(rows: list[dict[str, Any]], laws: list[str],
     out: dict[str, Any] = {}
     for law in laws:
         mine = [r for r in rows if r["law"] == law
-                and np.isfinite(r.get("rho_hat_roll", math.nan))]
+                and math.isfinite(r.get("rho_hat_roll", math.nan))]
         kinds: dict[str, list[dict[str, Any]]] = {}
         for r in mine:
             kinds.setdefault(_kind(r), []).append(r)

@@ -9,7 +9,6 @@ already in ``results.csv``; a folder of another campaign is refused unless ``res
 from __future__ import annotations
 
 import json
-import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -19,6 +18,7 @@ from typing import Any
 from autopilot.analysis.results import json_safe
 from autopilot.mission.schema import mission_from_dict
 from sitl.campaign import plots
+from sitl.campaign.adaptation import has_estimate_and_bound
 from sitl.campaign.execution import execute
 from sitl.campaign.run import columns
 from sitl.campaign.spec import CampaignSpec
@@ -127,8 +127,7 @@ def _plots(spec: CampaignSpec, rows: list[dict[str, Any]], folder: Path,
     ranked = list(influence(first, spec.varied))
     if len(ranked) >= 2:
         out.append(plots.scatter(rows, laws[0], (ranked[0], ranked[1]), folder / "scatter.png"))
-    adapted = [law for law in laws if any(r["law"] == law and r.get("bound_north", 0.0) > 0.0
-                                          and math.isfinite(r.get("rho_hat_north", math.nan))
+    adapted = [law for law in laws if any(r["law"] == law and has_estimate_and_bound(r)
                                           for r in rows)]
     if adapted:
         factor = spec.mission_data.get("controller", {}).get("adaptive", {}).get(
