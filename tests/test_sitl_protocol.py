@@ -465,52 +465,63 @@ def _scripted_flight(sitl: Callable[..., Sitl], mission: str, log_dir: Path,
     return log_dir / "sitl.tlog"
 
 
-def _decoded(path: Path, whole: bool = False) -> list[tuple[str, dict[str, Any]]]:
+Decoded = list[tuple[str, int, dict[str, Any]]]  # type, source component, fields
+
+
+def _decoded(path: Path, whole: bool = False) -> Decoded:
     """Messages of a tlog; from the first actuator command on unless ``whole``."""
     from pymavlink import mavutil
     conn = mavutil.mavlink_connection(str(path))
     out = []
     while (m := conn.recv_msg()) is not None:
-        out.append((m.get_type(), m.to_dict()))
+        out.append((m.get_type(), m.get_srcComponent(), m.to_dict()))
     conn.close()
     if whole:
         return out
-    start = next(i for i, (t, _) in enumerate(out) if t == "SET_ACTUATOR_CONTROL_TARGET")
+    start = next(i for i, (t, _, _) in enumerate(out) if t == "SET_ACTUATOR_CONTROL_TARGET")
     return out[start:]
 
 
-def _without_resends(msgs: list[tuple[str, dict[str, Any]]]) -> list[tuple[str, dict[str, Any]]]:
-    """The log less lockstep re-sends and the answers they draw: a state message or an
-    actuator command equal to the last one of its type (the SITL re-publishes a state after
-    50 ms of wall time without an answer, and the client answers the copy again, so how many
-    there are depends on the machine's load, not on the simulation)."""
+def _directions(msgs: Decoded) -> tuple[list[tuple[str, dict[str, Any]]], ...]:
+    """The log's two directions, each in its order, less lockstep re-sends and the answers
+    they draw: a state message or an actuator command equal to the last one of its type (the
+    SITL re-publishes a state after 50 ms of wall time without an answer, and the client
+    answers the copy again, so how many there are depends on the machine's load, not on the
+    simulation).
+
+    The directions are compared apart because the tlog stamps each packet where it crossed the
+    link, as MAVProxy's do: datagrams the client sent back to back (a command, then its
+    actuator answer) reach the SITL in one read or in two as the kernel delivers them, so the
+    SITL's replies to the first land in the log before or after the second."""
     last: dict[str, dict[str, Any]] = {}
-    out = []
-    for kind, fields in msgs:
+    sent: list[tuple[str, dict[str, Any]]] = []  # by the SITL (component 1)
+    received: list[tuple[str, dict[str, Any]]] = []  # from the client
+    for kind, component, fields in msgs:
         if kind in ("ATTITUDE", "LOCAL_POSITION_NED", "SET_ACTUATOR_CONTROL_TARGET") and \
                 last.get(kind) == fields:
             continue
         last[kind] = fields
-        out.append((kind, fields))
-    return out
+        (sent if component == 1 else received).append((kind, fields))
+    return sent, received
 
 
 def test_two_lockstep_runs_with_the_same_seed_give_identical_logs(
         sitl: Callable[..., Sitl], tmp_path: Path) -> None:
     mission = _mission(tmp_path, "noisy.yaml", NOISY)
-    a = _without_resends(_decoded(_scripted_flight(sitl, mission, tmp_path / "a", "7")))
-    b = _without_resends(_decoded(_scripted_flight(sitl, mission, tmp_path / "b", "7")))
-    c = _without_resends(_decoded(_scripted_flight(sitl, mission, tmp_path / "c", "8")))
-    assert len(a) > 1000
-    assert sum(1 for t, _ in a if t == "ATTITUDE") >= 490
+    a = _directions(_decoded(_scripted_flight(sitl, mission, tmp_path / "a", "7")))
+    b = _directions(_decoded(_scripted_flight(sitl, mission, tmp_path / "b", "7")))
+    c = _directions(_decoded(_scripted_flight(sitl, mission, tmp_path / "c", "8")))
+    sent, received = a
+    assert len(sent) > 1000 and len(received) >= 490
+    assert sum(1 for t, _ in sent if t == "ATTITUDE") >= 490
     assert a == b
-    assert a != c  # the seed matters: the comparison can fail
+    assert a[0] != c[0]  # the seed matters: the comparison can fail
 
 
 def test_tlog_readable_by_mavutil_and_mavlogdump(sitl: Callable[..., Sitl],
                                                   tmp_path: Path) -> None:
     path = _scripted_flight(sitl, _mission(tmp_path, "n.yaml", NOISY), tmp_path / "log", "1")
-    types = {t for t, _ in _decoded(path, whole=True)}
+    types = {t for t, _, _ in _decoded(path, whole=True)}
     assert {"ATTITUDE", "LOCAL_POSITION_NED", "SET_ACTUATOR_CONTROL_TARGET", "HEARTBEAT",
             "SERVO_OUTPUT_RAW", "COMMAND_ACK", "COMMAND_LONG"} <= types
     script = shutil.which("mavlogdump.py")
