@@ -10,7 +10,11 @@ with wall-clock bounds only as generous timeouts.
 from __future__ import annotations
 
 import json
+import os
+import signal
 import socket
+import subprocess
+import sys
 import time
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -18,7 +22,7 @@ from pathlib import Path
 
 import pytest
 import yaml
-from processes import ROOT, dualduct, read_tlog
+from processes import ENV, ROOT, dualduct, read_tlog
 
 from autopilot.link.addresses import LinkError
 from autopilot.tools.proxy import FaultProxy, LinkFaults
@@ -267,3 +271,61 @@ def test_lockstep_sim_passes_the_fault_flags_to_a_proxy_child(tmp_path):
     assert (tmp_path / "run" / "proxy.out").read_text().startswith("proxy: ")
 
 
+
+
+def _flown_sim_seconds(tlog: Path) -> float:
+    """Simulation time [s] of the newest ATTITUDE in a tlog still being written (0 if none)."""
+    if not tlog.exists():
+        return 0.0
+    stamps = [m.time_boot_ms for m in read_tlog(tlog) if m.get_type() == "ATTITUDE"]
+    return max(stamps, default=0) / 1000.0
+
+
+def _sitl_child(pid: int) -> int:
+    """The ``python -m sitl`` child of a ``dualduct sim`` process (Linux /proc)."""
+    for child in Path(f"/proc/{pid}/task/{pid}/children").read_text().split():
+        if b"sitl" in Path(f"/proc/{child}/cmdline").read_bytes().split(b"\0"):
+            return int(child)
+    raise AssertionError("no SITL child")
+
+
+def test_a_lockstep_sitl_held_up_is_no_telemetry_loss(tmp_path):
+    """A loaded machine holds the lockstep SITL up for longer than the telemetry timeout: no
+    simulated time passes, so the autopilot must not fly trim into the frozen world. With the
+    ArduPilot Lua driver, which takes every command it is sent, trim would fly at the next
+    step: the flight must be the very flight of an undisturbed run."""
+    segments = [{"takeoff": {"altitude_m": 1.0, "duration_s": 2.0}},
+                {"hold": {"position_m": [0, 0, -1.0], "attitude_deg": [0, 10, 0],
+                          "transition_s": 1.0, "duration_s": 20.0}},
+                {"land": {"duration_s": 3.0, "level_s": 1.0}}]
+    mission = derived_mission(tmp_path, "held_up", segments)
+    args = ("--output", "ardupilot-lua", "--json", "--no-report")
+    clean = dualduct("sim", str(mission), "--log", str(tmp_path / "clean"), *args)
+    assert clean.returncode == 0, clean.stdout[-2000:]
+
+    run = tmp_path / "held"
+    proc = subprocess.Popen([sys.executable, "-m", "autopilot", "sim", str(mission), "--log",
+                             str(run), *args], stdout=subprocess.PIPE, text=True, env=ENV,
+                            cwd=ROOT)
+    try:
+        deadline = time.monotonic() + 120.0
+        while _flown_sim_seconds(run / "sitl.tlog") < 5.0:  # in the hold, past take-off
+            assert proc.poll() is None and time.monotonic() < deadline, "no flight"
+            time.sleep(0.05)
+        sitl = _sitl_child(proc.pid)
+        held_at = _flown_sim_seconds(run / "sitl.tlog")
+        os.kill(sitl, signal.SIGSTOP)
+        time.sleep(0.8)  # the fault itself: longer than the 0.3 s telemetry timeout
+        os.kill(sitl, signal.SIGCONT)
+        out, _ = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    summary = json.loads(out)
+    assert proc.returncode == 0, (summary["failures"], summary["events"])
+    assert held_at < 23.0  # the hold-up fell inside the flight
+    assert summary["telemetry_failsafes"] == 0
+    assert not [e for e in summary["events"] if "telemetry lost" in e]
+    assert summary["metrics"] == json.loads(clean.stdout)["metrics"] | {
+        "controller_step_median_us": summary["metrics"]["controller_step_median_us"]}

@@ -35,4 +35,7 @@ class FlightConfig:
     landed_hold_s: float = 0.5  # ... with thrust below the weight, for this long
     land_timeout_s: float = 15.0  # s after the last segment: no touchdown is reported (no disarm)
     link_lost_s: float = 5.0  # s wall with nothing from the FC in flight: abort (FC dead)
+    # s wall: the FC is a lockstep SITL that paces physics by the wall clock after this much
+    # silence of ours; the telemetry timeout then runs on its clock (None: an FC in real time)
+    lockstep_timeout_s: float | None = None
     failsafe: TelemetryLossConfig = field(default_factory=TelemetryLossConfig)

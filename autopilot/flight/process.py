@@ -14,13 +14,13 @@ the flight controller's physics runs meanwhile). States come from the
 :class:`~autopilot.link.state_input.StateAssembler`: one per new attitude stamp. It re-sends its
 last answer when lockstep re-sends a state (an ATTITUDE with the stamp just answered: once per
 re-send, whatever the position stream does), ends the flight when the flight controller
-reboots (``time_boot_ms`` restarted), and watches
-three clocks: the connect timeout, the phase watchdog and the link-lost abort. State older than
-the telemetry timeout triggers the telemetry-loss failsafe (:mod:`autopilot.flight.failsafe`)
-until fresh state returns. The companion runs each control step through the loss-of-control
-watch (:mod:`autopilot.flight.abort`); an abort is an event, a STATUSTEXT to the flight
-controller and :attr:`FlightResult.abort`. Every STATUSTEXT of the flight controller is kept
-(:attr:`FlightResult.statustext`).
+reboots (``time_boot_ms`` restarted), and watches three clocks: the connect timeout, the phase
+watchdog and the link-lost abort. State older than the telemetry timeout (by the simulator's
+clock against a lockstep SITL) triggers the telemetry-loss failsafe
+(:mod:`autopilot.flight.failsafe`) until fresh state returns. The companion runs each control
+step through the loss-of-control watch (:mod:`autopilot.flight.abort`); an abort is an event,
+a STATUSTEXT to the flight controller and :attr:`FlightResult.abort`. Every STATUSTEXT of the
+flight controller is kept (:attr:`FlightResult.statustext`).
 """
 
 from __future__ import annotations
@@ -34,7 +34,7 @@ from typing import Any
 from autopilot.flight.companion import Companion
 from autopilot.flight.config import FlightConfig
 from autopilot.flight.errors import FlightError
-from autopilot.flight.failsafe import trim_controls
+from autopilot.flight.failsafe import blind, fc_time_ms, trim_controls
 from autopilot.flight.phases import Phase
 from autopilot.flight.publish import on_the_wire, reference_messages
 from autopilot.flight.step import FlightLog
@@ -102,6 +102,7 @@ class Flight:
         self.profile = self.companion.profile
         self.log = self.companion.log
         self._last_state_wall = 0.0  # s wall of the last new state
+        self._fc_ms = -1  # ms, the newest boot stamp the flight controller sent
         self._last_state: VehicleState | None = None
         self._failsafe_since: float | None = None  # s wall
         self._failsafe_entries = 0
@@ -135,7 +136,6 @@ class Flight:
 
     def _run(self) -> FlightResult:
         period = 1.0 / self.mission.controller.rate_hz
-        timeout = self.config.failsafe.telemetry_timeout_s
         deadline = time.monotonic() + self.config.connect_timeout_s
         next_failsafe_send = 0.0
         reason = "completed"
@@ -156,7 +156,7 @@ class Flight:
                     raise FlightError(f"no flight controller on {self.link.endpoint} within "
                                       f"{self.config.connect_timeout_s:g} s")
                 self.phases.check_progress(now)
-                if flying and now - self._last_state_wall > timeout:
+                if flying and self._blind(now):
                     if now >= next_failsafe_send:
                         next_failsafe_send = now + period
                         self._failsafe()
@@ -187,17 +187,24 @@ class Flight:
     def _handle(self, msg: Any) -> VehicleState | None:
         """Route one message; returns a new complete state, or None."""
         mtype = msg.get_type()
+        from_fc = (msg.get_srcSystem(), msg.get_srcComponent()) == self.commands.target
+        if from_fc:
+            stamp = fc_time_ms(msg, self.assembler.last_time_ms)
+            if stamp is not None and stamp > self._fc_ms:
+                self._fc_ms = stamp
         if mtype in ("ATTITUDE", "LOCAL_POSITION_NED"):
             repeats, reboots = self.assembler.repeats, self.assembler.reboots
             state = self.assembler.add(msg)
             if self.assembler.repeats != repeats:
                 self._resend_answer()
-            if self.assembler.reboots != reboots and self.phase is not Phase.CONNECT:
-                raise FlightError(f"the flight controller rebooted in phase "
-                                  f"{self.phase.value!r} (time_boot_ms restarted at "
-                                  f"{msg.time_boot_ms} ms)")
+            if self.assembler.reboots != reboots:
+                if self.phase is not Phase.CONNECT:
+                    raise FlightError(f"the flight controller rebooted in phase "
+                                      f"{self.phase.value!r} (time_boot_ms restarted at "
+                                      f"{msg.time_boot_ms} ms)")
+                self._fc_ms = msg.time_boot_ms  # the new boot's clock
             return state
-        if (msg.get_srcSystem(), msg.get_srcComponent()) != self.commands.target:
+        if not from_fc:
             return None
         if mtype == "HEARTBEAT":
             self.phases.on_heartbeat(msg)
@@ -212,6 +219,12 @@ class Flight:
             self.statustext.append(f"t={self._sim_t:7.3f} [{msg.severity}] {msg.text}")
             self.commands.on_text(msg.text, getattr(msg, "id", 0), getattr(msg, "chunk_seq", 0))
         return None
+
+    def _blind(self, now: float) -> bool:
+        """The last state is too old to fly on (:func:`autopilot.flight.failsafe.blind`)."""
+        return blind(now - self._last_state_wall,
+                     (self._fc_ms - self.assembler.last_time_ms) / 1000.0,
+                     self.config.failsafe, self.config.lockstep_timeout_s)
 
     def _heartbeat(self) -> None:
         """1 Hz HEARTBEAT: by simulation time while state flows (repeatable lockstep logs),

@@ -63,6 +63,11 @@ def has_scenario(mission: Mission) -> bool:
     return Path(mission.source).suffix in (".yaml", ".yml")
 
 
+# s wall: the lockstep SITL's silence before it paces physics by the wall clock, passed to it
+# and to the autopilot's telemetry watchdog (autopilot.flight.failsafe.blind)
+LOCKSTEP_TIMEOUT_S = 1.0
+
+
 def start_sitl(mission: Mission, port: int, folder: Path, lockstep: bool,
                gcs: list[str], extra_args: list[str]) -> subprocess.Popen:
     """Start ``python -m sitl`` for the mission, streaming to 127.0.0.1:port."""
@@ -71,7 +76,8 @@ def start_sitl(mission: Mission, port: int, folder: Path, lockstep: bool,
                 ["--airframe", mission.airframe.source, "--seed", str(mission.seed)])
     cmd = [sys.executable, "-m", "sitl", *scenario,
            "--companion", f"udpout:127.0.0.1:{port}", "--log", str(folder),
-           "--lockstep" if lockstep else "--realtime", "--exit-with-parent", *extra_args]
+           *(("--lockstep", "--lockstep-timeout", repr(LOCKSTEP_TIMEOUT_S)) if lockstep
+             else ("--realtime",)), "--exit-with-parent", *extra_args]
     for endpoint in gcs:
         cmd += ["--gcs", endpoint]
     return spawn(cmd, folder / "sitl.out")
@@ -135,6 +141,8 @@ def sim(mission: Mission, folder: Path, lockstep: bool, gcs: list[str], config: 
 
     if config.servo_feedback_hz is None:
         config = dataclasses.replace(config, servo_feedback_hz=mission.controller.rate_hz)
+    if lockstep:  # the telemetry watchdog on the simulator's clock
+        config = dataclasses.replace(config, lockstep_timeout_s=LOCKSTEP_TIMEOUT_S)
     try:
         summary = fly(mission, f"udpin:127.0.0.1:{port}", folder, config, progress,
                       extra, signing_key=key, require_signed=require_signed,
