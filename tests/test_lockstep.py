@@ -134,3 +134,45 @@ def test_disabled_the_handshake_never_ticks_and_paces_in_real_time() -> None:
     assert ls.poll(100.0, 0) is Due.NOTHING
     assert ls.pacing_step(2.5) == round(0.5 * RATE_HZ)
     assert (ls.ticks, ls.stale, ls.resends) == (0, 0, 0)
+
+
+def test_late_copies_of_a_re_sent_unstamped_answer_do_not_answer_the_next_state() -> None:
+    ls = ticked(now=0.5)
+    assert ls.poll(0.5 + RESEND_S + JUST, 20) is Due.RESEND  # the companion was late:
+    assert ls.poll(0.5 + 2 * RESEND_S + 2 * JUST, 20) is Due.RESEND  # two copies asked for
+    assert ls.answer(0, b"A") is Answer.TICK  # its answer, at last
+    ls.tick(0.61)
+    ls.published(40_000)
+    assert ls.answer(0, b"A") is Answer.STALE  # the re-sent answers: not the next state's
+    assert ls.answer(0, b"A") is Answer.STALE
+    assert ls.answer(0, b"A") is Answer.TICK  # no more copies to come: the genuine answer
+    ls.tick(0.62)
+    ls.published(60_000)
+    assert ls.answer(0, b"A") is Answer.TICK  # that state was never re-sent: nothing is late
+
+
+def test_a_different_unstamped_answer_ticks_while_copies_may_still_come() -> None:
+    ls = ticked(now=0.5)
+    assert ls.poll(0.5 + RESEND_S + JUST, 20) is Due.RESEND
+    assert ls.answer(0, b"A") is Answer.TICK
+    ls.tick(0.56)
+    ls.published(40_000)
+    assert ls.answer(0, b"B") is Answer.TICK
+
+
+@pytest.mark.parametrize("answered, since_tick, since_resend", [
+    (False, 0.01, 0.01), (False, 0.06, 0.06), (False, 0.06, 0.01), (True, 0.06, 0.06),
+    (True, 1.2, 1.2), (False, 0.9, 0.02), (False, 1.2, 1.2), (True, 0.5, 0.5)])
+def test_judges_silence_is_what_poll_would_act_on(answered: bool, since_tick: float,
+                                                  since_resend: float) -> None:
+    import copy
+
+    ls = ticked(now=10.0)
+    if answered:
+        ls.answer(20_000)
+        ls.tick(10.0)
+    if since_resend < since_tick:  # a re-send came between the tick and now
+        assert ls.poll(10.0 + since_tick - since_resend, 20) is Due.RESEND
+    now = 10.0 + since_tick
+    judged = ls.judges_silence(now)
+    assert judged == (copy.deepcopy(ls).poll(now, 20) in (Due.RESEND, Due.FALLBACK))

@@ -85,6 +85,43 @@ def blind(wall_since_state_s: float, fc_since_state_s: float, config: TelemetryL
     return fc_since_state_s > timeout or wall_since_state_s > lockstep_timeout_s + timeout
 
 
+class TelemetryWatchdog:
+    """How old the last state is, by the clock that counts (:func:`blind`).
+
+    Parameters
+    ----------
+    config : TelemetryLossConfig
+    lockstep_timeout_s : float or None
+        As :func:`blind`'s.
+    """
+
+    def __init__(self, config: TelemetryLossConfig, lockstep_timeout_s: float | None) -> None:
+        self.config = config
+        self.lockstep_timeout_s = lockstep_timeout_s
+        self.state_wall = 0.0  # s wall when the last new state arrived
+        self.state_ms = -1  # ms, the last state's boot stamp
+        self.fc_ms = -1  # ms, the newest boot stamp the flight controller sent
+
+    def heard(self, msg: Any) -> None:
+        """A message of the flight controller's: its stamp, if any, moves the clock on."""
+        stamp = fc_time_ms(msg, self.state_ms)
+        if stamp is not None and stamp > self.fc_ms:
+            self.fc_ms = stamp
+
+    def rebooted(self, ms: int) -> None:
+        """``time_boot_ms`` restarted at ``ms``: the new boot's clock."""
+        self.fc_ms = ms
+
+    def fresh_state(self, now: float, state_ms: int) -> None:
+        """A new state of boot stamp ``state_ms`` arrived at wall time ``now`` [s]."""
+        self.state_wall, self.state_ms = now, state_ms
+
+    def blind(self, now: float) -> bool:
+        """The last state is too old to close the loop on, at wall time ``now`` [s]."""
+        return blind(now - self.state_wall, (self.fc_ms - self.state_ms) / 1000.0,
+                     self.config, self.lockstep_timeout_s)
+
+
 def telemetry_loss_command(airframe: Airframe, elapsed: float,
                            config: TelemetryLossConfig) -> ActuatorCommand:
     """Level-hover trim with thrust ramped down over ``ramp_down_s``.

@@ -34,7 +34,7 @@ from typing import Any
 from autopilot.flight.companion import Companion
 from autopilot.flight.config import FlightConfig
 from autopilot.flight.errors import FlightError
-from autopilot.flight.failsafe import blind, fc_time_ms, trim_controls
+from autopilot.flight.failsafe import TelemetryWatchdog, trim_controls
 from autopilot.flight.phases import Phase
 from autopilot.flight.publish import on_the_wire, reference_messages
 from autopilot.flight.step import FlightLog
@@ -101,8 +101,7 @@ class Flight:
         self.commands = self.companion.commands
         self.profile = self.companion.profile
         self.log = self.companion.log
-        self._last_state_wall = 0.0  # s wall of the last new state
-        self._fc_ms = -1  # ms, the newest boot stamp the flight controller sent
+        self.watchdog = TelemetryWatchdog(cfg.failsafe, cfg.lockstep_timeout_s)
         self._last_state: VehicleState | None = None
         self._failsafe_since: float | None = None  # s wall
         self._failsafe_entries = 0
@@ -112,6 +111,7 @@ class Flight:
         self._wall0 = time.monotonic()
         self._sim_t = 0.0  # s, time of the last state
         self._last_answer: Any = None  # the actuator message answering the last state
+        self._answered_in_batch = False  # a state of the messages being handled was answered
         self._reference_sent_t: float | None = None  # s, state time of the last sent reference
         self.resends = 0
 
@@ -144,10 +144,12 @@ class Flight:
                 self._heartbeat()
                 msgs = self.link.recv(timeout=period)
                 now = time.monotonic()
+                self._answered_in_batch = False
                 for msg in msgs:
                     state = self._handle(msg)
                     if state is not None:
                         self._on_state(state, now)
+                        self._answered_in_batch = True
                 flying = self.phases.flying
                 if self.phase is Phase.CONNECT and self.peer_gone is not None and \
                         (gone := self.peer_gone()) is not None:
@@ -156,7 +158,7 @@ class Flight:
                     raise FlightError(f"no flight controller on {self.link.endpoint} within "
                                       f"{self.config.connect_timeout_s:g} s")
                 self.phases.check_progress(now)
-                if flying and self._blind(now):
+                if flying and self.watchdog.blind(now):
                     if now >= next_failsafe_send:
                         next_failsafe_send = now + period
                         self._failsafe()
@@ -189,9 +191,7 @@ class Flight:
         mtype = msg.get_type()
         from_fc = (msg.get_srcSystem(), msg.get_srcComponent()) == self.commands.target
         if from_fc:
-            stamp = fc_time_ms(msg, self.assembler.last_time_ms)
-            if stamp is not None and stamp > self._fc_ms:
-                self._fc_ms = stamp
+            self.watchdog.heard(msg)
         if mtype in ("ATTITUDE", "LOCAL_POSITION_NED"):
             repeats, reboots = self.assembler.repeats, self.assembler.reboots
             state = self.assembler.add(msg)
@@ -202,7 +202,7 @@ class Flight:
                     raise FlightError(f"the flight controller rebooted in phase "
                                       f"{self.phase.value!r} (time_boot_ms restarted at "
                                       f"{msg.time_boot_ms} ms)")
-                self._fc_ms = msg.time_boot_ms  # the new boot's clock
+                self.watchdog.rebooted(msg.time_boot_ms)
             return state
         if not from_fc:
             return None
@@ -219,12 +219,6 @@ class Flight:
             self.statustext.append(f"t={self._sim_t:7.3f} [{msg.severity}] {msg.text}")
             self.commands.on_text(msg.text, getattr(msg, "id", 0), getattr(msg, "chunk_seq", 0))
         return None
-
-    def _blind(self, now: float) -> bool:
-        """The last state is too old to fly on (:func:`autopilot.flight.failsafe.blind`)."""
-        return blind(now - self._last_state_wall,
-                     (self._fc_ms - self.assembler.last_time_ms) / 1000.0,
-                     self.config.failsafe, self.config.lockstep_timeout_s)
 
     def _heartbeat(self) -> None:
         """1 Hz HEARTBEAT: by simulation time while state flows (repeatable lockstep logs),
@@ -246,7 +240,7 @@ class Flight:
         if self._failsafe_since is not None:
             self._event("telemetry back: control resumed")
             self._failsafe_since = None
-        self._last_state_wall = now
+        self.watchdog.fresh_state(now, self.assembler.last_time_ms)
         self._last_state = state
         controls, step = self._control(state)
         if step is not None and not self.profile.stamped:
@@ -286,8 +280,11 @@ class Flight:
         self.link.queue(msg)
 
     def _resend_answer(self) -> None:
-        """The flight controller re-sent the state we answered: the answer was lost."""
-        if self._last_answer is not None:
+        """The flight controller re-sent the state we answered: the answer was lost. Not when
+        the copy came in the batch we answered from: it left before our answer reached the FC
+        (we were late, not lost), and for an unstamped profile a second answer would answer
+        the next state with this one's command."""
+        if self._last_answer is not None and not self._answered_in_batch:
             self.resends += 1
             self.link.queue(self._last_answer)
 

@@ -19,6 +19,7 @@ first tick on is identical between runs (tlog timestamps aside).
 
 from __future__ import annotations
 
+import select
 import time
 from collections.abc import Sequence
 from typing import Any
@@ -157,6 +158,7 @@ class FlightController:
         self._publish(self.clock.step, force=True)
         self.lockstep.start(time.monotonic(), self.clock.step)
         fds = {p.link.fileno(): p for p in self.peers}
+        deferred = False
         while not (self._stop or self._ended()):
             now = time.monotonic()
             if self.lockstep.realtime:
@@ -173,6 +175,12 @@ class FlightController:
                     if self._stop or self._ended():
                         break
             now = time.monotonic()
+            # what came while we were held up is read before silence is judged (once: a
+            # flood on another link must not put the judgement off for ever)
+            if not deferred and self.lockstep.judges_silence(now) and self._waiting(fds):
+                deferred = True
+                continue
+            deferred = False
             due = self.lockstep.poll(now, self.clock.step)
             if due is Due.BOOT_RESEND:
                 self.boot_resend()
@@ -190,6 +198,11 @@ class FlightController:
 
     def _capped(self, step: int) -> int:
         return step if self._end_step is None else min(step, self._end_step)
+
+    def _waiting(self, fds: dict[int, Peer]) -> bool:
+        """True when a datagram or a parsed message waits on any link."""
+        return any(p.link.has_pending for p in self.peers) or \
+            bool(select.select(list(fds), [], [], 0.0)[0])
 
     def _select(self, fds: dict[int, Peer], timeout: float) -> list[int]:
         pending = [fd for fd, p in fds.items() if p.link.has_pending]
@@ -240,24 +253,26 @@ class FlightController:
         """Handle one message received on ``peer`` (the main loop calls this for each)."""
         mtype = msg.get_type()
         if mtype in ACTUATOR_MESSAGES:
-            self._actuator_command(self.acceptance.from_message(msg), peer)
+            self._actuator_command(self.acceptance.from_message(msg), peer, msg)
         elif mtype in ("COMMAND_LONG", "COMMAND_INT"):
             params = command_params(msg)
             if msg.command == M.MAV_CMD_DO_SET_ACTUATOR:
-                self._actuator_command(self.acceptance.from_do_set_actuator(msg, params), peer)
+                self._actuator_command(self.acceptance.from_do_set_actuator(msg, params), peer,
+                                      msg)
             else:
                 self.commands.command(msg, peer, params)
         else:
             self.commands.request(msg, peer)
 
-    def _actuator_command(self, setpoint: Setpoint, peer: Peer) -> None:
+    def _actuator_command(self, setpoint: Setpoint, peer: Peer, msg: Any) -> None:
         """Count a rejection, obey a valid command when armed and in control, and (from the
         companion, when it answers the published state) tick the lockstep clock."""
         if setpoint.reason is not None:
             self.counters.rejected[setpoint.reason] += 1  # whether or not it answers the state
             if not setpoint.addressed:
                 return
-        answer = self.lockstep.answer(setpoint.stamp) if peer.companion else Answer.NONE
+        answer = self.lockstep.answer(setpoint.stamp, msg.get_payload()) if peer.companion \
+            else Answer.NONE
         if answer is Answer.STALE:
             return
         if setpoint.reason is None:

@@ -13,8 +13,12 @@ deterministic whatever the machine's load. The rules, as the companion sees them
    (SET_ACTUATOR_CONTROL_TARGET, HIL_ACTUATOR_CONTROLS; 0 means unstamped) or, unstamped
    (RC_CHANNELS_OVERRIDE, DO_SET_ACTUATOR), when it is the first since the publication.
    Duplicates and answers to older states are counted as ``stale`` and ignored, so a
-   duplicated or reordered datagram cannot shift the clock (for stamped commands: an
-   unstamped duplicate that arrives after the tick answers the next state). Other messages
+   duplicated or reordered datagram cannot shift the clock. An unstamped command cannot say
+   which state it answers: each re-send of a state (rule 4) may draw one re-sent answer that
+   arrives after the tick, so up to that many unstamped answers with the payload of the one
+   that ticked are stale too (a late companion would otherwise answer every later state
+   with the command of the one before; a genuine next answer with the same payload costs one
+   re-send and ticks then). Other messages
    (arm, mode, interval requests, the companion's own telemetry) are handled where they fall
    between ticks.
 3. The companion answers each new state (a ``time_boot_ms`` it has not answered) with exactly
@@ -87,6 +91,9 @@ class Lockstep:
         self._last_tick_wall = 0.0  # s wall, time of the last tick
         self._last_resend_wall = 0.0  # s wall, the start or the last re-send
         self._pacing_base = (0.0, 0)  # (s wall, step) at which real-time pacing started
+        self._state_resends = 0  # re-sends of the published state
+        self._late_copies = 0  # re-sent answers the ticked state's re-sends may still draw
+        self._ticked_payload = b""  # the unstamped answer that ticked
 
     @property
     def realtime(self) -> bool:
@@ -102,22 +109,29 @@ class Lockstep:
         """A new companion state of time ``state_usec`` [us] went out: it waits for its answer."""
         self.answered = False
         self.state_usec = state_usec
+        self._state_resends = 0
 
-    def answer(self, stamp: int) -> Answer:
+    def answer(self, stamp: int, payload: bytes = b"") -> Answer:
         """Judge a companion actuator command; stale ones are counted.
 
         Parameters
         ----------
         stamp : int
             The command's ``time_usec`` [us]; 0 for an unstamped command.
+        payload : bytes
+            The message's payload (an unstamped command's late copies are recognised by it).
         """
         if not self.enabled:
             return Answer.NONE
         answers_state = stamp in (0, self.state_usec)
         if not self.fallback:
-            if self.answered or not answers_state:
+            late_copy = stamp == 0 and self._late_copies > 0 and payload == self._ticked_payload
+            if self.answered or not answers_state or late_copy:
+                self._late_copies -= late_copy
                 self.stale += 1
                 return Answer.STALE
+            if stamp == 0:
+                self._late_copies, self._ticked_payload = self._state_resends, payload
             return Answer.TICK
         if not self.answered and answers_state:
             return Answer.TICK  # the companion is back
@@ -146,6 +160,17 @@ class Lockstep:
         since = now - max(self._last_tick_wall, self._last_resend_wall)
         return max(0.0, self.resend_s - since)
 
+    def judges_silence(self, now: float) -> bool:
+        """True when :meth:`poll` at wall time ``now`` [s] would act on the companion's
+        silence (a re-send or the real-time fallback): the caller first makes sure no datagram
+        is waiting, since a SITL held up by a loaded machine may find the answer it waited for
+        already in its socket."""
+        if self.realtime or not self.started:
+            return False
+        since = now - max(self._last_tick_wall, self._last_resend_wall)
+        return now - self._last_tick_wall > self.timeout_s or (
+            not self.answered and since >= self.resend_s)
+
     def poll(self, now: float, step: int) -> Due:
         """What is due at wall time ``now`` [s], simulation step ``step``; records it as done."""
         if self.realtime:
@@ -163,6 +188,7 @@ class Lockstep:
         if not self.answered and \
                 now - max(self._last_tick_wall, self._last_resend_wall) >= self.resend_s:
             self.resends += 1
+            self._state_resends += 1
             self._last_resend_wall = now
             return Due.RESEND
         return Due.NOTHING
