@@ -631,3 +631,62 @@ def test_lockstep_ignores_duplicate_and_stale_answers_and_resends_a_lost_state(
     assert again.time_boot_ms == st.time_boot_ms
     s.link.send(s.actuator_target(CUT, st.time_boot_ms))
     assert s.next_state().time_boot_ms == st.time_boot_ms + 4
+
+
+class _StalledClock:
+    """``time`` for the SITL's main loop: the real clock plus the stalls a test injects."""
+
+    def __init__(self) -> None:
+        self.stalled_s = 0.0  # s wall, total of the injected stalls
+
+    def monotonic(self) -> float:
+        return time.monotonic() + self.stalled_s
+
+
+def test_a_stall_of_the_sitl_itself_is_not_the_companions_silence(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    """The SITL is descheduled for longer than ``lockstep_timeout_s`` right after publishing a
+    state, and the answer arrives meanwhile: on waking the answer ticks the clock; the stall is
+    neither a re-send nor the real-time fallback (a loaded CI machine did this to flights)."""
+    from autopilot.vehicle.airframe import load_airframe
+    from sitl.firmware import core
+    from sitl.firmware.core import FlightController
+    from sitl.plant import Plant
+    from sitl.scenario import SimConfig
+
+    airframe = load_airframe("default")
+    port = free_udp_port()
+    client = MavLink(f"udpin:127.0.0.1:{port}", 1, 191)
+    link = MavLink(f"udpout:127.0.0.1:{port}", 1, 1)
+    try:
+        fc = FlightController(Plant(airframe, SimConfig(), seed=0), airframe, link)
+        fc.run(duration=0.0)  # the t = 0 state: the client learns where the SITL is
+        assert any(m.get_type() == "ATTITUDE" for m in client.recv(WAIT))
+        period_us = fc.peers[0].control_period(fc.clock) * 1_000_000 // round(fc.clock.rate_hz)
+        stalled_at = 5 * period_us  # the state after which the SITL stalls
+
+        def answer(usec: int) -> Any:
+            return client.mav.set_actuator_control_target_encode(usec, 0, 1, 1, CUT + [0, 0])
+
+        clock = _StalledClock()
+        monkeypatch.setattr(core, "time", clock)
+        published = fc.lockstep.published
+
+        def publish_then_stall(state_usec: int) -> None:
+            published(state_usec)
+            if state_usec == stalled_at:  # the answer comes while the SITL does not run
+                client.send(answer(state_usec))
+                assert fc._select({link.fileno(): fc.peers[0]}, WAIT), "the answer is lost"
+                clock.stalled_s += 2.0 * fc.config.lockstep_timeout_s
+
+        monkeypatch.setattr(fc.lockstep, "published", publish_then_stall)
+        for k in range(5):  # the answers to the states before the stall, queued at once
+            client.send(answer(k * period_us))
+        fc.run(duration=6 * period_us / 1e6)
+        assert fc.lockstep.ticks == 6 and fc.clock.time_usec == 6 * period_us
+        assert not fc.lockstep.fallback and fc.lockstep.resends == 0
+        texts = [m.text for m in client.recv(WAIT) if m.get_type() == "STATUSTEXT"]
+        assert not any("real-time pacing" in t for t in texts), texts
+    finally:
+        client.close()
+        link.close()

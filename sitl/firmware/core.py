@@ -19,6 +19,7 @@ first tick on is identical between runs (tlog timestamps aside).
 
 from __future__ import annotations
 
+import select
 import time
 from collections.abc import Sequence
 from typing import Any
@@ -173,7 +174,10 @@ class FlightController:
                     if self._stop or self._ended():
                         break
             now = time.monotonic()
-            due = self.lockstep.poll(now, self.clock.step)
+            # silence only with no answer waiting at `now`: what came while this process was
+            # descheduled is an answer; a stall of ours is not the companion's silence
+            due = Due.NOTHING if self._answer_waiting() else \
+                self.lockstep.poll(now, self.clock.step)
             if due is Due.BOOT_RESEND:
                 self.boot_resend()
             elif due is Due.RESEND:
@@ -196,6 +200,14 @@ class FlightController:
         if pending:
             return pending
         return self.peers[0].link.waits.wait(list(fds), timeout)  # the companion's: lockstep
+
+    def _answer_waiting(self) -> bool:
+        """True when the companion link has data not handled yet (a non-blocking look)."""
+        link = self.peers[0].link
+        try:
+            return link.has_pending or bool(select.select([link.fileno()], [], [], 0.0)[0])
+        except (OSError, ValueError):
+            return False
 
     def _advance(self, target: int) -> None:
         """Step the plant to ``target``, stopping at every scheduled event on the way."""
