@@ -152,3 +152,56 @@ def test_killing_the_autopilot_triggers_the_sitl_failsafe(tmp_path):
     finally:
         stop(pilot, sitl)
         gcs.close()
+
+
+def test_a_re_sent_state_read_with_its_new_one_draws_no_second_answer():
+    """A lockstep re-send already waiting beside the state it repeats (the autopilot was slow
+    to read) is answered once, with the state; a re-send read alone is answered again (the
+    answer was lost). A duplicate unstamped answer would tick the next state early."""
+    from autopilot.flight.process import Flight
+
+    port = free_udp_port()
+    pilot = MavLink(f"udpin:127.0.0.1:{port}", 1, 191)
+    fc = MavLink(f"udpout:127.0.0.1:{port}", 1, 1)
+    mission = load_mission(ROOT / "mission_files" / "pitch_hover_30.yaml")
+    try:
+        flight = Flight(pilot, mission)
+
+        def publish(ms: int) -> None:  # one publication: LOCAL_POSITION_NED, then ATTITUDE
+            fc.queue(fc.mav.local_position_ned_encode(ms, 0, 0, 0, 0, 0, 0))
+            fc.queue(fc.mav.attitude_encode(ms, 0, 0, 0, 0, 0, 0))
+            fc.flush()
+
+        def read(publications: int) -> list:
+            got: list = []
+            deadline = time.monotonic() + WAIT
+            while len(got) < 2 * publications:
+                assert time.monotonic() < deadline, "a publication did not arrive"
+                got += pilot.recv(WAIT)
+            return got
+
+        def answered(*stamps_ms: int) -> bool:
+            """The actuator answers the FC received are for these states, in this order."""
+            pilot.flush()
+            got: list = []
+            deadline = time.monotonic() + WAIT
+            while len(got) < len(stamps_ms) and time.monotonic() < deadline:
+                got += [m.time_usec // 1000 for m in fc.recv(0.1)
+                        if m.get_type() == "SET_ACTUATOR_CONTROL_TARGET"]
+            return got == list(stamps_ms)
+
+        publish(4)
+        flight._handle_batch(read(1), time.monotonic())
+        assert answered(4)
+        publish(8)
+        publish(8)  # the FC's re-send, here before the autopilot read the first copy
+        flight._handle_batch(read(2), time.monotonic())
+        publish(12)  # (anything answered twice above would come before this state's answer)
+        flight._handle_batch(read(1), time.monotonic())
+        assert answered(8, 12) and flight.resends == 0
+        publish(12)  # a re-send read alone: the answer was lost
+        flight._handle_batch(read(1), time.monotonic())
+        assert answered(12) and flight.resends == 1
+    finally:
+        pilot.close()
+        fc.close()

@@ -111,6 +111,7 @@ class Flight:
         self._wall0 = time.monotonic()
         self._sim_t = 0.0  # s, time of the last state
         self._last_answer: Any = None  # the actuator message answering the last state
+        self._repeat_seen = False  # the read being handled re-sent the last state
         self._reference_sent_t: float | None = None  # s, state time of the last sent reference
         self.resends = 0
 
@@ -144,10 +145,7 @@ class Flight:
                 self._heartbeat()
                 msgs = self.link.recv(timeout=period)
                 now = time.monotonic()
-                for msg in msgs:
-                    state = self._handle(msg)
-                    if state is not None:
-                        self._on_state(state, now)
+                self._handle_batch(msgs, now)
                 flying = self.phases.flying
                 if self.phase is Phase.CONNECT and self.peer_gone is not None and \
                         (gone := self.peer_gone()) is not None:
@@ -184,6 +182,19 @@ class Flight:
     def _event(self, text: str) -> None:
         self.events.append(f"t={self._sim_t:7.3f} {text}")
 
+    def _handle_batch(self, msgs: list[Any], now: float) -> None:
+        """Answer each new state of one read (by wall time ``now`` [s]), and a re-sent one once
+        unless the read brought a new state: that re-send was here before the answer left, so
+        a second answer is a duplicate (unstamped, the FC takes it for the next state's)."""
+        self._repeat_seen = answered = False
+        for msg in msgs:
+            state = self._handle(msg)
+            if state is not None:
+                self._on_state(state, now)
+                answered = True
+        if self._repeat_seen and not answered:
+            self._resend_answer()
+
     def _handle(self, msg: Any) -> VehicleState | None:
         """Route one message; returns a new complete state, or None."""
         mtype = msg.get_type()
@@ -191,7 +202,7 @@ class Flight:
             repeats, reboots = self.assembler.repeats, self.assembler.reboots
             state = self.assembler.add(msg)
             if self.assembler.repeats != repeats:
-                self._resend_answer()
+                self._repeat_seen = True  # answered again after the read, if still due
             if self.assembler.reboots != reboots and self.phase is not Phase.CONNECT:
                 raise FlightError(f"the flight controller rebooted in phase "
                                   f"{self.phase.value!r} (time_boot_ms restarted at "
