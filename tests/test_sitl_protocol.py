@@ -406,14 +406,20 @@ def test_offboard_loss_failsafe_disarms_after_0_5_s_sim_time(sitl: Callable[...,
                      period_ms * 1000).result == 0
     _enter_offboard_and_arm(s, [0.3, 0.3, 0, 0, 0, 0])
     s.run(50, [0.3, 0.3, 0, 0, 0, 0])
-    last_answered = s.last_state_ms  # the last valid command arrived at this sim time
+    s.run(1, [0.31, 0.31, 0, 0, 0, 0])  # the last valid command: its own PWM
     # the companion goes silent: the SITL falls back to real-time pacing
     s.expect("STATUSTEXT", lambda m: m.text.startswith("Failsafe: offboard lost"))
     cut = s.expect("SERVO_OUTPUT_RAW", lambda m: m.servo1_raw == 1000)
-    running = [m for m in s.of_type("SERVO_OUTPUT_RAW") if m.servo1_raw == 1300]
-    delay_ms = cut.time_usec / 1000.0 - last_answered
-    assert abs(delay_ms - 500.0) <= period_ms, delay_ms
-    assert running[-1].time_usec < cut.time_usec
+    # the SITL took the last command between the last publication of the outputs before it
+    # and the first after it (the state it answers only if lockstep held: a pause of this
+    # test process beyond the 0.25 s lockstep timeout, as on a loaded machine, puts the SITL
+    # in real time, where a command counts when it comes)
+    servos = s.of_type("SERVO_OUTPUT_RAW")
+    before = [m.time_usec for m in servos if m.servo1_raw == 1300][-1] / 1000.0  # ms
+    after = [m.time_usec for m in servos if m.servo1_raw == 1310][0] / 1000.0  # ms
+    cut_ms = cut.time_usec / 1000.0
+    assert cut_ms - after >= 500.0 - period_ms and cut_ms - before <= 500.0 + period_ms, \
+        (before, after, cut_ms)
     hb = s.expect("HEARTBEAT", lambda m: not m.base_mode & M.MAV_MODE_FLAG_SAFETY_ARMED)
     assert hb.system_status == M.MAV_STATE_CRITICAL
     assert any("real-time pacing" in t for t in s.texts())
@@ -627,8 +633,10 @@ def test_lockstep_ignores_duplicate_and_stale_answers_and_resends_a_lost_state(
     # one 4 ms period per state: the extra answers moved nothing
     assert st.time_boot_ms == first + 21 * 4
     # an answer that never comes: the same state is published again (same stamp), not a new one
-    again = s.expect("ATTITUDE", lambda m: m.time_boot_ms == st.time_boot_ms)
-    assert again.time_boot_ms == st.time_boot_ms
+    same = lambda m: m.time_boot_ms == st.time_boot_ms  # noqa: E731
+    s.expect("ATTITUDE", same)  # the publication (next_state() looked at it, left it unseen)
+    s.expect("ATTITUDE", same)  # its re-send
+    assert all(m.time_boot_ms <= st.time_boot_ms for m in s.of_type("ATTITUDE"))
     s.link.send(s.actuator_target(CUT, st.time_boot_ms))
     assert s.next_state().time_boot_ms == st.time_boot_ms + 4
 
