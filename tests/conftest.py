@@ -1,4 +1,5 @@
-"""What every test module shares: the two markers and the flown run folder.
+"""What every test module shares: the two markers, the hypothesis profile and the flown run
+folder.
 
 Markers: a test that opens a socket or starts a process is marked ``process`` (per module with
 ``pytestmark``, or per test); every other test is a ``unit`` test, and unit tests are kept
@@ -14,7 +15,14 @@ from pathlib import Path
 from typing import Any
 
 import pytest
+from hypothesis import settings
 from processes import fly_short
+
+# Every property test: no per-example deadline (hypothesis' default 200 ms fails a test, or
+# calls it flaky, when a loaded machine descheduled one example; bounds belong in the test)
+# and derandomized, so CI on a fresh machine runs the examples every other run did.
+settings.register_profile("dualduct", deadline=None, derandomize=True)
+settings.load_profile("dualduct")
 
 
 def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
