@@ -22,54 +22,54 @@ def running(now: float = 0.0) -> Lockstep:
     """A handshake that has published the state of t = 0 at wall time ``now``."""
     ls = Lockstep(RATE_HZ, RESEND_S, TIMEOUT_S)
     ls.start(now, 0)
-    ls.published(0)
+    ls.published(0, read=0)
     return ls
 
 
 def ticked(now: float, state_usec: int = 20_000) -> Lockstep:
     """A handshake whose first tick came at wall time ``now``, with the next state out."""
     ls = running()
-    assert ls.answer(0) is Answer.TICK
+    assert ls.answer(0, read=1) is Answer.TICK
     ls.tick(now)
-    ls.published(state_usec)
+    ls.published(state_usec, read=0)
     return ls
 
 
 def test_the_answer_stamped_with_the_published_state_ticks() -> None:
     ls = ticked(now=0.5, state_usec=20_000)
-    assert ls.answer(20_000) is Answer.TICK
+    assert ls.answer(20_000, read=1) is Answer.TICK
     assert not ls.tick(0.51)
     assert (ls.ticks, ls.stale, ls.answered, ls.started) == (2, 0, True, True)
 
 
 def test_an_answer_to_an_older_state_is_stale_and_the_right_one_still_ticks() -> None:
     ls = ticked(now=0.5, state_usec=40_000)
-    assert ls.answer(20_000) is Answer.STALE
+    assert ls.answer(20_000, read=1) is Answer.STALE
     assert (ls.stale, ls.answered) == (1, False)
-    assert ls.answer(40_000) is Answer.TICK
+    assert ls.answer(40_000, read=1) is Answer.TICK
 
 
 def test_a_duplicate_after_the_tick_is_stale() -> None:
     ls = ticked(now=0.5, state_usec=20_000)
-    assert ls.answer(20_000) is Answer.TICK
+    assert ls.answer(20_000, read=1) is Answer.TICK
     ls.tick(0.51)
-    assert ls.answer(20_000) is Answer.STALE
-    assert ls.answer(0) is Answer.STALE  # unstamped: the state has had its answer
+    assert ls.answer(20_000, read=1) is Answer.STALE
+    assert ls.answer(0, read=1) is Answer.STALE  # unstamped: the state has had its answer
     assert (ls.ticks, ls.stale) == (2, 2)
 
 
 def test_the_first_unstamped_answer_ticks_and_its_duplicate_is_stale() -> None:
     ls = running()
-    assert ls.answer(0) is Answer.TICK
+    assert ls.answer(0, read=1) is Answer.TICK
     ls.tick(0.01)
-    assert ls.answer(0) is Answer.STALE
-    ls.published(20_000)
-    assert ls.answer(0) is Answer.TICK  # first since the next publication
+    assert ls.answer(0, read=1) is Answer.STALE
+    ls.published(20_000, read=0)
+    assert ls.answer(0, read=1) is Answer.TICK  # first since the next publication
 
 
 def test_nothing_answers_before_a_state_is_published() -> None:
     ls = Lockstep(RATE_HZ, RESEND_S, TIMEOUT_S)
-    assert ls.answer(0) is Answer.STALE
+    assert ls.answer(0, read=1) is Answer.STALE
     assert ls.stale == 1
 
 
@@ -96,7 +96,7 @@ def test_an_unanswered_state_is_re_sent_after_the_resend_interval() -> None:
 
 def test_an_answered_state_is_not_re_sent() -> None:
     ls = ticked(now=1.0, state_usec=20_000)
-    ls.answer(20_000)
+    ls.answer(20_000, read=1)
     ls.tick(1.0)
     assert ls.poll(1.0 + 0.9 * TIMEOUT_S, 40) is Due.NOTHING
     assert ls.resends == 0
@@ -108,10 +108,10 @@ def test_silence_beyond_the_timeout_falls_back_to_real_time_and_an_answer_resume
     assert ls.poll(1.0 + TIMEOUT_S + JUST, 20) is Due.FALLBACK
     assert ls.realtime and ls.fallback
     assert ls.poll(5.0, 20) is Due.NOTHING  # real time: no re-sends
-    assert ls.answer(20_000) is Answer.NONE  # answers the state from before the fallback
-    ls.published(500_000)  # real-time pacing publishes the next state
-    assert ls.answer(20_000) is Answer.NONE  # an old answer is obeyed but does not resume
-    assert ls.answer(500_000) is Answer.TICK
+    assert ls.answer(20_000, read=1) is Answer.NONE  # answers the state from before the fallback
+    ls.published(500_000, read=0)  # real-time pacing publishes the next state
+    assert ls.answer(20_000, read=1) is Answer.NONE  # an old answer is obeyed but does not resume
+    assert ls.answer(500_000, read=1) is Answer.TICK
     assert ls.tick(5.0)  # the tick ends the fallback
     assert not ls.realtime and ls.stale == 0
 
@@ -128,9 +128,25 @@ def test_real_time_pacing_follows_the_wall_clock_from_where_it_started() -> None
 def test_disabled_the_handshake_never_ticks_and_paces_in_real_time() -> None:
     ls = Lockstep(RATE_HZ, RESEND_S, TIMEOUT_S, enabled=False)
     ls.start(2.0, 0)
-    ls.published(0)
+    ls.published(0, read=0)
     assert ls.realtime
-    assert ls.answer(0) is Answer.NONE
+    assert ls.answer(0, read=1) is Answer.NONE
     assert ls.poll(100.0, 0) is Due.NOTHING
     assert ls.pacing_step(2.5) == round(0.5 * RATE_HZ)
     assert (ls.ticks, ls.stale, ls.resends) == (0, 0, 0)
+
+
+def test_an_unstamped_command_read_with_the_one_that_drew_the_state_does_not_answer_it() -> None:
+    """What one read brought was waiting before the state it drew went out: an unstamped
+    command behind the answer (a duplicate, or a failsafe command the companion sent while
+    the SITL was slow) cannot answer that state; one in a later read does."""
+    ls = running()  # the boot state went out while read 0 was handled
+    assert ls.answer(0, read=1) is Answer.TICK
+    ls.tick(0.01)
+    ls.published(20_000, read=1)  # drawn by the answer of read 1
+    assert ls.answer(0, read=1) is Answer.STALE
+    assert ls.answer(20_000, read=1) is Answer.TICK  # a stamp says which state it answers
+    ls.tick(0.02)
+    ls.published(40_000, read=1)
+    assert ls.answer(0, read=2) is Answer.TICK
+    assert ls.stale == 1

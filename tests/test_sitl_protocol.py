@@ -680,8 +680,8 @@ def test_a_stall_of_the_sitl_itself_is_not_the_companions_silence(
         monkeypatch.setattr(core, "time", clock)
         published = fc.lockstep.published
 
-        def publish_then_stall(state_usec: int) -> None:
-            published(state_usec)
+        def publish_then_stall(state_usec: int, read: int) -> None:
+            published(state_usec, read)
             if state_usec == stalled_at:  # the answer comes while the SITL does not run
                 client.send(answer(state_usec))
                 assert fc._select({link.fileno(): fc.peers[0]}, WAIT), "the answer is lost"
@@ -695,6 +695,51 @@ def test_a_stall_of_the_sitl_itself_is_not_the_companions_silence(
         assert not fc.lockstep.fallback and fc.lockstep.resends == 0
         texts = [m.text for m in client.recv(WAIT) if m.get_type() == "STATUSTEXT"]
         assert not any("real-time pacing" in t for t in texts), texts
+    finally:
+        client.close()
+        link.close()
+
+
+def test_unstamped_commands_waiting_behind_the_answer_do_not_tick_the_states_it_draws(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    """The SITL reads an unstamped answer and, in the same read, more unstamped commands sent
+    before the companion could see the next state (its telemetry-loss commands while the SITL
+    was slow, or duplicates): only the answer ticks; the next read's command answers the next
+    state. Ticking each would run the clock ahead of the companion, its commands periods late."""
+    from autopilot.vehicle.airframe import load_airframe
+    from sitl.firmware.core import FlightController
+    from sitl.plant import Plant
+    from sitl.scenario import SimConfig
+
+    airframe = load_airframe("default")
+    port = free_udp_port()
+    client = MavLink(f"udpin:127.0.0.1:{port}", 1, 191)
+    link = MavLink(f"udpout:127.0.0.1:{port}", 1, 1)
+    try:
+        fc = FlightController(Plant(airframe, SimConfig(), seed=0), airframe, link)
+        fc.run(duration=0.0)
+        assert any(m.get_type() == "ATTITUDE" for m in client.recv(WAIT))
+        period_us = fc.peers[0].control_period(fc.clock) * 1_000_000 // round(fc.clock.rate_hz)
+
+        def unstamped() -> Any:  # DO_SET_ACTUATOR: the px4-actuator-set profile's answer
+            return client.mav.command_long_encode(1, 1, M.MAV_CMD_DO_SET_ACTUATOR, 0,
+                                                  *to_actuator_set(CUT), 0)
+
+        for _ in range(4):  # the answer to the boot state, and three behind it: one read
+            client.queue(unstamped())
+        client.flush()  # (one datagram, so one read whatever the kernel's timing)
+        assert fc._select({link.fileno(): fc.peers[0]}, WAIT), "the datagram is lost"
+        published = fc.lockstep.published
+
+        def publish_then_answer(state_usec: int, read: int) -> None:
+            published(state_usec, read)
+            if state_usec == period_us:  # the companion's answer to the state the tick drew
+                client.send(unstamped())
+
+        monkeypatch.setattr(fc.lockstep, "published", publish_then_answer)
+        fc.run(duration=2 * period_us / 1e6)
+        assert fc.lockstep.ticks == 2 and fc.lockstep.stale == 3
+        assert not fc.lockstep.fallback
     finally:
         client.close()
         link.close()

@@ -92,14 +92,11 @@ class MavLink:
         self.endpoint = endpoint
         self.name = name or endpoint
         self.tlog = tlog
-        self.packets_in = 0
-        self.packets_out = 0
-        self.bytes_in = 0
-        self.bytes_out = 0
-        self.bad_data = 0
-        self.unknown = 0
+        self.packets_in = self.packets_out = self.bytes_in = self.bytes_out = 0
+        self.bad_data = self.unknown = 0
         self.last_receive = 0.0  # time.monotonic() of the last valid packet
         self._pending: list[Any] = []  # received but not yet returned (recv_match)
+        self.reads = 0  # recv() calls that read the socket: which read brought a message
         self._out = bytearray()  # packed packets waiting for flush()
         kind = _check_endpoint(endpoint, allow_remote)
         try:
@@ -204,6 +201,7 @@ class MavLink:
             return []
         out: list[Any] = self._pending
         self._pending = []
+        self.reads += 1
         for _ in range(_RECV_BATCH):
             try:
                 if self._server:

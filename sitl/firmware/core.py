@@ -244,7 +244,8 @@ class FlightController:
 
     def _publish(self, step: int, force: bool = False) -> None:
         if self.publisher.publish(step, force):
-            self.lockstep.published(self.clock.time_boot_ms * 1000)  # a new state to answer
+            self.lockstep.published(self.clock.time_boot_ms * 1000,  # a new state to answer
+                                    self.peers[0].link.reads)
 
     # -- incoming ------------------------------------------------------------------------
 
@@ -269,7 +270,8 @@ class FlightController:
             self.counters.rejected[setpoint.reason] += 1  # whether or not it answers the state
             if not setpoint.addressed:
                 return
-        answer = self.lockstep.answer(setpoint.stamp) if peer.companion else Answer.NONE
+        answer = self.lockstep.answer(setpoint.stamp, peer.link.reads) if peer.companion else \
+            Answer.NONE
         if answer is Answer.STALE:
             return
         if setpoint.reason is None:

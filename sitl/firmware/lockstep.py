@@ -11,7 +11,10 @@ deterministic whatever the machine's load. The rules, as the companion sees them
    applied (when obeyed) and the plant advances exactly P; then the state of t + P is
    published. A command answers the state when its ``time_usec`` is the state's time
    (SET_ACTUATOR_CONTROL_TARGET, HIL_ACTUATOR_CONTROLS; 0 means unstamped) or, unstamped
-   (RC_CHANNELS_OVERRIDE, DO_SET_ACTUATOR), when it is the first since the publication.
+   (RC_CHANNELS_OVERRIDE, DO_SET_ACTUATOR), when it is the first since the publication that
+   came in a later read of the companion link than the one being handled when the state went
+   out (what that read brought was waiting before the companion could see the state: a
+   duplicate, or a command the companion sent while the SITL was slow to publish).
    Duplicates and answers to older states are counted as ``stale`` and ignored, so a
    duplicated or reordered datagram cannot shift the clock (for stamped commands: an
    unstamped duplicate that arrives after the tick answers the next state). Other messages
@@ -80,6 +83,7 @@ class Lockstep:
         self.started = False  # the first tick was seen
         self.answered = True  # the last published state has had its tick
         self.state_usec = 0  # us, time of the last published companion state
+        self._published_read = 0  # the companion link's read handled when that state went out
         self.fallback = False  # pacing in real time while the companion is silent
         self.ticks = 0
         self.stale = 0  # duplicate answers and answers to older states, ignored
@@ -98,22 +102,27 @@ class Lockstep:
         self._last_resend_wall = now
         self._pacing_base = (now, step)
 
-    def published(self, state_usec: int) -> None:
-        """A new companion state of time ``state_usec`` [us] went out: it waits for its answer."""
+    def published(self, state_usec: int, read: int) -> None:
+        """A new companion state of time ``state_usec`` [us] went out while the companion
+        link's read number ``read`` (:attr:`~autopilot.link.endpoint.MavLink.reads`) was
+        being handled: it waits for its answer."""
         self.answered = False
         self.state_usec = state_usec
+        self._published_read = read
 
-    def answer(self, stamp: int) -> Answer:
+    def answer(self, stamp: int, read: int) -> Answer:
         """Judge a companion actuator command; stale ones are counted.
 
         Parameters
         ----------
         stamp : int
             The command's ``time_usec`` [us]; 0 for an unstamped command.
+        read : int
+            The number of the companion link's read that brought it.
         """
         if not self.enabled:
             return Answer.NONE
-        answers_state = stamp in (0, self.state_usec)
+        answers_state = stamp == self.state_usec if stamp else read > self._published_read
         if not self.fallback:
             if self.answered or not answers_state:
                 self.stale += 1

@@ -186,7 +186,7 @@ class Px4(FlightController):
         """The companion answered the published state (``stamp`` us, 0: unstamped): tick the
         lockstep clock. The handshake is the SITL's, not PX4's: a command PX4 ignores still
         answers, so the flight goes on as it would on PX4 in real time."""
-        if peer.companion and self.lockstep.answer(stamp) is Answer.TICK:
+        if peer.companion and self.lockstep.answer(stamp, peer.link.reads) is Answer.TICK:
             self._tick()
 
     def ignored_answer(self, peer: Peer, stamp: int) -> None:
