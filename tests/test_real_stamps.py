@@ -132,14 +132,18 @@ def test_two_offset_flights_with_one_seed_fly_the_same_states_and_commands(offse
     assert r.returncode == 0, r.stderr[-2000:]
 
     def flown(folder: Path) -> list[tuple]:
-        out, last = [], {}
+        """Each state once and the answer that ticked it: a stamp seen before is a re-send,
+        the answer to one, or the telemetry-loss trim the autopilot sends (stamped with the
+        last state) when the SITL is slow for 0.3 s wall; how many follows the load."""
+        out, seen = [], set()
         for m in read_tlog(folder / "autopilot.tlog"):
             kind = m.get_type()
             if kind in ("ATTITUDE", "LOCAL_POSITION_NED", "SET_ACTUATOR_CONTROL_TARGET"):
-                row = (kind, *m.to_dict().values())
-                if row != last.get(kind):  # less re-sends (their count follows the load)
-                    out.append(row)
-                last[kind] = row
+                stamp = (kind, m.time_usec if kind == "SET_ACTUATOR_CONTROL_TARGET"
+                         else m.time_boot_ms)
+                if stamp not in seen:
+                    seen.add(stamp)
+                    out.append((kind, *m.to_dict().values()))
         return out
 
     a, b = flown(offset_run), flown(again)

@@ -13,7 +13,8 @@ mode), rejects and reports bad ones, and runs PX4's offboard-loss failsafe.
 
 Lockstep handshake, in short (:mod:`~sitl.firmware.lockstep` has the rules): after publishing
 the state of time t the SITL waits; the companion's first actuator command answering that
-state (same ``time_usec``, or the first unstamped one) advances the plant one control period
+state (same ``time_usec``, or the first unstamped one of a later read of the link than the
+one that drew the state) advances the plant one control period
 (the ATTITUDE / LOCAL_POSITION_NED interval) and the state of t + P goes out. Duplicates and
 answers to older states are counted as stale and ignored; a lost state or answer is re-sent
 after ``lockstep_resend_s``; after ``lockstep_timeout_s`` of silence physics is paced in real
