@@ -21,7 +21,7 @@ import yaml
 from processes import ROOT, dualduct, read_tlog
 
 from autopilot.link.addresses import LinkError
-from autopilot.tools.proxy import FaultProxy, LinkFaults
+from autopilot.tools.proxy import DirectionStats, FaultProxy, LinkFaults
 
 pytestmark = pytest.mark.process  # real sockets and separate processes
 
@@ -130,6 +130,23 @@ def _recv_until(sock: socket.socket, n: int, idle: float = 0.5) -> list[bytes]:
     return out
 
 
+def _through(sock: socket.socket, st: DirectionStats, n: int, out: list[bytes]) -> list[bytes]:
+    """``out`` and what ``sock`` receives until the proxy has handled all ``n`` datagrams of
+    direction ``st`` (each sent, copies counted, or lost: held and delayed ones lower the sum)
+    and all it sent arrived. A bounded wait on the proxy's counters, not on a quiet spell,
+    which a proxy thread descheduled on a loaded machine makes too."""
+    deadline = time.monotonic() + 20.0
+    sock.settimeout(0.05)
+    while not (st.received == n and st.lost + st.sent - st.duplicated == n
+               and len(out) == st.sent):
+        assert time.monotonic() < deadline, (len(out), st)
+        try:
+            out.append(sock.recv(65535))
+        except TimeoutError:
+            pass
+    return out
+
+
 def test_fault_proxy_counts_every_datagram_both_ways_with_seeded_faults():
     faults = LinkFaults(loss=0.1, jitter_ms=5.0, duplicate=0.05, reorder=0.05)
     with _proxied(faults, seed=7) as (near, far, proxy):
@@ -139,8 +156,8 @@ def test_fault_proxy_counts_every_datagram_both_ways_with_seeded_faults():
             near.sendto(i.to_bytes(4, "big"), proxy.listen_address)
             if i % 40 == 39:
                 got += _recv_until(far, n * 2, idle=0.05)
-        got += _recv_until(far, n * 2)
         up = proxy.stats["to_far"]
+        got = _through(far, up, n, got)
         assert up.received == n
         assert up.lost + up.sent - up.duplicated == n  # every datagram accounted for
         assert len(got) == up.sent
@@ -151,8 +168,8 @@ def test_fault_proxy_counts_every_datagram_both_ways_with_seeded_faults():
         # the far side answers: back to the near peer through the same faults
         for i in range(100):
             far.sendto(b"r%d" % i, proxy.far_address)
-        back = _recv_until(near, 200)
         down = proxy.stats["to_near"]
+        back = _through(near, down, 100, [])
         assert down.received == 100 and len(back) == down.sent
 
 
