@@ -22,7 +22,7 @@ def running(now: float = 0.0) -> Lockstep:
     """A handshake that has published the state of t = 0 at wall time ``now``."""
     ls = Lockstep(RATE_HZ, RESEND_S, TIMEOUT_S)
     ls.start(now, 0)
-    ls.published(0, read=0)
+    ls.published(0, read=0, now=now)
     return ls
 
 
@@ -31,7 +31,7 @@ def ticked(now: float, state_usec: int = 20_000) -> Lockstep:
     ls = running()
     assert ls.answer(0, read=1) is Answer.TICK
     ls.tick(now)
-    ls.published(state_usec, read=0)
+    ls.published(state_usec, read=0, now=now)
     return ls
 
 
@@ -63,7 +63,7 @@ def test_the_first_unstamped_answer_ticks_and_its_duplicate_is_stale() -> None:
     assert ls.answer(0, read=1) is Answer.TICK
     ls.tick(0.01)
     assert ls.answer(0, read=1) is Answer.STALE
-    ls.published(20_000, read=0)
+    ls.published(20_000, read=0, now=0.01)
     assert ls.answer(0, read=1) is Answer.TICK  # first since the next publication
 
 
@@ -94,6 +94,18 @@ def test_an_unanswered_state_is_re_sent_after_the_resend_interval() -> None:
     assert ls.resends == 2
 
 
+def test_the_wait_for_an_answer_starts_when_the_state_went_out() -> None:
+    """A SITL descheduled between the tick and the publication it draws: the companion's
+    time to answer (re-send, fallback) counts from the publication, not from the tick."""
+    ls = running()
+    assert ls.answer(0, read=1) is Answer.TICK
+    ls.tick(1.0)
+    ls.published(20_000, read=1, now=1.0 + 2 * TIMEOUT_S)  # the SITL stalled in between
+    assert ls.poll(1.0 + 2 * TIMEOUT_S + JUST, 20) is Due.NOTHING
+    assert ls.poll(1.0 + 2 * TIMEOUT_S + RESEND_S + JUST, 20) is Due.RESEND
+    assert not ls.fallback
+
+
 def test_an_answered_state_is_not_re_sent() -> None:
     ls = ticked(now=1.0, state_usec=20_000)
     ls.answer(20_000, read=1)
@@ -109,7 +121,7 @@ def test_silence_beyond_the_timeout_falls_back_to_real_time_and_an_answer_resume
     assert ls.realtime and ls.fallback
     assert ls.poll(5.0, 20) is Due.NOTHING  # real time: no re-sends
     assert ls.answer(20_000, read=1) is Answer.NONE  # answers the state from before the fallback
-    ls.published(500_000, read=0)  # real-time pacing publishes the next state
+    ls.published(500_000, read=0, now=5.0)  # real-time pacing publishes the next state
     assert ls.answer(20_000, read=1) is Answer.NONE  # an old answer is obeyed but does not resume
     assert ls.answer(500_000, read=1) is Answer.TICK
     assert ls.tick(5.0)  # the tick ends the fallback
@@ -128,7 +140,7 @@ def test_real_time_pacing_follows_the_wall_clock_from_where_it_started() -> None
 def test_disabled_the_handshake_never_ticks_and_paces_in_real_time() -> None:
     ls = Lockstep(RATE_HZ, RESEND_S, TIMEOUT_S, enabled=False)
     ls.start(2.0, 0)
-    ls.published(0, read=0)
+    ls.published(0, read=0, now=2.0)
     assert ls.realtime
     assert ls.answer(0, read=1) is Answer.NONE
     assert ls.poll(100.0, 0) is Due.NOTHING
@@ -143,10 +155,10 @@ def test_an_unstamped_command_read_with_the_one_that_drew_the_state_does_not_ans
     ls = running()  # the boot state went out while read 0 was handled
     assert ls.answer(0, read=1) is Answer.TICK
     ls.tick(0.01)
-    ls.published(20_000, read=1)  # drawn by the answer of read 1
+    ls.published(20_000, read=1, now=0.01)  # drawn by the answer of read 1
     assert ls.answer(0, read=1) is Answer.STALE
     assert ls.answer(20_000, read=1) is Answer.TICK  # a stamp says which state it answers
     ls.tick(0.02)
-    ls.published(40_000, read=1)
+    ls.published(40_000, read=1, now=0.02)
     assert ls.answer(0, read=2) is Answer.TICK
     assert ls.stale == 1

@@ -680,8 +680,8 @@ def test_a_stall_of_the_sitl_itself_is_not_the_companions_silence(
         monkeypatch.setattr(core, "time", clock)
         published = fc.lockstep.published
 
-        def publish_then_stall(state_usec: int, read: int) -> None:
-            published(state_usec, read)
+        def publish_then_stall(state_usec: int, read: int, now: float) -> None:
+            published(state_usec, read, now)
             if state_usec == stalled_at:  # the answer comes while the SITL does not run
                 client.send(answer(state_usec))
                 assert fc._select({link.fileno(): fc.peers[0]}, WAIT), "the answer is lost"
@@ -731,8 +731,8 @@ def test_unstamped_commands_waiting_behind_the_answer_do_not_tick_the_states_it_
         assert fc._select({link.fileno(): fc.peers[0]}, WAIT), "the datagram is lost"
         published = fc.lockstep.published
 
-        def publish_then_answer(state_usec: int, read: int) -> None:
-            published(state_usec, read)
+        def publish_then_answer(state_usec: int, read: int, now: float) -> None:
+            published(state_usec, read, now)
             if state_usec == period_us:  # the companion's answer to the state the tick drew
                 client.send(unstamped())
 
@@ -740,6 +740,48 @@ def test_unstamped_commands_waiting_behind_the_answer_do_not_tick_the_states_it_
         fc.run(duration=2 * period_us / 1e6)
         assert fc.lockstep.ticks == 2 and fc.lockstep.stale == 3
         assert not fc.lockstep.fallback
+    finally:
+        client.close()
+        link.close()
+
+
+def test_a_stall_between_the_tick_and_the_state_it_draws_is_not_the_companions_silence(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    """The SITL is descheduled for longer than ``lockstep_timeout_s`` after a tick and before
+    the state it draws goes out (seen in a Lua-driver flight under load: answer in, 1.6 s, the
+    next state out, then the fallback): the companion's time to answer starts at the state."""
+    from autopilot.vehicle.airframe import load_airframe
+    from sitl.firmware import core
+    from sitl.firmware.core import FlightController
+    from sitl.plant import Plant
+    from sitl.scenario import SimConfig
+
+    airframe = load_airframe("default")
+    port = free_udp_port()
+    client = MavLink(f"udpin:127.0.0.1:{port}", 1, 191)
+    link = MavLink(f"udpout:127.0.0.1:{port}", 1, 1)
+    try:
+        fc = FlightController(Plant(airframe, SimConfig(), seed=0), airframe, link)
+        fc.run(duration=0.0)
+        assert any(m.get_type() == "ATTITUDE" for m in client.recv(WAIT))
+        period = fc.peers[0].control_period(fc.clock)  # physics steps
+        period_us = period * 1_000_000 // round(fc.clock.rate_hz)
+        clock = _StalledClock()
+        monkeypatch.setattr(core, "time", clock)
+        publish = fc.publisher.publish
+
+        def stall_then_publish(step: int, force: bool = False) -> bool:
+            if step == 3 * period:  # after the tick of the state before, ahead of this one
+                clock.stalled_s += 2.0 * fc.config.lockstep_timeout_s
+            return publish(step, force)
+
+        monkeypatch.setattr(fc.publisher, "publish", stall_then_publish)
+        for k in range(3):
+            client.send(client.mav.set_actuator_control_target_encode(
+                k * period_us, 0, 1, 1, CUT + [0, 0]))
+        fc.run(duration=3 * period_us / 1e6)  # ends just after the stalled publication
+        assert fc.lockstep.ticks == 3 and fc.clock.time_usec == 3 * period_us
+        assert not fc.lockstep.fallback and fc.lockstep.resends == 0
     finally:
         client.close()
         link.close()

@@ -245,7 +245,7 @@ class FlightController:
     def _publish(self, step: int, force: bool = False) -> None:
         if self.publisher.publish(step, force):
             self.lockstep.published(self.clock.time_boot_ms * 1000,  # a new state to answer
-                                    self.peers[0].link.reads)
+                                    self.peers[0].link.reads, time.monotonic())
 
     # -- incoming ------------------------------------------------------------------------
 

@@ -22,12 +22,14 @@ deterministic whatever the machine's load. The rules, as the companion sees them
    between ticks.
 3. The companion answers each new state (a ``time_boot_ms`` it has not answered) with exactly
    one actuator command, and answers a repeated state by re-sending that command.
-4. Lost packets: with no tick for ``resend_s`` of wall time the state is published again (same
+4. Lost packets: with no tick for ``resend_s`` of wall time after the state went out (the
+   companion's time to answer, not the SITL's own to publish) it is published again (same
    stamp), so a lost state or a lost answer costs one re-send, not a stall. Before the first
    tick the state of t = 0 and a HEARTBEAT are re-sent every :data:`BOOT_RESEND_S`.
-5. When no tick arrives for ``timeout_s`` of wall time after the first one, the SITL paces
-   physics in real time (so the offboard-loss failsafe fires) and obeys commands as they
-   arrive, until an answer to a published state ticks the clock again.
+5. When no tick arrives for ``timeout_s`` of wall time after the first one (counted from the
+   publication of the state waiting for it, as the re-sends are), the SITL paces physics in
+   real time (so the offboard-loss failsafe fires) and obeys commands as they arrive, until
+   an answer to a published state ticks the clock again.
 
 :class:`Lockstep` holds this state and these rules and nothing else: it never touches a socket
 and takes the wall time as an argument, so the handshake is testable on its own. With
@@ -88,7 +90,7 @@ class Lockstep:
         self.ticks = 0
         self.stale = 0  # duplicate answers and answers to older states, ignored
         self.resends = 0  # states re-sent because no answer came
-        self._last_tick_wall = 0.0  # s wall, time of the last tick
+        self._last_tick_wall = 0.0  # s wall, the last tick or the publication after it
         self._last_resend_wall = 0.0  # s wall, the start or the last re-send
         self._pacing_base = (0.0, 0)  # (s wall, step) at which real-time pacing started
 
@@ -102,13 +104,16 @@ class Lockstep:
         self._last_resend_wall = now
         self._pacing_base = (now, step)
 
-    def published(self, state_usec: int, read: int) -> None:
-        """A new companion state of time ``state_usec`` [us] went out while the companion
-        link's read number ``read`` (:attr:`~autopilot.link.endpoint.MavLink.reads`) was
-        being handled: it waits for its answer."""
+    def published(self, state_usec: int, read: int, now: float) -> None:
+        """A new companion state of time ``state_usec`` [us] went out at wall time ``now`` [s],
+        while the companion link's read number ``read``
+        (:attr:`~autopilot.link.endpoint.MavLink.reads`) was being handled: it waits for its
+        answer, and the companion's time to give it starts now (a stall of the SITL between
+        the tick and this publication is not the companion's)."""
         self.answered = False
         self.state_usec = state_usec
         self._published_read = read
+        self._last_tick_wall = max(self._last_tick_wall, now)
 
     def answer(self, stamp: int, read: int) -> Answer:
         """Judge a companion actuator command; stale ones are counted.
