@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import json
 import shutil
+import socket
+import struct
 import subprocess
 import sys
 import time
@@ -14,13 +16,13 @@ import numpy as np
 import pytest
 import yaml
 from processes import ENV, ROOT, SHARED_LOG_NAMES, dualduct, fly_short, packet_offsets, shared_log
-from pymavlink import mavutil
 
 from autopilot.analysis.replay import shadow
-from autopilot.link.addresses import free_udp_port
 from autopilot.logs import scan_tlog
 
 pytestmark = pytest.mark.process  # real sockets and separate processes
+
+SO_TIMESTAMPNS = getattr(socket, "SO_TIMESTAMPNS", 35)  # Linux: arrival stamps, ns
 
 
 def replay_json(*args: str) -> dict:
@@ -130,23 +132,32 @@ def test_every_shared_log_replays_or_names_what_it_lacks(name):
 
 
 def test_republish_at_10x_delivers_the_same_messages_in_order_and_time(tmp_path):
+    """The listener is a plain socket with room for the whole log and the kernel's arrival
+    stamps: at 10x the log arrives at ~1200 datagrams/s, so a listener descheduled for a fifth
+    of a second (a loaded machine) overflowed the default buffer or stamped late on reading."""
     log = shared_log("mavlink_log_tlog_data_0.tlog")  # 11.5 s of real ArduSub traffic
     records, _ = scan_tlog(log)
-    port = free_udp_port()
-    listener = mavutil.mavlink_connection(f"udpin:127.0.0.1:{port}", dialect="ardupilotmega")
+    listener = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    listener.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4 << 20)  # the kernel caps it
+    listener.setsockopt(socket.SOL_SOCKET, SO_TIMESTAMPNS, 1)
+    listener.bind(("127.0.0.1", 0))  # bound before the child sends: no port to race for
+    listener.settimeout(1.0)
     try:
         child = subprocess.Popen(
             [sys.executable, "-m", "autopilot", "replay", str(log), "--to",
-             f"udpout:127.0.0.1:{port}", "--speed", "10"], env=ENV, cwd=ROOT,
-            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-        got: list[tuple[float, bytes]] = []
+             f"udpout:127.0.0.1:{listener.getsockname()[1]}", "--speed", "10"], env=ENV,
+            cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        got: list[tuple[float, bytes]] = []  # (s, kernel arrival stamp), one packet each
         deadline = time.monotonic() + 60.0
         while len(got) < len(records) and time.monotonic() < deadline:
-            m = listener.recv_match(blocking=True, timeout=1.0)
-            if m is not None:
-                got.append((time.monotonic(), bytes(m.get_msgbuf())))
-            elif child.poll() is not None and not got:
-                break
+            try:
+                data, ancillary, _, _ = listener.recvmsg(65535, socket.CMSG_SPACE(16))
+            except TimeoutError:
+                if child.poll() is not None:
+                    break
+                continue
+            sec, nsec = struct.unpack("qq", ancillary[0][2][:16])
+            got.append((sec + nsec * 1e-9, data))
         out, err = child.communicate(timeout=60)
     finally:
         listener.close()
