@@ -111,7 +111,7 @@ class Flight:
         self._wall0 = time.monotonic()
         self._sim_t = 0.0  # s, time of the last state
         self._last_answer: Any = None  # the actuator message answering the last state
-        self._answered_in_batch = False  # a state of the messages being handled was answered
+        self._repeat_seen = False  # the read being handled re-sent the last state
         self._reference_sent_t: float | None = None  # s, state time of the last sent reference
         self.resends = 0
 
@@ -144,12 +144,7 @@ class Flight:
                 self._heartbeat()
                 msgs = self.link.recv(timeout=period)
                 now = time.monotonic()
-                self._answered_in_batch = False
-                for msg in msgs:
-                    state = self._handle(msg)
-                    if state is not None:
-                        self._on_state(state, now)
-                        self._answered_in_batch = True
+                self._handle_batch(msgs, now)
                 flying = self.phases.flying
                 if self.phase is Phase.CONNECT and self.peer_gone is not None and \
                         (gone := self.peer_gone()) is not None:
@@ -186,6 +181,19 @@ class Flight:
     def _event(self, text: str) -> None:
         self.events.append(f"t={self._sim_t:7.3f} {text}")
 
+    def _handle_batch(self, msgs: list[Any], now: float) -> None:
+        """Answer each new state of one read (by wall time ``now`` [s]), and a re-sent one once
+        unless the read brought a new state: that re-send was here before the answer left, so
+        a second answer is a duplicate (unstamped, the FC takes it for the next state's)."""
+        self._repeat_seen = answered = False
+        for msg in msgs:
+            state = self._handle(msg)
+            if state is not None:
+                self._on_state(state, now)
+                answered = True
+        if self._repeat_seen and not answered:
+            self._resend_answer()
+
     def _handle(self, msg: Any) -> VehicleState | None:
         """Route one message; returns a new complete state, or None."""
         mtype = msg.get_type()
@@ -196,7 +204,7 @@ class Flight:
             repeats, reboots = self.assembler.repeats, self.assembler.reboots
             state = self.assembler.add(msg)
             if self.assembler.repeats != repeats:
-                self._resend_answer()
+                self._repeat_seen = True  # answered again after the read, if still due
             if self.assembler.reboots != reboots:
                 if self.phase is not Phase.CONNECT:
                     raise FlightError(f"the flight controller rebooted in phase "
@@ -280,11 +288,8 @@ class Flight:
         self.link.queue(msg)
 
     def _resend_answer(self) -> None:
-        """The flight controller re-sent the state we answered: the answer was lost. Not when
-        the copy came in the batch we answered from: it left before our answer reached the FC
-        (we were late, not lost), and for an unstamped profile a second answer would answer
-        the next state with this one's command."""
-        if self._last_answer is not None and not self._answered_in_batch:
+        """The flight controller re-sent the state we answered: the answer was lost."""
+        if self._last_answer is not None:
             self.resends += 1
             self.link.queue(self._last_answer)
 
@@ -304,12 +309,15 @@ class Flight:
         if self.progress is None or now < self._next_progress:
             return
         self._next_progress = now + 0.2
-        pos_err = att_err = rho = 0.0
-        if self.log.t:
-            e = self.log.error[-1]
-            pos_err = math.sqrt(e[3] ** 2 + e[4] ** 2 + e[5] ** 2)
-            att_err = math.degrees(math.sqrt(e[0] ** 2 + e[1] ** 2 + e[2] ** 2))
-            rho = self.log.rho_hat[-1]
         wall = now - self._wall0
-        self.progress(self.phases.mission_time(state), self.phase.value, pos_err, att_err, rho,
+        self.progress(self.phases.mission_time(state), self.phase.value, *_last_errors(self.log),
                       state.t / wall if wall > 0 else 0.0)
+
+
+def _last_errors(log: FlightLog) -> tuple[float, float, float]:
+    """The newest step's position error [m], attitude error [deg] and rho_hat (0 before any)."""
+    if not log.t:
+        return 0.0, 0.0, 0.0
+    e = log.error[-1]
+    return (math.sqrt(e[3] ** 2 + e[4] ** 2 + e[5] ** 2),
+            math.degrees(math.sqrt(e[0] ** 2 + e[1] ** 2 + e[2] ** 2)), log.rho_hat[-1])

@@ -158,7 +158,6 @@ class FlightController:
         self._publish(self.clock.step, force=True)
         self.lockstep.start(time.monotonic(), self.clock.step)
         fds = {p.link.fileno(): p for p in self.peers}
-        deferred = False
         while not (self._stop or self._ended()):
             now = time.monotonic()
             if self.lockstep.realtime:
@@ -175,13 +174,10 @@ class FlightController:
                     if self._stop or self._ended():
                         break
             now = time.monotonic()
-            # what came while we were held up is read before silence is judged (once: a
-            # flood on another link must not put the judgement off for ever)
-            if not deferred and self.lockstep.judges_silence(now) and self._waiting(fds):
-                deferred = True
-                continue
-            deferred = False
-            due = self.lockstep.poll(now, self.clock.step)
+            # silence only with no answer waiting at `now`: what came while this process was
+            # descheduled is an answer; a stall of ours is not the companion's silence
+            due = Due.NOTHING if _data_waiting(self.peers[0].link) else \
+                self.lockstep.poll(now, self.clock.step)
             if due is Due.BOOT_RESEND:
                 self.boot_resend()
             elif due is Due.RESEND:
@@ -198,11 +194,6 @@ class FlightController:
 
     def _capped(self, step: int) -> int:
         return step if self._end_step is None else min(step, self._end_step)
-
-    def _waiting(self, fds: dict[int, Peer]) -> bool:
-        """True when a datagram or a parsed message waits on any link."""
-        return any(p.link.has_pending for p in self.peers) or \
-            bool(select.select(list(fds), [], [], 0.0)[0])
 
     def _select(self, fds: dict[int, Peer], timeout: float) -> list[int]:
         pending = [fd for fd, p in fds.items() if p.link.has_pending]
@@ -245,7 +236,8 @@ class FlightController:
 
     def _publish(self, step: int, force: bool = False) -> None:
         if self.publisher.publish(step, force):
-            self.lockstep.published(self.clock.time_boot_ms * 1000)  # a new state to answer
+            self.lockstep.published(self.clock.time_boot_ms * 1000,  # a new state to answer
+                                    self.peers[0].link.reads, time.monotonic())
 
     # -- incoming ------------------------------------------------------------------------
 
@@ -271,8 +263,8 @@ class FlightController:
             self.counters.rejected[setpoint.reason] += 1  # whether or not it answers the state
             if not setpoint.addressed:
                 return
-        answer = self.lockstep.answer(setpoint.stamp, msg.get_payload()) if peer.companion \
-            else Answer.NONE
+        answer = self.lockstep.answer(setpoint.stamp, peer.link.reads, msg.get_payload()) \
+            if peer.companion else Answer.NONE
         if answer is Answer.STALE:
             return
         if setpoint.reason is None:
@@ -297,3 +289,11 @@ class FlightController:
         if self.lockstep.tick(time.monotonic()):
             self.reporter.statustext(M.MAV_SEVERITY_INFO, "Lockstep: companion back")
         self._advance(self._capped(self.clock.step + self.peers[0].control_period(self.clock)))
+
+
+def _data_waiting(link: MavLink) -> bool:
+    """True when ``link`` has data not handled yet (a non-blocking look)."""
+    try:
+        return link.has_pending or bool(select.select([link.fileno()], [], [], 0.0)[0])
+    except (OSError, ValueError):
+        return False

@@ -11,7 +11,10 @@ deterministic whatever the machine's load. The rules, as the companion sees them
    applied (when obeyed) and the plant advances exactly P; then the state of t + P is
    published. A command answers the state when its ``time_usec`` is the state's time
    (SET_ACTUATOR_CONTROL_TARGET, HIL_ACTUATOR_CONTROLS; 0 means unstamped) or, unstamped
-   (RC_CHANNELS_OVERRIDE, DO_SET_ACTUATOR), when it is the first since the publication.
+   (RC_CHANNELS_OVERRIDE, DO_SET_ACTUATOR), when it is the first since the publication that
+   came in a later read of the companion link than the one being handled when the state went
+   out (what that read brought was waiting before the companion could see the state: a
+   duplicate, or a command the companion sent while the SITL was slow to publish).
    Duplicates and answers to older states are counted as ``stale`` and ignored, so a
    duplicated or reordered datagram cannot shift the clock. An unstamped command cannot say
    which state it answers: each re-send of a state (rule 4) may draw one re-sent answer that
@@ -23,12 +26,14 @@ deterministic whatever the machine's load. The rules, as the companion sees them
    between ticks.
 3. The companion answers each new state (a ``time_boot_ms`` it has not answered) with exactly
    one actuator command, and answers a repeated state by re-sending that command.
-4. Lost packets: with no tick for ``resend_s`` of wall time the state is published again (same
+4. Lost packets: with no tick for ``resend_s`` of wall time after the state went out (the
+   companion's time to answer, not the SITL's own to publish) it is published again (same
    stamp), so a lost state or a lost answer costs one re-send, not a stall. Before the first
    tick the state of t = 0 and a HEARTBEAT are re-sent every :data:`BOOT_RESEND_S`.
-5. When no tick arrives for ``timeout_s`` of wall time after the first one, the SITL paces
-   physics in real time (so the offboard-loss failsafe fires) and obeys commands as they
-   arrive, until an answer to a published state ticks the clock again.
+5. When no tick arrives for ``timeout_s`` of wall time after the first one (counted from the
+   publication of the state waiting for it, as the re-sends are), the SITL paces physics in
+   real time (so the offboard-loss failsafe fires) and obeys commands as they arrive, until
+   an answer to a published state ticks the clock again.
 
 :class:`Lockstep` holds this state and these rules and nothing else: it never touches a socket
 and takes the wall time as an argument, so the handshake is testable on its own. With
@@ -84,11 +89,12 @@ class Lockstep:
         self.started = False  # the first tick was seen
         self.answered = True  # the last published state has had its tick
         self.state_usec = 0  # us, time of the last published companion state
+        self._published_read = 0  # the companion link's read handled when that state went out
         self.fallback = False  # pacing in real time while the companion is silent
         self.ticks = 0
         self.stale = 0  # duplicate answers and answers to older states, ignored
         self.resends = 0  # states re-sent because no answer came
-        self._last_tick_wall = 0.0  # s wall, time of the last tick
+        self._last_tick_wall = 0.0  # s wall, the last tick or the publication after it
         self._last_resend_wall = 0.0  # s wall, the start or the last re-send
         self._pacing_base = (0.0, 0)  # (s wall, step) at which real-time pacing started
         self._state_resends = 0  # re-sends of the published state
@@ -105,25 +111,33 @@ class Lockstep:
         self._last_resend_wall = now
         self._pacing_base = (now, step)
 
-    def published(self, state_usec: int) -> None:
-        """A new companion state of time ``state_usec`` [us] went out: it waits for its answer."""
+    def published(self, state_usec: int, read: int, now: float) -> None:
+        """A new companion state of time ``state_usec`` [us] went out at wall time ``now`` [s],
+        while the companion link's read number ``read``
+        (:attr:`~autopilot.link.endpoint.MavLink.reads`) was being handled: it waits for its
+        answer, and the companion's time to give it starts now (a stall of the SITL between
+        the tick and this publication is not the companion's)."""
         self.answered = False
         self.state_usec = state_usec
+        self._published_read = read
+        self._last_tick_wall = max(self._last_tick_wall, now)
         self._state_resends = 0
 
-    def answer(self, stamp: int, payload: bytes = b"") -> Answer:
+    def answer(self, stamp: int, read: int, payload: bytes = b"") -> Answer:
         """Judge a companion actuator command; stale ones are counted.
 
         Parameters
         ----------
         stamp : int
             The command's ``time_usec`` [us]; 0 for an unstamped command.
+        read : int
+            The number of the companion link's read that brought it.
         payload : bytes
             The message's payload (an unstamped command's late copies are recognised by it).
         """
         if not self.enabled:
             return Answer.NONE
-        answers_state = stamp in (0, self.state_usec)
+        answers_state = stamp == self.state_usec if stamp else read > self._published_read
         if not self.fallback:
             late_copy = stamp == 0 and self._late_copies > 0 and payload == self._ticked_payload
             if self.answered or not answers_state or late_copy:
@@ -159,17 +173,6 @@ class Lockstep:
             return max(0.0, BOOT_RESEND_S - (now - self._last_resend_wall))
         since = now - max(self._last_tick_wall, self._last_resend_wall)
         return max(0.0, self.resend_s - since)
-
-    def judges_silence(self, now: float) -> bool:
-        """True when :meth:`poll` at wall time ``now`` [s] would act on the companion's
-        silence (a re-send or the real-time fallback): the caller first makes sure no datagram
-        is waiting, since a SITL held up by a loaded machine may find the answer it waited for
-        already in its socket."""
-        if self.realtime or not self.started:
-            return False
-        since = now - max(self._last_tick_wall, self._last_resend_wall)
-        return now - self._last_tick_wall > self.timeout_s or (
-            not self.answered and since >= self.resend_s)
 
     def poll(self, now: float, step: int) -> Due:
         """What is due at wall time ``now`` [s], simulation step ``step``; records it as done."""
