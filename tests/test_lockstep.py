@@ -148,32 +148,6 @@ def test_disabled_the_handshake_never_ticks_and_paces_in_real_time() -> None:
     assert (ls.ticks, ls.stale, ls.resends) == (0, 0, 0)
 
 
-def test_late_copies_of_a_re_sent_unstamped_answer_do_not_answer_the_next_state() -> None:
-    ls = ticked(now=0.5)
-    assert ls.poll(0.5 + RESEND_S + JUST, 20) is Due.RESEND  # the companion was late:
-    assert ls.poll(0.5 + 2 * RESEND_S + 2 * JUST, 20) is Due.RESEND  # two copies asked for
-    assert ls.answer(0, read=1, payload=b"A") is Answer.TICK  # its answer, at last
-    ls.tick(0.61)
-    ls.published(40_000, read=1, now=0.61)
-    # the re-sent answers, each in a read of its own: not the next state's
-    assert ls.answer(0, read=2, payload=b"A") is Answer.STALE
-    assert ls.answer(0, read=3, payload=b"A") is Answer.STALE
-    # no more copies to come: the genuine answer, the same command
-    assert ls.answer(0, read=4, payload=b"A") is Answer.TICK
-    ls.tick(0.62)
-    ls.published(60_000, read=4, now=0.62)
-    assert ls.answer(0, read=5, payload=b"A") is Answer.TICK  # never re-sent: nothing late
-
-
-def test_a_different_unstamped_answer_ticks_while_copies_may_still_come() -> None:
-    ls = ticked(now=0.5)
-    assert ls.poll(0.5 + RESEND_S + JUST, 20) is Due.RESEND
-    assert ls.answer(0, read=1, payload=b"A") is Answer.TICK
-    ls.tick(0.56)
-    ls.published(40_000, read=1, now=0.56)
-    assert ls.answer(0, read=2, payload=b"B") is Answer.TICK
-
-
 def test_an_unstamped_command_read_with_the_one_that_drew_the_state_does_not_answer_it() -> None:
     """What one read brought was waiting before the state it drew went out: an unstamped
     command behind the answer (a duplicate, or a failsafe command the companion sent while

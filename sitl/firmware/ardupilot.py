@@ -276,8 +276,7 @@ class ArduCopter(FlightController):
             self.counters.rejected["target"] += 1
             return
         stamp = getattr(msg, "time_usec", 0)
-        answer = self.lockstep.answer(stamp, peer.link.reads, msg.get_payload()) \
-            if peer.companion else Answer.NONE
+        answer = self.lockstep.answer(stamp, peer.link.reads) if peer.companion else Answer.NONE
         if msg.get_type() == "RC_CHANNELS_OVERRIDE":
             self.rc.handle_override(msg, self.clock.time_boot_ms)
             self.read_mode_switch()

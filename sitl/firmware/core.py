@@ -263,8 +263,8 @@ class FlightController:
             self.counters.rejected[setpoint.reason] += 1  # whether or not it answers the state
             if not setpoint.addressed:
                 return
-        answer = self.lockstep.answer(setpoint.stamp, peer.link.reads, msg.get_payload()) \
-            if peer.companion else Answer.NONE
+        answer = self.lockstep.answer(setpoint.stamp, peer.link.reads) if peer.companion else \
+            Answer.NONE
         if answer is Answer.STALE:
             return
         if setpoint.reason is None:

@@ -16,12 +16,10 @@ deterministic whatever the machine's load. The rules, as the companion sees them
    out (what that read brought was waiting before the companion could see the state: a
    duplicate, or a command the companion sent while the SITL was slow to publish).
    Duplicates and answers to older states are counted as ``stale`` and ignored, so a
-   duplicated or reordered datagram cannot shift the clock. An unstamped command cannot say
-   which state it answers: each re-send of a state (rule 4) may draw one re-sent answer that
-   arrives after the tick, so up to that many unstamped answers with the payload of the one
-   that ticked are stale too (a late companion would otherwise answer every later state
-   with the command of the one before; a genuine next answer with the same payload costs one
-   re-send and ticks then). Other messages
+   duplicated or reordered datagram cannot shift the clock (for stamped commands: an
+   unstamped duplicate that arrives in a later read after the tick answers the next state,
+   which is why the companion answers a re-send once and never one read with a new state).
+   Other messages
    (arm, mode, interval requests, the companion's own telemetry) are handled where they fall
    between ticks.
 3. The companion answers each new state (a ``time_boot_ms`` it has not answered) with exactly
@@ -97,9 +95,6 @@ class Lockstep:
         self._last_tick_wall = 0.0  # s wall, the last tick or the publication after it
         self._last_resend_wall = 0.0  # s wall, the start or the last re-send
         self._pacing_base = (0.0, 0)  # (s wall, step) at which real-time pacing started
-        self._state_resends = 0  # re-sends of the published state
-        self._late_copies = 0  # re-sent answers the ticked state's re-sends may still draw
-        self._ticked_payload = b""  # the unstamped answer that ticked
 
     @property
     def realtime(self) -> bool:
@@ -121,9 +116,8 @@ class Lockstep:
         self.state_usec = state_usec
         self._published_read = read
         self._last_tick_wall = max(self._last_tick_wall, now)
-        self._state_resends = 0
 
-    def answer(self, stamp: int, read: int, payload: bytes = b"") -> Answer:
+    def answer(self, stamp: int, read: int) -> Answer:
         """Judge a companion actuator command; stale ones are counted.
 
         Parameters
@@ -132,20 +126,14 @@ class Lockstep:
             The command's ``time_usec`` [us]; 0 for an unstamped command.
         read : int
             The number of the companion link's read that brought it.
-        payload : bytes
-            The message's payload (an unstamped command's late copies are recognised by it).
         """
         if not self.enabled:
             return Answer.NONE
         answers_state = stamp == self.state_usec if stamp else read > self._published_read
         if not self.fallback:
-            late_copy = stamp == 0 and self._late_copies > 0 and payload == self._ticked_payload
-            if self.answered or not answers_state or late_copy:
-                self._late_copies -= late_copy
+            if self.answered or not answers_state:
                 self.stale += 1
                 return Answer.STALE
-            if stamp == 0:
-                self._late_copies, self._ticked_payload = self._state_resends, payload
             return Answer.TICK
         if not self.answered and answers_state:
             return Answer.TICK  # the companion is back
@@ -191,7 +179,6 @@ class Lockstep:
         if not self.answered and \
                 now - max(self._last_tick_wall, self._last_resend_wall) >= self.resend_s:
             self.resends += 1
-            self._state_resends += 1
             self._last_resend_wall = now
             return Due.RESEND
         return Due.NOTHING

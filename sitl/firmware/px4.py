@@ -187,8 +187,7 @@ class Px4(FlightController):
         unstamped): tick the lockstep clock. The handshake is the SITL's, not PX4's: a command
         PX4 ignores still answers, so the flight goes on as it would on PX4 in real time."""
         stamp = getattr(msg, "time_usec", 0)
-        if peer.companion and self.lockstep.answer(stamp, peer.link.reads,
-                                                   msg.get_payload()) is Answer.TICK:
+        if peer.companion and self.lockstep.answer(stamp, peer.link.reads) is Answer.TICK:
             self._tick()
 
     def ignored_answer(self, peer: Peer, msg: Any) -> None:
