@@ -17,6 +17,7 @@ import sys
 import threading
 import time
 from collections.abc import Callable, Iterator
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -651,13 +652,20 @@ class _StalledClock:
         return time.monotonic() + self.stalled_s
 
 
-def test_a_stall_of_the_sitl_itself_is_not_the_companions_silence(
-        monkeypatch: pytest.MonkeyPatch) -> None:
-    """The SITL is descheduled for longer than ``lockstep_timeout_s`` right after publishing a
-    state, and the answer arrives meanwhile: on waking the answer ticks the clock; the stall is
-    neither a re-send nor the real-time fallback (a loaded CI machine did this to flights)."""
+@dataclass
+class _InProcess:
+    """A core SITL in this process after its t = 0 state, and a client link to it."""
+
+    fc: Any  # sitl.firmware.core.FlightController
+    client: MavLink
+    link: MavLink  # the SITL's side
+    period: int  # physics steps of one control period
+    period_us: int  # us of one control period
+
+
+@pytest.fixture
+def in_process() -> Iterator[_InProcess]:
     from autopilot.vehicle.airframe import load_airframe
-    from sitl.firmware import core
     from sitl.firmware.core import FlightController
     from sitl.plant import Plant
     from sitl.scenario import SimConfig
@@ -670,118 +678,100 @@ def test_a_stall_of_the_sitl_itself_is_not_the_companions_silence(
         fc = FlightController(Plant(airframe, SimConfig(), seed=0), airframe, link)
         fc.run(duration=0.0)  # the t = 0 state: the client learns where the SITL is
         assert any(m.get_type() == "ATTITUDE" for m in client.recv(WAIT))
-        period_us = fc.peers[0].control_period(fc.clock) * 1_000_000 // round(fc.clock.rate_hz)
-        stalled_at = 5 * period_us  # the state after which the SITL stalls
-
-        def answer(usec: int) -> Any:
-            return client.mav.set_actuator_control_target_encode(usec, 0, 1, 1, CUT + [0, 0])
-
-        clock = _StalledClock()
-        monkeypatch.setattr(core, "time", clock)
-        published = fc.lockstep.published
-
-        def publish_then_stall(state_usec: int, read: int, now: float) -> None:
-            published(state_usec, read, now)
-            if state_usec == stalled_at:  # the answer comes while the SITL does not run
-                client.send(answer(state_usec))
-                assert fc._select({link.fileno(): fc.peers[0]}, WAIT), "the answer is lost"
-                clock.stalled_s += 2.0 * fc.config.lockstep_timeout_s
-
-        monkeypatch.setattr(fc.lockstep, "published", publish_then_stall)
-        for k in range(5):  # the answers to the states before the stall, queued at once
-            client.send(answer(k * period_us))
-        fc.run(duration=6 * period_us / 1e6)
-        assert fc.lockstep.ticks == 6 and fc.clock.time_usec == 6 * period_us
-        assert not fc.lockstep.fallback and fc.lockstep.resends == 0
-        texts = [m.text for m in client.recv(WAIT) if m.get_type() == "STATUSTEXT"]
-        assert not any("real-time pacing" in t for t in texts), texts
+        period = fc.peers[0].control_period(fc.clock)
+        yield _InProcess(fc, client, link, period,
+                         period * 1_000_000 // round(fc.clock.rate_hz))
     finally:
         client.close()
         link.close()
 
 
+def test_a_stall_of_the_sitl_itself_is_not_the_companions_silence(
+        in_process: _InProcess, monkeypatch: pytest.MonkeyPatch) -> None:
+    """The SITL is descheduled for longer than ``lockstep_timeout_s`` right after publishing a
+    state, and the answer arrives meanwhile: on waking the answer ticks the clock; the stall is
+    neither a re-send nor the real-time fallback (a loaded CI machine did this to flights)."""
+    from sitl.firmware import core
+
+    fc, client, period_us = in_process.fc, in_process.client, in_process.period_us
+    stalled_at = 5 * period_us  # the state after which the SITL stalls
+
+    def answer(usec: int) -> Any:
+        return client.mav.set_actuator_control_target_encode(usec, 0, 1, 1, CUT + [0, 0])
+
+    clock = _StalledClock()
+    monkeypatch.setattr(core, "time", clock)
+    published = fc.lockstep.published
+
+    def publish_then_stall(state_usec: int, read: int, now: float) -> None:
+        published(state_usec, read, now)
+        if state_usec == stalled_at:  # the answer comes while the SITL does not run
+            client.send(answer(state_usec))
+            assert fc._select({in_process.link.fileno(): fc.peers[0]}, WAIT), \
+                "the answer is lost"
+            clock.stalled_s += 2.0 * fc.config.lockstep_timeout_s
+
+    monkeypatch.setattr(fc.lockstep, "published", publish_then_stall)
+    for k in range(5):  # the answers to the states before the stall, queued at once
+        client.send(answer(k * period_us))
+    fc.run(duration=6 * period_us / 1e6)
+    assert fc.lockstep.ticks == 6 and fc.clock.time_usec == 6 * period_us
+    assert not fc.lockstep.fallback and fc.lockstep.resends == 0
+    texts = [m.text for m in client.recv(WAIT) if m.get_type() == "STATUSTEXT"]
+    assert not any("real-time pacing" in t for t in texts), texts
+
+
 def test_unstamped_commands_waiting_behind_the_answer_do_not_tick_the_states_it_draws(
-        monkeypatch: pytest.MonkeyPatch) -> None:
+        in_process: _InProcess, monkeypatch: pytest.MonkeyPatch) -> None:
     """The SITL reads an unstamped answer and, in the same read, more unstamped commands sent
     before the companion could see the next state (its telemetry-loss commands while the SITL
     was slow, or duplicates): only the answer ticks; the next read's command answers the next
     state. Ticking each would run the clock ahead of the companion, its commands periods late."""
-    from autopilot.vehicle.airframe import load_airframe
-    from sitl.firmware.core import FlightController
-    from sitl.plant import Plant
-    from sitl.scenario import SimConfig
+    fc, client, period_us = in_process.fc, in_process.client, in_process.period_us
 
-    airframe = load_airframe("default")
-    port = free_udp_port()
-    client = MavLink(f"udpin:127.0.0.1:{port}", 1, 191)
-    link = MavLink(f"udpout:127.0.0.1:{port}", 1, 1)
-    try:
-        fc = FlightController(Plant(airframe, SimConfig(), seed=0), airframe, link)
-        fc.run(duration=0.0)
-        assert any(m.get_type() == "ATTITUDE" for m in client.recv(WAIT))
-        period_us = fc.peers[0].control_period(fc.clock) * 1_000_000 // round(fc.clock.rate_hz)
+    def unstamped() -> Any:  # DO_SET_ACTUATOR: the px4-actuator-set profile's answer
+        return client.mav.command_long_encode(1, 1, M.MAV_CMD_DO_SET_ACTUATOR, 0,
+                                              *to_actuator_set(CUT), 0)
 
-        def unstamped() -> Any:  # DO_SET_ACTUATOR: the px4-actuator-set profile's answer
-            return client.mav.command_long_encode(1, 1, M.MAV_CMD_DO_SET_ACTUATOR, 0,
-                                                  *to_actuator_set(CUT), 0)
+    for _ in range(4):  # the answer to the boot state, and three behind it: one read
+        client.queue(unstamped())
+    client.flush()  # (one datagram, so one read whatever the kernel's timing)
+    assert fc._select({in_process.link.fileno(): fc.peers[0]}, WAIT), "the datagram is lost"
+    published = fc.lockstep.published
 
-        for _ in range(4):  # the answer to the boot state, and three behind it: one read
-            client.queue(unstamped())
-        client.flush()  # (one datagram, so one read whatever the kernel's timing)
-        assert fc._select({link.fileno(): fc.peers[0]}, WAIT), "the datagram is lost"
-        published = fc.lockstep.published
+    def publish_then_answer(state_usec: int, read: int, now: float) -> None:
+        published(state_usec, read, now)
+        if state_usec == period_us:  # the companion's answer to the state the tick drew
+            client.send(unstamped())
 
-        def publish_then_answer(state_usec: int, read: int, now: float) -> None:
-            published(state_usec, read, now)
-            if state_usec == period_us:  # the companion's answer to the state the tick drew
-                client.send(unstamped())
-
-        monkeypatch.setattr(fc.lockstep, "published", publish_then_answer)
-        fc.run(duration=2 * period_us / 1e6)
-        assert fc.lockstep.ticks == 2 and fc.lockstep.stale == 3
-        assert not fc.lockstep.fallback
-    finally:
-        client.close()
-        link.close()
+    monkeypatch.setattr(fc.lockstep, "published", publish_then_answer)
+    fc.run(duration=2 * period_us / 1e6)
+    assert fc.lockstep.ticks == 2 and fc.lockstep.stale == 3
+    assert not fc.lockstep.fallback
 
 
 def test_a_stall_between_the_tick_and_the_state_it_draws_is_not_the_companions_silence(
-        monkeypatch: pytest.MonkeyPatch) -> None:
+        in_process: _InProcess, monkeypatch: pytest.MonkeyPatch) -> None:
     """The SITL is descheduled for longer than ``lockstep_timeout_s`` after a tick and before
     the state it draws goes out (seen in a Lua-driver flight under load: answer in, 1.6 s, the
     next state out, then the fallback): the companion's time to answer starts at the state."""
-    from autopilot.vehicle.airframe import load_airframe
     from sitl.firmware import core
-    from sitl.firmware.core import FlightController
-    from sitl.plant import Plant
-    from sitl.scenario import SimConfig
 
-    airframe = load_airframe("default")
-    port = free_udp_port()
-    client = MavLink(f"udpin:127.0.0.1:{port}", 1, 191)
-    link = MavLink(f"udpout:127.0.0.1:{port}", 1, 1)
-    try:
-        fc = FlightController(Plant(airframe, SimConfig(), seed=0), airframe, link)
-        fc.run(duration=0.0)
-        assert any(m.get_type() == "ATTITUDE" for m in client.recv(WAIT))
-        period = fc.peers[0].control_period(fc.clock)  # physics steps
-        period_us = period * 1_000_000 // round(fc.clock.rate_hz)
-        clock = _StalledClock()
-        monkeypatch.setattr(core, "time", clock)
-        publish = fc.publisher.publish
+    fc, client, period_us = in_process.fc, in_process.client, in_process.period_us
+    clock = _StalledClock()
+    monkeypatch.setattr(core, "time", clock)
+    publish = fc.publisher.publish
 
-        def stall_then_publish(step: int, force: bool = False) -> bool:
-            if step == 3 * period:  # after the tick of the state before, ahead of this one
-                clock.stalled_s += 2.0 * fc.config.lockstep_timeout_s
-            return publish(step, force)
+    def stall_then_publish(step: int, force: bool = False) -> bool:
+        if step == 3 * in_process.period:  # after the tick of the state before, ahead of it
+            clock.stalled_s += 2.0 * fc.config.lockstep_timeout_s
+        return publish(step, force)
 
-        monkeypatch.setattr(fc.publisher, "publish", stall_then_publish)
-        for k in range(3):
-            client.send(client.mav.set_actuator_control_target_encode(
-                k * period_us, 0, 1, 1, CUT + [0, 0]))
-        fc.run(duration=3 * period_us / 1e6)  # ends just after the stalled publication
-        assert fc.lockstep.ticks == 3 and fc.clock.time_usec == 3 * period_us
-        assert not fc.lockstep.fallback and fc.lockstep.resends == 0
-    finally:
-        client.close()
-        link.close()
+    monkeypatch.setattr(fc.publisher, "publish", stall_then_publish)
+    for k in range(3):
+        client.send(client.mav.set_actuator_control_target_encode(
+            k * period_us, 0, 1, 1, CUT + [0, 0]))
+    fc.run(duration=3 * period_us / 1e6)  # ends just after the stalled publication
+    assert fc.lockstep.ticks == 3 and fc.clock.time_usec == 3 * period_us
+    assert not fc.lockstep.fallback and fc.lockstep.resends == 0
+
