@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import pytest
 
-from autopilot.flight.failsafe import TelemetryLossConfig, blind, fc_time_ms
+from autopilot.flight.failsafe import TelemetryLossConfig, TelemetryWatchdog, blind, fc_time_ms
 from autopilot.link.endpoint import mavlink
 
 M = mavlink
@@ -43,3 +43,12 @@ def test_boot_stamps_of_the_streams_that_carry_one():
     servo = _msg(lambda m: m.servo_output_raw_encode(boot_us % 2**32, 0, *[1500] * 8))
     assert fc_time_ms(servo, boot_us // 1000 - 40) == boot_us // 1000
     assert fc_time_ms(servo, boot_us // 1000 + 40) == boot_us // 1000
+
+
+def test_the_watchdog_takes_the_clock_of_the_lockstep_simulator_only():
+    servo = _msg(lambda m: m.actuator_output_status_encode(5_400_000, 0, [0.0] * 32))
+    for lockstep, expected in ((1.0, True), (None, False)):
+        dog = TelemetryWatchdog(CONFIG, lockstep)
+        dog.fresh_state(100.0, 5000)  # the state of 5.0 s arrived at 100 s wall
+        dog.heard(servo)  # the simulator is at 5.4 s: time passed without a state
+        assert dog.blind(100.1) is expected  # 0.1 s wall: only the simulator's clock says so

@@ -36,8 +36,9 @@ class TelemetryLossConfig:
     ramp_down_s: float = 20.0  # s from hover thrust to zero
 
 
-# messages whose time_usec is the flight controller's boot clock (PX4 hrt_absolute_time,
-# ArduPilot AP_HAL::micros64); SERVO_OUTPUT_RAW's is a uint32 and wraps every 71.6 min
+# messages whose time_usec is the flight controller's boot clock: PX4's hrt_absolute_time();
+# ArduPilot's SERVO_OUTPUT_RAW AP_HAL::micros() (GCS_Common.cpp send_servo_output_raw), a
+# uint32 that wraps every 71.6 min
 _BOOT_USEC = frozenset({"ACTUATOR_OUTPUT_STATUS", "SERVO_OUTPUT_RAW"})
 _USEC_WRAP = 2 ** 32
 
@@ -104,6 +105,8 @@ class TelemetryWatchdog:
 
     def heard(self, msg: Any) -> None:
         """A message of the flight controller's: its stamp, if any, moves the clock on."""
+        if self.lockstep_timeout_s is None:
+            return  # a flight controller in real time: the wall clock alone counts
         stamp = fc_time_ms(msg, self.state_ms)
         if stamp is not None and stamp > self.fc_ms:
             self.fc_ms = stamp

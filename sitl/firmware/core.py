@@ -245,18 +245,17 @@ class FlightController:
         """Handle one message received on ``peer`` (the main loop calls this for each)."""
         mtype = msg.get_type()
         if mtype in ACTUATOR_MESSAGES:
-            self._actuator_command(self.acceptance.from_message(msg), peer, msg)
+            self._actuator_command(self.acceptance.from_message(msg), peer)
         elif mtype in ("COMMAND_LONG", "COMMAND_INT"):
             params = command_params(msg)
             if msg.command == M.MAV_CMD_DO_SET_ACTUATOR:
-                self._actuator_command(self.acceptance.from_do_set_actuator(msg, params), peer,
-                                      msg)
+                self._actuator_command(self.acceptance.from_do_set_actuator(msg, params), peer)
             else:
                 self.commands.command(msg, peer, params)
         else:
             self.commands.request(msg, peer)
 
-    def _actuator_command(self, setpoint: Setpoint, peer: Peer, msg: Any) -> None:
+    def _actuator_command(self, setpoint: Setpoint, peer: Peer) -> None:
         """Count a rejection, obey a valid command when armed and in control, and (from the
         companion, when it answers the published state) tick the lockstep clock."""
         if setpoint.reason is not None:

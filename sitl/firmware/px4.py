@@ -141,7 +141,7 @@ class Px4(FlightController):
             if addressed_to_us(msg):
                 self._position_target(msg)
         elif mtype in ("HIL_ACTUATOR_CONTROLS", "RC_CHANNELS_OVERRIDE"):
-            self.ignored_answer(peer, msg)
+            self.ignored_answer(peer, getattr(msg, "time_usec", 0))
         elif mtype in ("COMMAND_LONG", "COMMAND_INT") and msg.command == \
                 M.MAV_CMD_DO_SET_ACTUATOR:
             self._do_set_actuator(msg, peer)
@@ -177,23 +177,22 @@ class Px4(FlightController):
                                                       msg.get_srcComponent()))
         if self.actuator_set(px4_command_params(msg)):
             self.counters.obeyed += 1
-            self.answered(peer, msg)
+            self.answered(peer, 0)
         else:
-            self.ignored_answer(peer, msg)
+            self.ignored_answer(peer, 0)
         peer.link.flush()
 
-    def answered(self, peer: Peer, msg: Any) -> None:
-        """The companion answered the published state with ``msg`` (its ``time_usec``, none:
-        unstamped): tick the lockstep clock. The handshake is the SITL's, not PX4's: a command
-        PX4 ignores still answers, so the flight goes on as it would on PX4 in real time."""
-        stamp = getattr(msg, "time_usec", 0)
+    def answered(self, peer: Peer, stamp: int) -> None:
+        """The companion answered the published state (``stamp`` us, 0: unstamped): tick the
+        lockstep clock. The handshake is the SITL's, not PX4's: a command PX4 ignores still
+        answers, so the flight goes on as it would on PX4 in real time."""
         if peer.companion and self.lockstep.answer(stamp, peer.link.reads) is Answer.TICK:
             self._tick()
 
-    def ignored_answer(self, peer: Peer, msg: Any) -> None:
+    def ignored_answer(self, peer: Peer, stamp: int) -> None:
         """An actuator message PX4 takes no output from: counted, and an answer."""
         self.counters.ignored += 1
-        self.answered(peer, msg)
+        self.answered(peer, stamp)
 
     def actuator_set(self, params: list[float]) -> bool:
         """Apply a DO_SET_ACTUATOR of ours; True when it drove the outputs."""
@@ -245,7 +244,7 @@ class Px4v114(Px4):
 
     def handle(self, msg: Any, peer: Peer) -> None:
         if msg.get_type() == "SET_ACTUATOR_CONTROL_TARGET":
-            self.ignored_answer(peer, msg)  # removed in v1.14: no offboard signal
+            self.ignored_answer(peer, msg.time_usec)  # removed in v1.14: no offboard signal
             return
         super().handle(msg, peer)
 
