@@ -27,6 +27,8 @@ class VehicleState:
     velocity: Vec3  # m/s, NED
     attitude: Vec3  # rad, (roll, pitch, yaw)
     rates: Vec3  # rad/s, body FRD (p, q, r)
+    age_s: float = 0.0  # s, how old the measurement is when it reaches the controller: the
+    # flight controller's clock at reception (TIMESYNC) minus the sample stamp; 0 if unknown
 
 
 @dataclass(frozen=True)
