@@ -65,4 +65,6 @@ class ControlOutput:
     rho_hat: tuple[float, ...]  # adaptive bound estimate(s); empty for non-adaptive laws
     saturated: bool  # allocation had to degrade the wanted wrench
     wrench_scale: tuple[float, float] = (1.0, 1.0)  # (torque, force-deviation) kept by allocation
+    bias: tuple[float, ...] = ()  # steady-disturbance estimate D_hat, thesis order (rad/s^2,
+    # m/s^2); empty without it
     extra: dict[str, float] = field(default_factory=dict)

@@ -12,8 +12,10 @@ from __future__ import annotations
 from typing import Protocol
 
 from autopilot.control.allocation import SlewLimit, allocate
+from autopilot.control.bias import BiasEstimate, BiasOptions
 from autopilot.control.filters import LowPass
 from autopilot.control.model import ControlModel
+from autopilot.control.prediction import StatePredictor
 from autopilot.frames import reference_to_thesis, state_to_thesis, wrap_angle
 from autopilot.types import ControlOutput, Reference, Vec6, VehicleState
 
@@ -83,11 +85,18 @@ class TrackingController:
         omitted: the thesis law as written.
     rate_limits : bool
         Rate-aware allocation: no set-point moves faster than its actuator's slew rate.
+    bias : BiasOptions, optional
+        The steady-disturbance estimate D_hat (:mod:`autopilot.control.bias`); u2 gets -D_hat.
+    predictor : StatePredictor, optional
+        Moves each state forward by its age before the law sees it
+        (:mod:`autopilot.control.prediction`).
     """
 
     def __init__(self, name: str, model: ControlModel, l1: Vec6, l2: Vec6,
                  term: RejectionTerm, limits: bool = True,
-                 accel_filter_hz: Vec6 | None = None, rate_limits: bool = False) -> None:
+                 accel_filter_hz: Vec6 | None = None, rate_limits: bool = False,
+                 bias: BiasOptions | None = None,
+                 predictor: StatePredictor | None = None) -> None:
         self.name = name
         self.model = model
         self.l1 = [float(x) for x in l1]
@@ -96,17 +105,29 @@ class TrackingController:
         self.limits = limits
         self.accel_filter = LowPass(accel_filter_hz or [0.0] * 6)
         self.slew = SlewLimit(model.airframe, limits and rate_limits)
+        self.bias = BiasEstimate(bias) if bias is not None and bias.active else None
+        self.predictor = predictor
 
     def reset(self) -> None:
         self.term.reset()
         self.accel_filter.reset()
         self.slew.reset()
+        if self.bias is not None:
+            self.bias.reset()
+        if self.predictor is not None:
+            self.predictor.reset()
 
     def update(self, t: float, state: VehicleState, reference: Reference) -> ControlOutput:
         q, qdot = state_to_thesis(state)
+        bias = self.bias
+        if self.predictor is not None:
+            q, qdot = self.predictor.predict(q, qdot, state.age_s,
+                                             bias.d_hat if bias is not None else None)
         qd, qd_dot, qd_ddot = reference_to_thesis(reference)
         e, edot, big_q = tracking_errors(q, qdot, qd, qd_dot, self.l1)
         u2 = self.term.u2(t, big_q, q, reference.segment)
+        if bias is not None:
+            u2 = [a - b for a, b in zip(u2, bias.d_hat, strict=True)]
         l1, l2 = self.l1, self.l2
         nu = [qd_ddot[i] - l1[i] * edot[i] - l2[i] * big_q[i] + u2[i] for i in range(6)]
         nu = self.accel_filter.update(t, nu)
@@ -114,6 +135,11 @@ class TrackingController:
         alloc = allocate(u, self.model, (q[0], q[1], q[2]), self.limits, self.slew.box(t))
         self.slew.record(t, alloc.command, alloc.u)
         self.term.adapt(t, big_q, q, alloc.saturated, reference.near_ground)
+        if bias is not None:
+            bias.adapt(t, big_q, alloc.torque_scale, alloc.force_scale, reference.near_ground)
+        if self.predictor is not None:
+            self.predictor.record(t, alloc.u)
         q_norm = sum(x * x for x in big_q) ** 0.5
         return ControlOutput(alloc.command, alloc.u, tuple(e), q_norm, self.term.estimate(),
-                             alloc.saturated, (alloc.torque_scale, alloc.force_scale))
+                             alloc.saturated, (alloc.torque_scale, alloc.force_scale),
+                             bias=tuple(bias.d_hat) if bias is not None else ())

@@ -17,9 +17,11 @@ from typing import Any
 from autopilot.config import Section
 from autopilot.control.adaptive import LEAKAGE, AdaptiveOptions, AdaptiveTerm, sigma_for_factor
 from autopilot.control.base import Controller, RejectionTerm, TrackingController
+from autopilot.control.bias import BiasOptions
 from autopilot.control.model import ControlModel
 from autopilot.control.nominal import NominalTerm
 from autopilot.control.pid import CascadedPid, PidGains
+from autopilot.control.prediction import StatePredictor
 from autopilot.control.robust import RobustTerm
 
 LAWS = ("nominal", "robust", "adaptive", "pid")
@@ -49,6 +51,8 @@ class ControllerConfig:
     # rate-aware allocation (slew rates as well as ranges): off, it cost tracking when it bound
     # (README, "Commands the servos can follow")
     rate_limits: bool = False
+    bias: BiasOptions = field(default_factory=BiasOptions)  # steady-disturbance estimate
+    predict: bool = False  # move each state forward by its measured age (StatePredictor)
 
 
 def controller_config(sec: Section) -> ControllerConfig:
@@ -69,6 +73,12 @@ def controller_config(sec: Section) -> ControllerConfig:
     ``accel_filter_hz`` (six low-pass cutoffs on nu [Hz], 0 = off, at most half the control
     rate, on by default; ``accel_filter_hz: 0`` flies the thesis law as written) and
     ``rate_limits`` (rate-aware allocation, off by default).
+
+    Steady disturbances and latency (tracking laws): ``bias:`` with ``gain_per_s2`` (Gamma_j,
+    six values, 0 = that channel off), ``bound`` (projection box per channel, rad/s^2 and m/s^2)
+    and ``ground_decay_s`` (:mod:`autopilot.control.bias`); ``predict`` (true: each state moved
+    forward by its measured age plus half a period, :mod:`autopilot.control.prediction`).
+    Omitted, both are off.
     """
     law = sec.string("law", "adaptive", choices=LAWS)
     rate = sec.number("rate_hz", 250.0, minimum=10.0, maximum=2000.0)
@@ -121,9 +131,25 @@ def controller_config(sec: Section) -> ControllerConfig:
     accel_filter = sec.vector("accel_filter_hz", 6, list(d.accel_filter_hz), minimum=0.0,
                               maximum=nyquist)
     rate_limits = sec.boolean("rate_limits", d.rate_limits)
+    bias = _bias_options(sec.section("bias", {}))
+    predict = sec.boolean("predict", d.predict)
     sec.done()
     return ControllerConfig(law, rate, l1, l2, rho, bound, adaptive, PidGains(**pid_kwargs), limits,
-                            accel_filter, rate_limits)
+                            accel_filter, rate_limits, bias, predict)
+
+
+def _bias_options(sec: Section) -> BiasOptions:
+    d = BiasOptions()
+    gain = sec.vector("gain_per_s2", 6, list(d.gain), minimum=0.0)
+    active = any(g > 0.0 for g in gain)
+    # the projection box is part of the stability argument (autopilot.control.bias): required
+    bound = sec.vector("bound", 6, minimum=0.0) if active else \
+        sec.vector("bound", 6, 0.0, minimum=0.0)
+    options = BiasOptions(gain=gain, bound=bound,
+                          ground_decay_s=sec.number("ground_decay_s", d.ground_decay_s,
+                                                    minimum=0.0))
+    sec.done()
+    return options
 
 
 def _leakage_from_factor(ad: Section, options: AdaptiveOptions,
@@ -155,5 +181,7 @@ def make_controller(config: ControllerConfig, model: ControlModel) -> Controller
         term = RobustTerm(config.robust_rho, config.robust_bound, min(config.l2))
     else:
         term = AdaptiveTerm(model, config.adaptive)
+    predictor = StatePredictor(model, 0.5 / config.rate_hz) if config.predict else None
     return TrackingController(config.law, model, list(config.l1), list(config.l2), term,
-                              config.limits, list(config.accel_filter_hz), config.rate_limits)
+                              config.limits, list(config.accel_filter_hz), config.rate_limits,
+                              config.bias, predictor)
