@@ -3,8 +3,9 @@
 On the control model as the plant (autopilot.analysis.reproduce.simulate, the closed loop the
 derivation in autopilot/control/bias.py is about), a constant body torque and inertial force
 leave the nominal and the mission's adaptive law with a steady attitude and position error;
-with the estimate on, the error decays below a stated bound within a stated time and D_hat
-(Q -> 0 with q'' = 0 means D_hat = M^-1 d). Projection, the anti-windup freeze and the ground decay are unit-tested.
+with the estimate on, the error decays below a stated bound within a stated time (and Q -> 0
+with q'' = 0 means D_hat = M^-1 d). Projection, the anti-windup freeze and the ground decay are
+unit-tested.
 """
 
 from __future__ import annotations
