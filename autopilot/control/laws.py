@@ -53,6 +53,8 @@ class ControllerConfig:
     rate_limits: bool = False
     bias: BiasOptions = field(default_factory=BiasOptions)  # steady-disturbance estimate
     predict: bool = False  # move each state forward by its measured age (StatePredictor)
+    predict_channels: tuple[bool, ...] = (True,) * 6  # which channels the prediction moves
+    predict_acceleration: bool = True  # with the model's acceleration, else q' alone
 
 
 def controller_config(sec: Section) -> ControllerConfig:
@@ -133,9 +135,12 @@ def controller_config(sec: Section) -> ControllerConfig:
     rate_limits = sec.boolean("rate_limits", d.rate_limits)
     bias = _bias_options(sec.section("bias", {}))
     predict = sec.boolean("predict", d.predict)
+    channels = tuple(bool(x) for x in sec.vector("predict_channels", 6, 1.0, minimum=0.0,
+                                                  maximum=1.0))
+    predict_acc = sec.boolean("predict_acceleration", d.predict_acceleration)
     sec.done()
     return ControllerConfig(law, rate, l1, l2, rho, bound, adaptive, PidGains(**pid_kwargs), limits,
-                            accel_filter, rate_limits, bias, predict)
+                            accel_filter, rate_limits, bias, predict, channels, predict_acc)
 
 
 def _bias_options(sec: Section) -> BiasOptions:
@@ -181,7 +186,8 @@ def make_controller(config: ControllerConfig, model: ControlModel) -> Controller
         term = RobustTerm(config.robust_rho, config.robust_bound, min(config.l2))
     else:
         term = AdaptiveTerm(model, config.adaptive)
-    predictor = StatePredictor(model, 0.5 / config.rate_hz) if config.predict else None
+    predictor = StatePredictor(model, 0.5 / config.rate_hz, config.predict_channels,
+                               config.predict_acceleration) if config.predict else None
     return TrackingController(config.law, model, list(config.l1), list(config.l2), term,
                               config.limits, list(config.accel_filter_hz), config.rate_limits,
                               config.bias, predictor)

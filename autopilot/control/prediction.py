@@ -39,11 +39,18 @@ class StatePredictor:
     hold_s : float
         Added to each state's age: half the control period, the mean delay of a command held
         over one period [s].
+    channels : sequence of 6 bool, optional
+        Which channels (thesis order) are moved forward; the others keep the measured value.
+    acceleration : bool
+        Include the model's acceleration (else q(t + tau) = q + q' tau, q' unchanged).
     """
 
-    def __init__(self, model: ControlModel, hold_s: float) -> None:
+    def __init__(self, model: ControlModel, hold_s: float,
+                 channels: tuple[bool, ...] = (True,) * 6, acceleration: bool = True) -> None:
         self.model = model
         self.hold_s = hold_s
+        self.channels = tuple(bool(c) for c in channels)
+        self.acceleration = acceleration
         af = model.airframe
         tilt = max(af.alpha.time_constant, af.beta.time_constant)
         # u = [F1x, F2x, F1z, F2z, F1y, F2y]: the horizontal parts move with the tilts, the
@@ -77,9 +84,13 @@ class StatePredictor:
         tau = min(max(age_s, 0.0) + self.hold_s, MAX_TAU_S)
         if self._u_act is None or tau <= 0.0:
             return q, qdot
-        acc = self.model.accelerations(q, qdot, self._u_act)
-        if d_hat is not None:
-            acc = [a + d for a, d in zip(acc, d_hat, strict=True)]
+        if self.acceleration:
+            acc = self.model.accelerations(q, qdot, self._u_act)
+            if d_hat is not None:
+                acc = [a + d for a, d in zip(acc, d_hat, strict=True)]
+        else:
+            acc = [0.0] * 6
         half = 0.5 * tau * tau
-        return ([q[j] + qdot[j] * tau + acc[j] * half for j in range(6)],
-                [qdot[j] + acc[j] * tau for j in range(6)])
+        on = self.channels
+        return ([q[j] + qdot[j] * tau + acc[j] * half if on[j] else q[j] for j in range(6)],
+                [qdot[j] + acc[j] * tau if on[j] else qdot[j] for j in range(6)])
