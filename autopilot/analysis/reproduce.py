@@ -6,6 +6,17 @@ controller runs at a fixed rate with its command held between steps. Cases: pitc
 ``adaptive``, without and with the thesis disturbance d = 5 sin t on all six channels.
 Gains: 4.3.1 (nominal) L1 = L2 = 2 I; 4.4.3 (robust, adaptive) L1 = 20 I, L2 = 10 I,
 delta = 10 e^(-0.1 t).
+
+A run ends as "diverged at t = ... s (reason)" when a state, in any RK4 substep, is not finite
+or reaches the Euler singularity cos(theta) < 1e-3 of J(phi, theta) (3.18).
+
+The nominal law diverges with d in every mission, as the model says it must. The law cancels
+the dynamics exactly, so e'' + (L1 + L2) e' + L1 L2 e = M^-1(q) d (4.14), (4.18), a gain of
+1 / |(j + 2)^2| = 1/5 at the 1 rad/s of d with L1 = L2 = 2. On the angles M^-1 d is about
+5 N m / I_p = 17-25 rad/s^2 (Table 1 inertias 0.2-0.3 kg m^2): at theta = 45 deg the forced
+error is 8.9, 3.4 and 5.7 rad in phi, theta and psi, and theta is 0.79 rad from pi/2. The
+hover45 run reaches the singularity at 7.1 s, at any step from 0.5 to 2 ms. The same law
+stays bounded with d of 1.5 N m or less, with d on the forces only, or with L1 = L2 = 10.
 """
 
 from __future__ import annotations
@@ -28,6 +39,8 @@ from autopilot.vehicle.airframe import Airframe, load_airframe
 THESIS_DISTURBANCE = 5.0  # amplitude of d = 5 sin t on each channel (thesis 4.4.3)
 ADAPTIVE_GAMMA = 0.2  # adaptation gain, not stated in the thesis (ASSUMED): rho_hat settles
 # near the true ||d|| = 5 sqrt(6) = 12.2 instead of overshooting it tenfold on the initial step
+SINGULAR_COS = 1e-3  # cos(theta) below which J(phi, theta) (3.18) counts as singular: the run
+# has diverged (theta within 1e-3 rad of +-pi/2, where the thesis coordinates break down)
 
 
 @dataclass(frozen=True)
@@ -55,7 +68,56 @@ class Run:
     rho_hat: np.ndarray  # (n,) first adaptive estimate, 0 for other laws
     q_norm: np.ndarray  # ||Q||, (n,)
     rho_channels: np.ndarray = field(default_factory=lambda: np.zeros((0, 6)))  # (n, 6) or (n, 1)
+    diverged_at: float | None = None  # s, when the state left the model's domain
+    divergence: str = ""  # why
     metrics: dict = field(default_factory=dict)
+
+
+class Divergence(Exception):
+    """The simulated state left the model's domain at ``t`` [s], for ``reason``."""
+
+    def __init__(self, t: float, reason: str) -> None:
+        super().__init__(f"diverged at t = {t:.3f} s ({reason})")
+        self.t = t
+        self.reason = reason
+
+
+def check_state(t: float, q: Sequence[float], qdot: Sequence[float]) -> None:
+    """Raise :class:`Divergence` unless (q, q') is finite and off the Euler singularity.
+
+    det J(phi, theta) = cos(theta) (3.18): M(q) (3.24) is singular there and the forward
+    dynamics divide by it, so the run ends once cos(theta) < ``SINGULAR_COS``. A state past
+    the singularity (cos(theta) < 0) is caught too, however far a step jumped.
+    """
+    if not all(math.isfinite(x) for x in (*q, *qdot)):
+        raise Divergence(t, "non-finite state")
+    c = math.cos(q[1])
+    if c < SINGULAR_COS:
+        raise Divergence(t, f"Euler singularity, cos(theta) = {c:.2g} < {SINGULAR_COS:g}")
+
+
+def rk4_step(deriv: Callable[[float, Vec6, Vec6, Vec6], Vec6], t: float, q: Vec6, qdot: Vec6,
+             u: Vec6, dt: float) -> tuple[Vec6, Vec6]:
+    """One RK4 step of (q, q') with u held; every substep state is checked before the model
+    sees it, and the result too (:func:`check_state`)."""
+    h = 0.5 * dt
+    a1 = deriv(t, q, qdot, u)
+    q2 = [q[i] + h * qdot[i] for i in range(6)]
+    v2 = [qdot[i] + h * a1[i] for i in range(6)]
+    check_state(t + h, q2, v2)
+    a2 = deriv(t + h, q2, v2, u)
+    q3 = [q[i] + h * v2[i] for i in range(6)]
+    v3 = [qdot[i] + h * a2[i] for i in range(6)]
+    check_state(t + h, q3, v3)
+    a3 = deriv(t + h, q3, v3, u)
+    q4 = [q[i] + dt * v3[i] for i in range(6)]
+    v4 = [qdot[i] + dt * a3[i] for i in range(6)]
+    check_state(t + dt, q4, v4)
+    a4 = deriv(t + dt, q4, v4, u)
+    q_new = [q[i] + dt / 6.0 * (qdot[i] + 2 * v2[i] + 2 * v3[i] + v4[i]) for i in range(6)]
+    v_new = [qdot[i] + dt / 6.0 * (a1[i] + 2 * a2[i] + 2 * a3[i] + a4[i]) for i in range(6)]
+    check_state(t + dt, q_new, v_new)
+    return q_new, v_new
 
 
 def thesis_trajectory(mission: str, duration: float) -> Trajectory:
@@ -91,7 +153,8 @@ def thesis_controller_config(law: str, model: ControlModel, trajectory: Trajecto
 def simulate(case: Case, airframe: Airframe | None = None, rate_hz: float = 1000.0,
              disturbance: float = THESIS_DISTURBANCE,
              config: ControllerConfig | None = None,
-             profile: Callable[[float], Sequence[float]] | None = None) -> Run:
+             profile: Callable[[float], Sequence[float]] | None = None,
+             q0: Sequence[float] | None = None) -> Run:
     """Fly one case on the control model; return its time series and metrics.
 
     Parameters
@@ -108,6 +171,11 @@ def simulate(case: Case, airframe: Airframe | None = None, rate_hz: float = 1000
     profile : callable, optional
         d(t) of the model's generalized coordinates (body torque in thesis axes [N m],
         inertial force [N]) in place of A sin t, when ``case.disturbed``.
+    q0 : sequence of 6 float, optional
+        Initial q (thesis order, at rest); default the origin, level.
+
+    A state that leaves the model's domain ends the run early (:class:`Divergence`): the run
+    keeps the samples before it, ``diverged_at`` and ``divergence`` say when and why.
     """
     airframe = airframe or load_airframe("thesis_table")
     model = ControlModel(airframe)
@@ -120,61 +188,65 @@ def simulate(case: Case, airframe: Airframe | None = None, rate_hz: float = 1000
         lambda t: [amp * math.sin(t)] * 6)
     dt = 1.0 / rate_hz
     n = int(round(case.duration * rate_hz)) + 1
-    q, qdot = [0.0] * 6, [0.0] * 6
+    q, qdot = [float(x) for x in q0] if q0 is not None else [0.0] * 6, [0.0] * 6
     rec = {k: np.zeros((n, w)) for k, w in
            (("pose", 6), ("ref", 6), ("e", 6), ("T", 2), ("a", 2), ("b", 2), ("rho", 6), ("Q", 1))}
 
     def deriv(t: float, x: Vec6, v: Vec6, u: Vec6) -> Vec6:
         return model.accelerations(x, v, u, list(d_of_t(t)))
 
-    for k in range(n):
-        t = k * dt
-        ref = traj.update(t)
-        state = thesis_to_state(t, q, qdot)
-        out = controller.update(t, state, ref)
-        rec["pose"][k] = (*state.attitude, *state.position)
-        rec["ref"][k] = (*ref.attitude, *ref.position)
-        rec["e"][k] = out.error
-        rec["T"][k], rec["a"][k], rec["b"][k] = (out.command.thrust, out.command.alpha,
-                                                 out.command.beta)
-        rec["rho"][k, :len(out.rho_hat)] = out.rho_hat
-        rec["Q"][k] = out.q_norm
-        u = list(out.u)
-        # RK4 of (q, q') with u held over the step
-        a1 = deriv(t, q, qdot, u)
-        q2 = [q[i] + 0.5 * dt * qdot[i] for i in range(6)]
-        v2 = [qdot[i] + 0.5 * dt * a1[i] for i in range(6)]
-        a2 = deriv(t + 0.5 * dt, q2, v2, u)
-        q3 = [q[i] + 0.5 * dt * v2[i] for i in range(6)]
-        v3 = [qdot[i] + 0.5 * dt * a2[i] for i in range(6)]
-        a3 = deriv(t + 0.5 * dt, q3, v3, u)
-        q4 = [q[i] + dt * v3[i] for i in range(6)]
-        v4 = [qdot[i] + dt * a3[i] for i in range(6)]
-        a4 = deriv(t + dt, q4, v4, u)
-        q = [q[i] + dt / 6.0 * (qdot[i] + 2 * v2[i] + 2 * v3[i] + v4[i]) for i in range(6)]
-        qdot = [qdot[i] + dt / 6.0 * (a1[i] + 2 * a2[i] + 2 * a3[i] + a4[i]) for i in range(6)]
-        if not all(math.isfinite(x) for x in q + qdot):
-            n = k + 1
-            break
+    done = 0  # samples recorded
+    divergence: Divergence | None = None
+    try:
+        check_state(0.0, q, qdot)
+        for k in range(n):
+            t = k * dt
+            ref = traj.update(t)
+            state = thesis_to_state(t, q, qdot)
+            out = controller.update(t, state, ref)
+            u = list(out.u)
+            if not all(math.isfinite(x) for x in u):
+                raise Divergence(t, "non-finite virtual input u (4.23)")
+            rec["pose"][k] = (*state.attitude, *state.position)
+            rec["ref"][k] = (*ref.attitude, *ref.position)
+            rec["e"][k] = out.error
+            rec["T"][k], rec["a"][k], rec["b"][k] = (out.command.thrust, out.command.alpha,
+                                                     out.command.beta)
+            rec["rho"][k, :len(out.rho_hat)] = out.rho_hat
+            rec["Q"][k] = out.q_norm
+            done = k + 1
+            if done == n:
+                break
+            q, qdot = rk4_step(deriv, t, q, qdot, u, dt)
+    except Divergence as exc:
+        divergence = exc
+    n = done
     times = np.arange(n) * dt
     width = 6 if cfg.law == "adaptive" and cfg.adaptive.per_channel else 1
     run = Run(case, times, rec["pose"][:n], rec["ref"][:n], rec["e"][:n], rec["T"][:n],
               rec["a"][:n], rec["b"][:n], rec["rho"][:n, 0], rec["Q"][:n, 0],
-              rec["rho"][:n, :width])
+              rec["rho"][:n, :width],
+              divergence.t if divergence else None, divergence.reason if divergence else "")
     run.metrics = metrics(run)
     return run
 
 
 def metrics(run: Run) -> dict:
-    """Max |e| in the first 5 s, in seconds 5-10 and in the last 5 s, RMS error, peaks."""
-    t, err = run.t, np.abs(run.error)
-    worst = err.max(axis=1)
-    end = run.case.duration
-    diverged = len(t) and t[-1] < end - 1e-9
+    """Max |e| in the first 5 s, in seconds 5-10 and in the last 5 s, RMS error, peaks.
 
-    def window(a: float, b: float) -> float:
+    A diverged run's error is unbounded: every window it did not fly to the end, its RMS error
+    and its peak thrust are inf (null in JSON); ``diverged_at_s`` and ``divergence`` name it.
+    """
+    t, err = run.t, np.abs(run.error)
+    end = run.case.duration
+    stop = run.diverged_at
+    diverged = stop is not None
+
+    def window(a: float, b: float, cols: slice = slice(None)) -> float:
         sel = (t >= a) & (t <= b)
-        return float(worst[sel].max()) if sel.any() else math.inf
+        if (stop is not None and stop < b) or not sel.any():
+            return math.inf
+        return float(err[sel, cols].max())
 
     return {
         "mission": run.case.mission,
@@ -182,14 +254,22 @@ def metrics(run: Run) -> dict:
         "disturbed": run.case.disturbed,
         "max_err_first_5s": window(0.0, 5.0),
         "max_err_5_10s": window(5.0, 10.0),
-        "max_err_last_5s": math.inf if diverged else window(end - 5.0, end),
-        "rms_err": float(np.sqrt(np.mean(err ** 2))),
-        "max_pos_err_last_5s": math.inf if diverged else
-        float(err[t >= end - 5.0, 3:].max()),
-        "final_rho_hat": float(run.rho_hat[-1]),
-        "peak_thrust_n": float(run.thrust.max()),
-        "diverged": bool(diverged),
+        "max_err_last_5s": window(end - 5.0, end),
+        "rms_err": math.inf if diverged else float(np.sqrt(np.mean(err ** 2))),
+        "max_pos_err_last_5s": window(end - 5.0, end, slice(3, None)),
+        "final_rho_hat": float(run.rho_hat[-1]) if len(t) else 0.0,
+        "peak_thrust_n": math.inf if diverged else float(run.thrust.max()),
+        "diverged": diverged,
+        "diverged_at_s": stop,
+        "divergence": run.divergence,
     }
+
+
+def divergence_text(run_metrics: dict) -> str:
+    """'diverged at t = ... s (reason)' of a diverged run's metrics, '' otherwise."""
+    if not run_metrics["diverged"]:
+        return ""
+    return f"diverged at t = {run_metrics['diverged_at_s']:.3f} s ({run_metrics['divergence']})"
 
 
 MISSIONS = ("hover30", "hover45", "hover60", "helix")
@@ -215,6 +295,8 @@ def write_plots(run: Run, out_dir: Path) -> list[Path]:
     c = run.case
     stem = f"{c.mission}_{c.law}_{'disturbed' if c.disturbed else 'clean'}"
     title = f"{c.mission}, {c.law}, {'d = 5 sin t' if c.disturbed else 'no disturbance'}"
+    if run.diverged_at is not None:
+        title += f"\n{divergence_text(run.metrics)}"
     return [
         save(tracking_figure(run.t, np.degrees(run.pose[:, :3]), np.degrees(run.pose_ref[:, :3]),
                              ANGLE_NAMES, "deg", title), out_dir / f"{stem}_attitude.png"),

@@ -72,23 +72,33 @@ def _reproduce(args: argparse.Namespace) -> int:
         if out_dir:
             write_plots(run, out_dir)
         if not args.json:
-            m = run.metrics
-            dist = "5 sin t" if case.disturbed else "none"
-            last = "diverged" if m["diverged"] else f"{m['max_err_last_5s']:.3g}"
-            print(f"{case.mission:8} {case.law:9} {dist:8} {m['max_err_first_5s']:12.3g} "
-                  f"{m['max_err_5_10s']:13.3g} {last:>14} {m['rms_err']:9.3g} "
-                  f"{m['final_rho_hat']:8.3g} {m['peak_thrust_n']:11.4g}", flush=True)
+            print(_row(run.metrics), flush=True)
     if args.json:
-        print(json.dumps(rows, indent=2, default=_json_default))
+        print(json.dumps([_finite_or_null(r) for r in rows], indent=2, allow_nan=False))
     elif out_dir:
         print(f"plots written to {out_dir}/")
     return EXIT_OK
 
 
-def _json_default(x: object) -> object:
-    if isinstance(x, float) and not math.isfinite(x):
-        return None
-    raise TypeError(type(x))
+def _row(m: dict) -> str:
+    """One table row; a diverged case shows the windows it completed, then when and why."""
+    from autopilot.analysis.reproduce import divergence_text
+
+    dist = "5 sin t" if m["disturbed"] else "none"
+    head = f"{m['mission']:8} {m['law']:9} {dist:8}"
+    cells = [f"{m['max_err_first_5s']:12.3g}", f"{m['max_err_5_10s']:13.3g}",
+             f"{m['max_err_last_5s']:14.3g}"]
+    if not m["diverged"]:
+        return " ".join([head, *cells, f"{m['rms_err']:9.3g}", f"{m['final_rho_hat']:8.3g}",
+                         f"{m['peak_thrust_n']:11.4g}"])
+    flown = [c for c in cells if c.strip() != "inf"]
+    return " ".join([head, *flown, divergence_text(m)])
+
+
+def _finite_or_null(row: dict) -> dict:
+    """JSON has no inf or nan (json.dumps would write Infinity): such metrics become null."""
+    return {k: None if isinstance(v, float) and not math.isfinite(v) else v
+            for k, v in row.items()}
 
 
 def add_trim(sub: argparse._SubParsersAction) -> None:
