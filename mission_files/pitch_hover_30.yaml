@@ -32,6 +32,16 @@ controller:
     leakage: sigma                # sigma-modification (Ioannou and Kokotovic 1983): rho_hat falls
     leakage_factor: 2.0           # again; settles at 2 x a constant bound |M^-1 d|_j (about 1.3 x a
                                   # sinusoid's), sigma_j from L2_j and the gain cap
+  # Hz, low-pass of nu per channel: pitch 5 Hz, not the default 10 (the lateral tilts carry
+  # pitch; at 10 Hz a draw with 8 ms latency and servo lag exceeded the tilt-rate criteria)
+  accel_filter_hz: [20, 5, 20, 4, 4, 4]
+  bias:                           # the steady part of M^-1 d per channel (autopilot/control/bias.py)
+    gain_per_s2: [0, 4, 0, 4, 4, 4]  # Gamma_j [1/s^2]; L2_j^2 / 4 is critically damped
+    bound: [1, 10, 1, 3, 3, 3]    # rad/s^2, m/s^2: a CoM 3 cm off the pivots is ~9 rad/s^2 of pitch,
+                                  # a 15 % mass error 1.5 m/s^2
+  predict: true                   # each state moved forward by its measured age + half a period
+  predict_channels: [1, 0, 1, 1, 1, 1]  # not pitch: the model lacks the gyroscopic reaction that
+                                  # makes pitch non-minimum-phase, its predicted pitch is wrong
 segments:
   - takeoff: {altitude_m: 2.0, duration_s: 6.0}
   - hold: {position_m: [0.0, 0.0, -2.0], attitude_deg: [0.0, 30.0, 0.0], transition_s: 8.0, duration_s: 20.0}
