@@ -15,8 +15,10 @@ controller:
   # 1/s; roll, pitch, yaw, north, east, down. Moderate nominal gains: the measured position
   # noise goes through L1 L2 into the duct tilts, whose reaction moments land on the weak
   # pitch axis (pitch/north above ~8 go unstable); pitch stays low (non-minimum-phase).
-  L1: [8, 4, 8, 4, 4, 4]
-  L2: [8, 4, 8, 4, 4, 4]
+  # Roll and yaw 12: at 8, in a pitched trim near the authority limit, they showed a 1-2 Hz
+  # limit cycle; the prediction over the state's age gives them the margin for 12.
+  L1: [12, 4, 12, 4, 4, 4]
+  L2: [12, 4, 12, 4, 4, 4]
   adaptive:
     form: channel
     gamma: 20.0                   # rho_hat follows the disturbance within 1/(gamma sigma) ~ 4 s
@@ -36,7 +38,7 @@ controller:
   # pitch; at 10 Hz a draw with 8 ms latency and servo lag exceeded the tilt-rate criteria)
   accel_filter_hz: [20, 5, 20, 4, 4, 4]
   bias:                           # the steady part of M^-1 d per channel (autopilot/control/bias.py)
-    gain_per_s2: [0, 4, 0, 4, 4, 4]  # Gamma_j [1/s^2]; L2_j^2 / 4 is critically damped
+    gain_per_s2: 4                # Gamma_j [1/s^2]; at most L2_j^2 / 4 (critically damped)
     bound: [1, 10, 1, 3, 3, 3]    # rad/s^2, m/s^2: a CoM 3 cm off the pivots is ~9 rad/s^2 of pitch,
                                   # a 15 % mass error 1.5 m/s^2
   predict: true                   # each state moved forward by its measured age + half a period
