@@ -34,9 +34,10 @@ controller:
     leakage: sigma                # sigma-modification (Ioannou and Kokotovic 1983): rho_hat falls
     leakage_factor: 2.0           # again; settles at 2 x a constant bound |M^-1 d|_j (about 1.3 x a
                                   # sinusoid's), sigma_j from L2_j and the gain cap
-  # Hz, low-pass of nu per channel: pitch 5 Hz, not the default 10 (the lateral tilts carry
-  # pitch; at 10 Hz a draw with 8 ms latency and servo lag exceeded the tilt-rate criteria)
-  accel_filter_hz: [20, 5, 20, 4, 4, 4]
+  # Hz, low-pass of nu per channel: pitch 3 Hz, not the default 10 (the lateral tilts carry
+  # pitch; at 10 and 5 Hz a pitched hover with 8 ms latency and doubled sensor noise moved them
+  # at 0.48 and 0.28 of their slew rate RMS, past the quarter the acceptance allows; 3 Hz: 0.21)
+  accel_filter_hz: [20, 3, 20, 4, 4, 4]
   bias:                           # the steady part of M^-1 d per channel (autopilot/control/bias.py)
     gain_per_s2: 4                # Gamma_j [1/s^2]; at most L2_j^2 / 4 (critically damped)
     bound: [1, 10, 1, 3, 3, 3]    # rad/s^2, m/s^2: a CoM 3 cm off the pivots is ~9 rad/s^2 of pitch,
