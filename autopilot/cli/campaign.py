@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import textwrap
 from typing import Any
 
 from autopilot.cli.console import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_OK, StatusLine
@@ -37,6 +38,7 @@ def _print_summary(summary: dict[str, Any], folder: str, flown: int, wall: float
         deg = {k: "-" if v is None else f"{v:.2f}" for k, v in att.items()}
         print(f"{law}: {s['passed']}/{s['runs']} passed ({_pct(s['pass_rate'])}, 95 % CI "
               f"{_pct(lo)}-{_pct(hi)})")
+        _print_feasible(s)
         print(f"  RMS position [cm]  p50 {cm['p50']}  p90 {cm['p90']}  p95 {cm['p95']}  "
               f"max {cm['max']}")
         print(f"  RMS attitude [deg] p50 {deg['p50']}  p90 {deg['p90']}  p95 {deg['p95']}  "
@@ -52,9 +54,41 @@ def _print_summary(summary: dict[str, Any], folder: str, flown: int, wall: float
         print(f"{p['a']} vs {p['b']}: {p['a']} has the smaller RMS position in "
               f"{_pct(p['a_better_share'])} of {p['runs']} draws (median difference "
               f"{'-' if diff is None else f'{diff * 100:+.2f} cm'})")
+    _print_trim(summary.get("trim"))
     _print_adaptation(summary.get("adaptation", {}))
     print(f"  {flown} runs flown in {wall:.1f} s; results.csv, summary.json and plots in "
           f"{folder}")
+
+
+def _print_feasible(s: dict[str, Any]) -> None:
+    """One law's pass rate over the trim-feasible draws, and its aborts there."""
+    f = s.get("trim_feasible")
+    if f is None:
+        return
+    lo, hi = f["pass_rate_ci95"]
+    print(f"  trim-feasible draws: {f['passed']}/{f['runs']} passed ({_pct(f['pass_rate'])}, "
+          f"95 % CI {_pct(lo)}-{_pct(hi)}); {s['trim_infeasible']} infeasible "
+          f"({s['trim_infeasible_passed']} passed), {s['trim_unknown']} unknown")
+    aborts = s["loss_of_control_feasible"]
+    if aborts:
+        print(f"  loss-of-control aborts on trim-feasible draws: "
+              f"{' '.join(str(i) for i in aborts)}")
+
+
+def _print_trim(trim: dict[str, Any] | None) -> None:
+    """The draws' feasibility and every infeasible draw, grouped by what binds."""
+    if not trim:
+        return
+    m = trim["margins"]
+    print(f"trim feasibility of the plant's draws (tilts {m['tilt_margin_deg']:g} deg inside "
+          f"their ranges, thrust <= {m['thrust_share']:.0%} of the maximum; the reference's "
+          f"{m['reference']} every {m['sample_step_s']:g} s): {trim['feasible']} of "
+          f"{trim['draws']} draws feasible, {trim['infeasible']} infeasible, "
+          f"{trim['unknown']} unknown")
+    for kind, indices in trim["infeasible_by_limit"].items():
+        print(textwrap.fill(" ".join(str(i) for i in indices), width=100,
+                            initial_indent=f"  infeasible, {kind} ({len(indices)}): ",
+                            subsequent_indent="    "))
 
 
 def _print_adaptation(adaptation: dict[str, Any]) -> None:

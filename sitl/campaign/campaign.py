@@ -4,6 +4,10 @@ The folder holds ``campaign.json`` (the spec's fingerprint and what it varied), 
 (:mod:`sitl.campaign.table`), ``summary.json`` (:mod:`sitl.campaign.summary`) and the PNGs
 (:mod:`sitl.campaign.plots`). Started again on the same folder, a campaign skips the runs
 already in ``results.csv``; a folder of another campaign is refused unless ``restart``.
+
+The trim columns (:mod:`sitl.campaign.run`) are no flight result: rows read without them, or
+written under other margins than :data:`TRIM_CHECK` (``campaign.json`` records them), get them
+recomputed from their draws, and ``results.csv`` is written again with them.
 """
 
 from __future__ import annotations
@@ -16,16 +20,20 @@ from pathlib import Path
 from typing import Any
 
 from autopilot.analysis.results import json_safe
+from autopilot.mission.feasibility import SAMPLE_STEP_S, THRUST_SHARE, TILT_MARGIN_DEG
 from autopilot.mission.schema import mission_from_dict
 from sitl.campaign import plots
 from sitl.campaign.adaptation import has_estimate_and_bound
 from sitl.campaign.execution import execute
-from sitl.campaign.run import columns
+from sitl.campaign.run import columns, draw_trim
 from sitl.campaign.spec import CampaignSpec
 from sitl.campaign.summary import LIMITED, influence, summarize
-from sitl.campaign.table import TableWriter, read_table
+from sitl.campaign.table import TableWriter, read_table, rewrite_table, table_columns
 
 Progress = Callable[[int, int, int, float], None]  # (done, total, failed, elapsed s)
+# what the trim columns were computed with (autopilot.mission.feasibility)
+TRIM_CHECK = {"tilt_margin_deg": TILT_MARGIN_DEG, "thrust_share": THRUST_SHARE,
+              "sample_step_s": SAMPLE_STEP_S, "reference": "pose, velocity and acceleration"}
 
 
 class CampaignError(RuntimeError):
@@ -74,20 +82,27 @@ def run_campaign(spec: CampaignSpec, folder: str | Path, *, workers: int | None 
     folder.mkdir(parents=True, exist_ok=True)
     table, meta = folder / "results.csv", folder / "campaign.json"
     fingerprint = spec.fingerprint()
+    old_meta = json.loads(meta.read_text()) if meta.exists() else {}
     if restart:
         table.unlink(missing_ok=True)
     elif meta.exists() and table.exists():
-        old = json.loads(meta.read_text()).get("fingerprint")
+        old = old_meta.get("fingerprint")
         if old != fingerprint:
             raise CampaignError(f"{folder} holds another campaign ({old}, this one is "
                                 f"{fingerprint}): use another folder or restart")
-    meta.write_text(_dump({"name": spec.name, "spec": spec.source,
-                               "mission": spec.mission_source, "fingerprint": fingerprint,
-                               "runs": spec.runs, "seed": spec.seed, "laws": spec.law_names,
-                               "parameters": {d.name: {d.kind: list(d.args)}
-                                              for d in spec.parameters}}))
     cols = columns(spec)
-    rows = [r for r in read_table(table) if r["index"] < spec.runs]
+    stored, recomputed = _with_trim(spec, read_table(table),
+                                    old_meta.get("trim_check") == TRIM_CHECK)
+    if recomputed or (stored and table_columns(table) != cols):
+        rewrite_table(table, stored, cols)
+    # after the table: campaign.json's trim_check vouches for the trim columns written
+    meta.write_text(_dump({"name": spec.name, "spec": spec.source,
+                           "mission": spec.mission_source, "fingerprint": fingerprint,
+                           "runs": spec.runs, "seed": spec.seed, "laws": spec.law_names,
+                           "parameters": {d.name: {d.kind: list(d.args)}
+                                          for d in spec.parameters},
+                           "trim_check": TRIM_CHECK}))
+    rows = [r for r in stored if r["index"] < spec.runs]
     done = {(r["index"], r["law"]) for r in rows}
     tasks = [(i, law) for i in range(spec.runs) for law in spec.law_names
              if (i, law) not in done]
@@ -114,6 +129,22 @@ def run_campaign(spec: CampaignSpec, folder: str | Path, *, workers: int | None 
     (folder / "summary.json").write_text(_dump(summary))
     figures = _plots(spec, rows, folder, limits) if make_plots and rows else []
     return CampaignResult(rows, summary, folder, figures, flown, time.perf_counter() - wall0)
+
+
+def _with_trim(spec: CampaignSpec, rows: list[dict[str, Any]], current: bool,
+               ) -> tuple[list[dict[str, Any]], bool]:
+    """``rows`` with their trim columns, kept where ``current`` (computed with
+    :data:`TRIM_CHECK`) and present, recomputed from the draw (once per index) otherwise; and
+    whether any was recomputed."""
+    cache: dict[int, dict[str, Any]] = {}
+    out = []
+    for r in rows:
+        if not (current and "trim_feasible" in r):
+            if r["index"] not in cache:
+                cache[r["index"]] = draw_trim(spec, r["index"])
+            r = {**r, **cache[r["index"]]}
+        out.append(r)
+    return out, bool(cache)
 
 
 def _plots(spec: CampaignSpec, rows: list[dict[str, Any]], folder: Path,

@@ -5,7 +5,8 @@
 * ``pass_rate.png``: the pass rate against each varied parameter
   (:func:`sitl.campaign.summary.binned_pass_rate`, one line per law);
 * ``scatter.png``: the runs of the first law over the two most influential parameters
-  (:func:`sitl.campaign.summary.influence`), passed and failed apart;
+  (:func:`sitl.campaign.summary.influence`), passed and failed apart, trim-infeasible draws
+  circled;
 * ``estimate_vs_bound.png`` (campaigns with an injected disturbance and the per-channel
   adaptive law): each law's settled rho_hat_j against the bound |M^-1 d|_j and, below, what it
   fell to after the disturbance stopped (:mod:`sitl.campaign.adaptation`).
@@ -21,7 +22,7 @@ import numpy as np
 
 from autopilot.analysis.plots import plt, save
 from sitl.campaign.adaptation import CHANNELS
-from sitl.campaign.summary import binned_pass_rate
+from sitl.campaign.summary import binned_pass_rate, trim_state
 
 
 def _column(rows: list[dict[str, Any]], key: str) -> np.ndarray:
@@ -77,8 +78,12 @@ def scatter(rows: list[dict[str, Any]], law: str, pair: tuple[str, str], path: P
     fig, ax = plt.subplots(figsize=(5.5, 4.5))
     ok = _column(sub, "passed").astype(bool)
     x, y = _column(sub, pair[0]), _column(sub, pair[1])
+    infeasible = np.array([trim_state(r) is False for r in sub], dtype=bool)
     ax.scatter(x[ok], y[ok], s=12, c="tab:green", label="passed")
     ax.scatter(x[~ok], y[~ok], s=16, c="tab:red", marker="x", label="failed")
+    if infeasible.any():
+        ax.scatter(x[infeasible], y[infeasible], s=60, facecolors="none", edgecolors="0.4",
+                   lw=0.8, label="trim-infeasible draw")
     ax.set_xlabel(pair[0])
     ax.set_ylabel(pair[1])
     ax.set_title(f"{law}: the two most influential parameters")

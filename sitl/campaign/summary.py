@@ -12,16 +12,25 @@ that peak inside the range (a centre-of-mass offset of either sign) where a rank
 sees none; with n runs per bin its noise floor is about 2 / sqrt(n). ``adaptation``: the
 per-channel estimate against the injected disturbance's bound
 (:func:`sitl.campaign.adaptation.adaptation_summary`).
+
+Feasibility (the rows' trim columns, :mod:`sitl.campaign.run`): each law's pass rate and its
+interval over all draws and again over the trim-feasible draws alone (a draw whose plant cannot
+fly the reference within the margined limits is no test of the law), with the infeasible and
+unknown counts and the loss-of-control aborts among feasible draws; ``trim`` lists every
+infeasible draw with what binds, and groups them by it (:func:`trim_summary`).
 """
 
 from __future__ import annotations
 
 import math
+import re
 from typing import Any
 
 import numpy as np
 
+from autopilot.mission.feasibility import SAMPLE_STEP_S, THRUST_SHARE, TILT_MARGIN_DEG
 from sitl.campaign.adaptation import adaptation_summary
+from sitl.campaign.run import LOSS_OF_CONTROL
 
 PERCENTILES = (50, 90, 95, 99)
 BINS = 8  # equal-count bins of a parameter's values
@@ -81,17 +90,71 @@ def influence(rows: list[dict[str, Any]], varied: list[str]) -> dict[str, float]
     return dict(sorted(out.items(), key=lambda kv: -kv[1]))
 
 
-def law_summary(rows: list[dict[str, Any]], varied: list[str], limits: Limits,
-                ) -> dict[str, Any]:
-    """Pass rate, interval, percentiles and worst runs of one law's rows."""
+def trim_state(row: dict[str, Any]) -> bool | None:
+    """The row's ``trim_feasible``: True, False, or None when unknown (or absent)."""
+    value = row.get("trim_feasible")
+    return value if isinstance(value, bool) else None
+
+
+def pass_counts(rows: list[dict[str, Any]]) -> dict[str, Any]:
+    """Runs, passes, pass rate and its Wilson interval of ``rows``."""
     n = len(rows)
     passed = sum(bool(r["passed"]) for r in rows)
     lo, hi = wilson_interval(passed, n)
+    return {"runs": n, "passed": passed, "pass_rate": passed / n if n else None,
+            "pass_rate_ci95": [lo, hi]}
+
+
+def _feasibility(rows: list[dict[str, Any]]) -> dict[str, Any]:
+    """One law's pass rate over its trim-feasible draws, and the rest counted."""
+    states = [trim_state(r) for r in rows]
+    infeasible = [r for r, f in zip(rows, states, strict=True) if f is False]
+    return {"trim_feasible": pass_counts([r for r, f in zip(rows, states, strict=True) if f]),
+            "trim_infeasible": len(infeasible),
+            "trim_infeasible_passed": sum(bool(r["passed"]) for r in infeasible),
+            "trim_unknown": sum(f is None for f in states),
+            "loss_of_control_feasible": sorted(
+                r["index"] for r, f in zip(rows, states, strict=True)
+                if f and LOSS_OF_CONTROL in str(r.get("reason", "")))}
+
+
+_BINDING = re.compile(r"^(T|alpha|beta)\d .* at ([\w-]+),")  # Feasibility.text's form
+
+
+def binding_kind(limit: str) -> str:
+    """``beta at takeoff`` of a ``trim_limit`` (the actuator kind, the segment where it
+    binds); the text itself when it has another form."""
+    m = _BINDING.match(limit)
+    return f"{m[1]} at {m[2]}" if m else limit
+
+
+def trim_summary(rows: list[dict[str, Any]]) -> dict[str, Any]:
+    """The draws' feasibility: counts, every infeasible draw with what binds, and the
+    infeasible draws grouped by the actuator kind and segment that bind."""
+    draws = {r["index"]: r for r in sorted(rows, key=lambda r: r["index"])}
+    states = {i: trim_state(r) for i, r in draws.items()}
+    infeasible = [{"index": i, "trim_margin": r.get("trim_margin"),
+                   "trim_limit": r.get("trim_limit")}
+                  for i, r in draws.items() if states[i] is False]
+    groups: dict[str, list[int]] = {}
+    for d in infeasible:
+        groups.setdefault(binding_kind(str(d["trim_limit"])), []).append(d["index"])
+    return {"margins": {"tilt_margin_deg": TILT_MARGIN_DEG, "thrust_share": THRUST_SHARE,
+                        "sample_step_s": SAMPLE_STEP_S,
+                        "reference": "pose, velocity and acceleration"},
+            "draws": len(draws), "feasible": sum(f is True for f in states.values()),
+            "infeasible": len(infeasible), "unknown": sum(f is None for f in states.values()),
+            "infeasible_by_limit": dict(sorted(groups.items(), key=lambda kv: -len(kv[1]))),
+            "infeasible_draws": infeasible}
+
+
+def law_summary(rows: list[dict[str, Any]], varied: list[str], limits: Limits,
+                ) -> dict[str, Any]:
+    """Pass rate, interval, percentiles and worst runs of one law's rows."""
     pos = np.array([r["rms_position_m"] for r in rows], dtype=float)
     worst = sorted(rows, key=lambda r: -acceptance_ratio(r, limits))[:WORST]
     return {
-        "runs": n, "passed": passed, "pass_rate": passed / n if n else None,
-        "pass_rate_ci95": [lo, hi], "interval": "Wilson score, 95 %",
+        **pass_counts(rows), "interval": "Wilson score, 95 %", **_feasibility(rows),
         "incomplete": sum(not r["completed"] for r in rows),
         "rms_position_m": _percentiles(pos),
         "rms_attitude_deg": _percentiles(np.array([r["rms_attitude_deg"] for r in rows],
@@ -101,7 +164,8 @@ def law_summary(rows: list[dict[str, Any]], varied: list[str], limits: Limits,
         "worst": [{"index": r["index"], "acceptance_ratio": acceptance_ratio(r, limits),
                    "rms_position_m": r["rms_position_m"],
                    "rms_attitude_deg": r["rms_attitude_deg"], "reason": r["reason"],
-                   **{k: r[k] for k in varied}} for r in worst],
+                   "trim_feasible": trim_state(r), **{k: r[k] for k in varied}}
+                  for r in worst],
         "influence_on_pass_rate": influence(rows, varied),
     }
 
@@ -133,4 +197,5 @@ def summarize(rows: list[dict[str, Any]], laws: list[str], varied: list[str], li
             "laws": {law: law_summary([r for r in rows if r["law"] == law], varied, limits)
                      for law in laws},
             "paired": paired(rows, laws) if len(laws) > 1 else [],
+            "trim": trim_summary(rows),
             "adaptation": adaptation_summary(rows, laws)}

@@ -2,7 +2,9 @@
 
 The file is the campaign's memory: a campaign started again on the same folder skips every
 (index, law) already in it, so an interrupted campaign resumes where it stopped. A last line cut
-short by the interruption is dropped when the file is opened again.
+short by the interruption is dropped when the file is opened again. A file written with other
+columns (an older version's) is read as it is, absent columns absent from its rows, and
+:func:`rewrite_table` writes it again with the current ones.
 """
 
 from __future__ import annotations
@@ -14,7 +16,8 @@ from typing import Any
 
 _INTS = ("index", "plant_seed", "samples")
 _BOOLS = ("passed", "completed")
-_TEXT = ("law", "reason")
+_MAYBE = ("trim_feasible",)  # True, False, or None (an empty cell: not known)
+_TEXT = ("law", "reason", "trim_limit")
 
 
 def _parse(row: dict[str, str]) -> dict[str, Any]:
@@ -24,6 +27,8 @@ def _parse(row: dict[str, str]) -> dict[str, Any]:
             out[key] = value
         elif key in _BOOLS:
             out[key] = value == "True"
+        elif key in _MAYBE:
+            out[key] = {"True": True, "False": False}.get(value)
         elif key in _INTS:
             out[key] = int(value)
         else:
@@ -40,6 +45,28 @@ def read_table(path: Path) -> list[dict[str, Any]]:
         text = text[: text.rfind("\n") + 1]
         path.write_text(text)
     return [_parse(r) for r in csv.DictReader(text.splitlines())]
+
+
+def table_columns(path: Path) -> list[str]:
+    """The header of a results CSV ([] when absent or empty)."""
+    if not path.exists():
+        return []
+    with path.open(newline="") as f:
+        return next(csv.reader(f), [])
+
+
+def rewrite_table(path: Path, rows: list[dict[str, Any]], columns: list[str]) -> None:
+    """Write ``rows`` to ``path`` again with ``columns`` (through a temporary file, so an
+    interruption leaves the old file or the new one)."""
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.unlink(missing_ok=True)
+    writer = TableWriter(tmp, columns)
+    try:
+        for row in rows:
+            writer.write(row)
+    finally:
+        writer.close()
+    tmp.replace(path)
 
 
 class TableWriter:
