@@ -15,10 +15,11 @@ controller:
   # 1/s; roll, pitch, yaw, north, east, down. Moderate nominal gains: the measured position
   # noise goes through L1 L2 into the duct tilts, whose reaction moments land on the weak
   # pitch axis (pitch/north above ~8 go unstable); pitch stays low (non-minimum-phase).
-  # Roll and yaw 12: at 8, in a pitched trim near the authority limit, they showed a 1-2 Hz
-  # limit cycle; the prediction over the state's age gives them the margin for 12.
-  L1: [12, 4, 12, 4, 4, 4]
-  L2: [12, 4, 12, 4, 4, 4]
+  # Tuned with the steady-disturbance estimate and the prediction (campaigns/tuned/
+  # pitch_hover_30_adaptive.yaml says how): more damping (L1 + L2) and less stiffness
+  # (L1 L2) on the rotation than equal L1 and L2 give.
+  L1: [18.3, 6.1, 18.3, 3.9, 3.9, 3.9]
+  L2: [8.3, 2.76, 8.3, 4.7, 4.7, 4.7]
   adaptive:
     form: channel
     gamma: 20.0                   # rho_hat follows the disturbance within 1/(gamma sigma) ~ 4 s
@@ -39,7 +40,7 @@ controller:
   # at 0.48 and 0.28 of their slew rate RMS, past the quarter the acceptance allows; 3 Hz: 0.21)
   accel_filter_hz: [20, 3, 20, 4, 4, 4]
   bias:                           # the steady part of M^-1 d per channel (autopilot/control/bias.py)
-    gain_per_s2: 4                # Gamma_j [1/s^2]; at most L2_j^2 / 4 (critically damped)
+    gain_per_s2: 4                # Gamma_j [1/s^2]; L2_j^2 / 4 is critically damped (pitch: 0.7)
     bound: [1, 10, 1, 3, 3, 3]    # rad/s^2, m/s^2: a CoM 3 cm off the pivots is ~9 rad/s^2 of pitch,
                                   # a 15 % mass error 1.5 m/s^2
   predict: true                   # each state moved forward by its measured age + half a period
