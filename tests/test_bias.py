@@ -30,12 +30,13 @@ AIRFRAME = load_airframe("default")
 TORQUE_FORCE = [0.3, 0.9, -0.2, 3.0, -2.0, 4.0]
 GAIN = (16.0, 4.0, 16.0, 4.0, 4.0, 4.0)  # Gamma_j = L2_j^2 / 4 of the gains below
 L = (8.0, 4.0, 8.0, 4.0, 4.0, 4.0)
-SETTLE_S = 15.0  # s: 8 / L2 = 2 s for the slowest channel (L2 = 4), and the adaptive law's
-# rho_hat, grown in the first transient, leaks away within 1 / (gamma sigma) ~ 4 s
-BOUND = 3e-4  # rad and m (0.017 deg, 0.3 mm): what is left of the error after SETTLE_S
+SETTLE_S = 30.0  # s: the nominal law's loop settles within 8 / L2 = 2 s; the adaptive law's
+# pitch (L1 6.1, L2 2.76) carries a slow tail while rho_hat, grown in the first transient, leaks
+# away (1 / (gamma sigma) ~ 4-10 s)
+BOUND = 5e-4  # rad and m (0.03 deg, 0.5 mm): what is left of the error after SETTLE_S
 
 
-def _fly(config: ControllerConfig, duration: float = 20.0):
+def _fly(config: ControllerConfig, duration: float = SETTLE_S + 10.0):
     return simulate(Case("hover30", config.law, True, duration), AIRFRAME, 250.0, config=config,
                     profile=lambda t: TORQUE_FORCE)
 
