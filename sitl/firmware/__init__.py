@@ -52,6 +52,8 @@ How to add a personality (e.g. ``px4.py``, ``ardupilot.py``): subclass
 publication, and swap the seams it names as class attributes:
 
 * stream rules: ``companion_rates_hz`` and ``gcs_rates_hz``, {message id: default rate [Hz]};
+  ``stream_phases_ms``, their grids' offsets; ``timer_ids``, the ids among them that are the
+  firmware's own timers, no streams (ArduPilot's TIMESYNC request);
 * arming checks and mode switches: ``commander_type``, a
   :class:`~sitl.firmware.commander.Commander` subclass overriding ``prearm_failure`` and, for
   another mode encoding, ``set_mode`` with its own mode class (the interface of

@@ -4,12 +4,17 @@ What it does, each rule from the ArduPilot source (file and function in the modu
 all of them in /work/notes/ardupilot-rules.md):
 
 * AUTOPILOT_VERSION on MAV_CMD_REQUEST_MESSAGE: 4.5.7 official (:data:`COPTER_SW_VERSION`).
+* TIMESYNC: a request answered with the receive time (AP-TS-1), answers never answered
+  (AP-TS-2); its own request on every link every 10 s, not a stream (AP-TS-3), ts1 in ns
+  plus the system id (AP-TS-4).
 * HEARTBEAT: MAV_AUTOPILOT_ARDUPILOTMEGA, type from FRAME_CLASS (ArduCopter/system.cpp
   ``get_frame_mav_type``), custom_mode the ArduCopter mode number, base_mode as
   ``GCS_MAVLINK_Copter::base_mode`` (:mod:`~sitl.firmware.ardupilot_modes`); boots in STABILIZE.
 * Streams: HEARTBEAT only until asked (every SRn_ rate defaults to 0, ArduCopter/GCS_Mavlink.cpp
   ``GCS_MAVLINK_Parameters::var_info``); stamped at send time (``AP_HAL::millis()`` in
-  ``send_attitude`` / ``send_local_position``); SET_MESSAGE_INTERVAL faster than 0.8 x
+  ``send_attitude`` / ``send_local_position``, docs/firmware/ardupilot.md AP-ST-1: latency
+  shows in the values, not the stamps), the current estimate at every slot (AP-ST-2);
+  SET_MESSAGE_INTERVAL faster than 0.8 x
   SCHED_LOOP_RATE denied with ArduPilot's text (GCS_Common.cpp ``set_message_interval``,
   ``cap_message_interval``); LOCAL_POSITION_NED only once the EKF has an origin
   (``send_local_position``; :mod:`~sitl.firmware.ardupilot_events`).
@@ -60,10 +65,14 @@ from sitl.plant import Plant
 M = mavlink
 # streams a link can be asked for, all off by default (SRn_* = 0) but HEARTBEAT at 1 Hz
 # (GCS_Common.cpp initialise_message_intervals_from_streamrates)
+# AP-TS-3: ArduPilot's own TIMESYNC request when more than interval_ms = 10000 ms passed since
+# the last (GCS_MAVLINK::update_receive, checked every millisecond here): at 10.001 s, 20.002 s...
+TIMESYNC_REQUEST_MS = 10001.0
 ARDUPILOT_RATES_HZ = {M.MAVLINK_MSG_ID_HEARTBEAT: 1.0, M.MAVLINK_MSG_ID_SYS_STATUS: 0.0,
                       ATTITUDE: 0.0, LOCAL_POSITION_NED: 0.0,
                       M.MAVLINK_MSG_ID_ATTITUDE_QUATERNION: 0.0,
-                      M.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW: 0.0, M.MAVLINK_MSG_ID_RC_CHANNELS: 0.0}
+                      M.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW: 0.0, M.MAVLINK_MSG_ID_RC_CHANNELS: 0.0,
+                      M.MAVLINK_MSG_ID_TIMESYNC: 1000.0 / TIMESYNC_REQUEST_MS}
 # AUTOPILOT_VERSION.flight_sw_version: ArduCopter 4.5.7, the release whose rules this reads,
 # official (FIRMWARE_VERSION_TYPE_OFFICIAL 255), packed as GCS_Common.cpp
 # ``GCS_MAVLINK::send_autopilot_version`` packs AP_FWVersion: major << 24 | minor << 16 |
@@ -100,6 +109,9 @@ class ArduCopter(FlightController):
     param_encoding = "c_cast"
     companion_rates_hz = ARDUPILOT_RATES_HZ
     gcs_rates_hz = ARDUPILOT_RATES_HZ
+    # AP-TS-3: the first request after 10 s of boot, on every (non-private) link; a timer
+    stream_phases_ms = {M.MAVLINK_MSG_ID_TIMESYNC: TIMESYNC_REQUEST_MS}
+    timer_ids = frozenset({M.MAVLINK_MSG_ID_TIMESYNC})
     commander_type = CopterCommander
     commander: CopterCommander
 
@@ -121,6 +133,11 @@ class ArduCopter(FlightController):
                                     self.counters)
         telemetry.fc = self
         telemetry.flight_sw_version = COPTER_SW_VERSION
+        telemetry.sample_stamps = False  # AP-ST-1, AP-ST-2
+        # AP-TS-4: timesync_timestamp_ns() adds the system id to tell its own requests' answers
+        telemetry.timesync_cookie_ns = int(self.param("SYSID_THISMAV"))
+        self.params.on_change("SYSID_THISMAV",
+                              lambda v: setattr(telemetry, "timesync_cookie_ns", int(v)))
         self.publisher.telemetry = telemetry
         self.params.on_change("FRAME_CLASS", lambda _v: self._frame_changed())
         for name in self.params.names():
@@ -258,6 +275,8 @@ class ArduCopter(FlightController):
         now = self.clock.time_boot_ms
         if mtype in ACTUATOR_MESSAGES:
             self._actuator_message(msg, peer)
+        elif mtype == "TIMESYNC":  # AP-TS-1, AP-TS-2
+            self.commands.timesync(msg, peer)
         elif mtype in ("COMMAND_LONG", "COMMAND_INT"):
             self.commands.command(msg, peer, command_params(msg))  # DO_SET_ACTUATOR: UNSUPPORTED
         elif mtype == "HEARTBEAT":

@@ -9,9 +9,11 @@ UNSUPPORTED, and a non-finite param1/param2 DENIED (DO_SET_MODE checks its own).
 another system or component gets no ACK (that one may answer). MAV_CMD_DO_SET_ACTUATOR is an
 actuator command (:mod:`sitl.firmware.intake`), streamed without ACK.
 
-Requests: TIMESYNC (answered with simulation time), MISSION_REQUEST_LIST (no mission: count
-0) and the parameter protocol (PARAM_REQUEST_LIST, PARAM_REQUEST_READ, PARAM_SET: the
-personality's :class:`~sitl.firmware.params.ParameterTable`).
+Requests: TIMESYNC (:meth:`CommandHandler.timesync`: a request answered with the flight
+controller's time now, docs/firmware/px4.md PX4-TS-1/2 and ardupilot.md AP-TS-1/2, alike on the
+wire), MISSION_REQUEST_LIST (no mission: count 0) and the parameter protocol
+(PARAM_REQUEST_LIST, PARAM_REQUEST_READ, PARAM_SET: the personality's
+:class:`~sitl.firmware.params.ParameterTable`).
 """
 
 from __future__ import annotations
@@ -55,18 +57,24 @@ class CommandHandler:
     interval_result : callable, optional
         ``interval_result(msg_id, interval_us)``: a MAV_RESULT when the firmware refuses a
         SET_MESSAGE_INTERVAL before looking at its streams (ArduPilot's rate cap), else None.
+    fc_time_ns : callable, optional
+        ``fc_time_ns()``: the flight controller's boot clock now [ns] (TIMESYNC answers);
+        simulation time by default.
     """
 
     message_before_ack = False  # a requested message goes out after its COMMAND_ACK
 
     def __init__(self, commander: Commander, publisher: Publisher, clock: SimClock,
                  params: ParameterTable,
-                 interval_result: Callable[[float, float], int | None] | None = None) -> None:
+                 interval_result: Callable[[float, float], int | None] | None = None,
+                 fc_time_ns: Callable[[], int] | None = None) -> None:
         self.commander = commander
         self.publisher = publisher
         self.clock = clock
         self.params = params
         self.interval_result = interval_result or (lambda _msg_id, _interval_us: None)
+        self.fc_time_ns = fc_time_ns or (lambda: self.clock.time_usec * 1000)
+        self.timesync_answers = 0  # TIMESYNC with tc1 != 0 heard: answers, never answered
 
     def command(self, msg: Any, peer: Peer, p: list[float]) -> None:
         """Handle a command (its params ``p`` from :func:`command_params`) and ACK it."""
@@ -105,11 +113,24 @@ class CommandHandler:
                                                      msg.get_srcSystem(),
                                                      msg.get_srcComponent()))
 
+    def timesync(self, msg: Any, peer: Peer) -> None:
+        """A TIMESYNC: a request (tc1 == 0) is answered at once on its link with tc1 = our
+        boot time now [ns] and its ts1 echoed (PX4-TS-1: ``MavlinkTimesync::handle_message``;
+        AP-TS-1: ``GCS_MAVLINK::handle_timesync``); anything else is an answer, which is never
+        answered (PX4-TS-2, AP-TS-2) and only counted: the FCs' own offset filters (PX4) and
+        round-trip logs (ArduPilot) would take it, and nothing in the SITL uses the
+        companion's clock."""
+        if msg.tc1 != 0:
+            self.timesync_answers += 1
+            return
+        # at simulation time 0 the answer would read as a request (a real boot clock is past 0)
+        peer.link.send(M.MAVLink_timesync_message(max(1, self.fc_time_ns()), msg.ts1))
+
     def request(self, msg: Any, peer: Peer) -> None:
         """TIMESYNC, MISSION_REQUEST_LIST or a parameter message; others are ignored."""
         mtype = msg.get_type()
-        if mtype == "TIMESYNC" and msg.tc1 == 0:
-            peer.link.send(M.MAVLink_timesync_message(self.clock.time_usec * 1000, msg.ts1))
+        if mtype == "TIMESYNC":
+            self.timesync(msg, peer)
         elif mtype == "MISSION_REQUEST_LIST" and addressed_to_us(msg):
             peer.link.send(M.MAVLink_mission_count_message(
                 msg.get_srcSystem(), msg.get_srcComponent(), 0, msg.mission_type))

@@ -73,6 +73,7 @@ class FlightController:
     companion_rates_hz: dict[int, float] = COMPANION_RATES_HZ  # stream rules: default rates
     gcs_rates_hz: dict[int, float] = GCS_RATES_HZ
     stream_phases_ms: dict[int, float] = {}  # ms, publication grid offsets per message id
+    timer_ids: frozenset[int] = frozenset()  # ids of the rate tables that are the FC's timers
     param_encoding: str = "bytewise"  # how integer parameters travel (sitl.firmware.params)
     commander_type: type[Commander] = Commander  # arming checks and mode switches
     acceptance_type: type[ActuatorAcceptance] = ActuatorAcceptance  # actuator acceptance
@@ -85,9 +86,11 @@ class FlightController:
         self.plant = plant
         self.clock = clock = SimClock(plant.config.rate_hz)
         self.config = config = failsafe or FailsafeConfig()
-        phases = self.stream_phases_ms
-        self.peers = [Peer.with_rates(companion, True, self.companion_rates_hz, clock, phases)] + [
-            Peer.with_rates(link, False, self.gcs_rates_hz, clock, phases) for link in gcs]
+        phases, timers = self.stream_phases_ms, self.timer_ids
+        self.peers = [Peer.with_rates(companion, True, self.companion_rates_hz, clock, phases,
+                                      timers)] + [
+            Peer.with_rates(link, False, self.gcs_rates_hz, clock, phases, timers)
+            for link in gcs]
         self.status = VehicleStatus(mav_type=self.mav_type, mav_autopilot=self.mav_autopilot)
         self.counters = Counters()
         self.outputs = Outputs(plant, airframe)
@@ -108,7 +111,7 @@ class FlightController:
                                    available=self.stream_available)
         self.params = self.parameters()
         self.commands = CommandHandler(self.commander, self.publisher, clock, self.params,
-                                       self.interval_result)
+                                       self.interval_result, self.fc_time_ns)
         self._end_step: int | None = None
         self._stop = False
         self._started_wall = time.monotonic()
@@ -132,6 +135,14 @@ class FlightController:
     def stream_available(self, msg_id: int) -> bool:
         """False while the firmware has nothing to publish for ``msg_id`` (always True here)."""
         return True
+
+    def fc_time_ns(self) -> int:
+        """The flight controller's boot clock now [ns]: simulation time; in real time the
+        clock runs between physics events too (``hrt_absolute_time()``, ``micros64()``)."""
+        usec = self.clock.time_usec
+        if self.lockstep.realtime and self.lockstep.paced:
+            usec = max(usec, self.lockstep.pacing_usec(time.monotonic()))
+        return usec * 1000
 
     def stop(self) -> None:
         """Ask :meth:`run` to return (signal handlers call this)."""
@@ -235,9 +246,9 @@ class FlightController:
         self._publish(self.clock.step, force=True)
 
     def _publish(self, step: int, force: bool = False) -> None:
-        if self.publisher.publish(step, force):
-            self.lockstep.published(self.clock.time_boot_ms * 1000,  # a new state to answer
-                                    self.peers[0].link.reads, time.monotonic())
+        if self.publisher.publish(step, force):  # a new state to answer, by its own stamp
+            self.lockstep.published(self.publisher.state_usec, self.peers[0].link.reads,
+                                    time.monotonic())
 
     # -- incoming ------------------------------------------------------------------------
 
@@ -246,6 +257,8 @@ class FlightController:
         mtype = msg.get_type()
         if mtype in ACTUATOR_MESSAGES:
             self._actuator_command(self.acceptance.from_message(msg), peer)
+        elif mtype == "TIMESYNC":  # PX4-TS-1, PX4-TS-2 (the ideal core answers as PX4)
+            self.commands.timesync(msg, peer)
         elif mtype in ("COMMAND_LONG", "COMMAND_INT"):
             params = command_params(msg)
             if msg.command == M.MAV_CMD_DO_SET_ACTUATOR:
@@ -284,10 +297,16 @@ class FlightController:
             self.counters.ignored += 1
 
     def _tick(self) -> None:
-        """One lockstep period: the companion answered the published state."""
+        """One lockstep period: the companion answered the published state. A slot whose
+        sample went out already publishes no state (PX4-ST-3), so there is nothing to answer
+        there: the clock goes on to the next slot (the sensors' latency has filled after at
+        most ``latency_s``)."""
         if self.lockstep.tick(time.monotonic()):
             self.reporter.statustext(M.MAV_SEVERITY_INFO, "Lockstep: companion back")
         self._advance(self._capped(self.clock.step + self.peers[0].control_period(self.clock)))
+        while self.publisher.state_held and not self._ended():
+            self._advance(self._capped(self.clock.step +
+                                       self.peers[0].control_period(self.clock)))
 
 
 def _data_waiting(link: MavLink) -> bool:

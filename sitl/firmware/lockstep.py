@@ -9,8 +9,10 @@ deterministic whatever the machine's load. The rules, as the companion sees them
    The first actuator command from the companion that answers this state (any of the four
    kinds, addressed to us, valid or not, armed or not) is the clock tick: the command is
    applied (when obeyed) and the plant advances exactly P; then the state of t + P is
-   published. A command answers the state when its ``time_usec`` is the state's time
-   (SET_ACTUATOR_CONTROL_TARGET, HIL_ACTUATOR_CONTROLS; 0 means unstamped) or, unstamped
+   published. A command answers the state when its ``time_usec`` is the state's stamp
+   (its ATTITUDE's ``time_boot_ms``: the sample's time where the firmware stamps so,
+   docs/firmware/px4.md PX4-ST-1; SET_ACTUATOR_CONTROL_TARGET, HIL_ACTUATOR_CONTROLS; 0 means
+   unstamped) or, unstamped
    (RC_CHANNELS_OVERRIDE, DO_SET_ACTUATOR), when it is the first since the publication that
    came in a later read of the companion link than the one being handled when the state went
    out (what that read brought was waiting before the companion could see the state: a
@@ -23,7 +25,10 @@ deterministic whatever the machine's load. The rules, as the companion sees them
    (arm, mode, interval requests, the companion's own telemetry) are handled where they fall
    between ticks.
 3. The companion answers each new state (a ``time_boot_ms`` it has not answered) with exactly
-   one actuator command, and answers a repeated state by re-sending that command.
+   one actuator command, and answers a repeated state by re-sending that command. A slot
+   whose sample was published already sends no state (PX4-ST-3: while the sensors' latency
+   fills at boot, or after an interval change): the plant runs on to the next slot, one
+   answer can cover several periods.
 4. Lost packets: with no tick for ``resend_s`` of wall time after the state went out (the
    companion's time to answer, not the SITL's own to publish) it is published again (same
    stamp), so a lost state or a lost answer costs one re-send, not a stall. Before the first
@@ -95,6 +100,7 @@ class Lockstep:
         self._last_tick_wall = 0.0  # s wall, the last tick or the publication after it
         self._last_resend_wall = 0.0  # s wall, the start or the last re-send
         self._pacing_base = (0.0, 0)  # (s wall, step) at which real-time pacing started
+        self.paced = False  # the pacing base is set (start, or a fallback)
 
     @property
     def realtime(self) -> bool:
@@ -105,6 +111,7 @@ class Lockstep:
         """The first state went out at wall time ``now`` [s], simulation step ``step``."""
         self._last_resend_wall = now
         self._pacing_base = (now, step)
+        self.paced = True
 
     def published(self, state_usec: int, read: int, now: float) -> None:
         """A new companion state of time ``state_usec`` [us] went out at wall time ``now`` [s],
@@ -175,6 +182,7 @@ class Lockstep:
             self.fallback = True
             self.answered = True  # only a state published from now on can resume the clock
             self._pacing_base = (now, step)
+            self.paced = True
             return Due.FALLBACK
         if not self.answered and \
                 now - max(self._last_tick_wall, self._last_resend_wall) >= self.resend_s:
@@ -188,6 +196,11 @@ class Lockstep:
         base_wall, base_step = self._pacing_base
         due = base_wall + (step - base_step) / self.rate_hz
         return min(MAX_PACING_WAIT_S, max(0.0, due - now))
+
+    def pacing_usec(self, now: float) -> int:
+        """Real time: the simulation time [us] that wall time ``now`` [s] has reached."""
+        base_wall, base_step = self._pacing_base
+        return round(base_step * 1e6 / self.rate_hz + (now - base_wall) * 1e6)
 
     def pacing_step(self, now: float) -> int:
         """Real time: the simulation step that wall time ``now`` [s] has reached."""

@@ -9,8 +9,13 @@ Rules, each from the PX4/PX4-Autopilot source (notes/px4-rules.md has the readin
   ``streams/LOCAL_POSITION_NED.hpp`` sends only a valid estimate (``xy_valid && v_xy_valid``:
   always, here), stamped by its own topic (``lpos.timestamp``), ATTITUDE by
   ``vehicle_attitude``'s: the seams :attr:`Px4v113.stream_phases_ms` and
-  :attr:`position_interval_min_us` carry PX4's skew and EKF rate, off (0) until the autopilot
-  pairs states by age.
+  :attr:`position_interval_min_us` carry PX4's skew and EKF rate. Those stamps are the
+  estimator's sample times, and a sample goes out once (docs/firmware/px4.md PX4-ST-1..3,
+  :mod:`~sitl.firmware.telemetry`, :mod:`~sitl.firmware.streams`).
+* TIMESYNC (docs/firmware/px4.md, both versions alike on the wire): requests answered with
+  ``hrt_absolute_time()`` in ns (PX4-TS-1, the core's :meth:`~sitl.firmware.commands.
+  CommandHandler.timesync`), answers never answered (PX4-TS-2); the onboard link streams
+  PX4's own requests at 10 Hz (PX4-TS-3: ``TIMESYNC`` in the ONBOARD rates).
 * The offboard signal (``offboard_control_mode``, :class:`~sitl.firmware.px4_outputs.
   OffboardSignal`) gates OFFBOARD and arming in it, and its loss after COM_OF_LOSS_T is the
   offboard-loss failsafe. SET_POSITION_TARGET_LOCAL_NED publishes it in both versions

@@ -3,10 +3,17 @@
 Each link (:class:`Peer`) has its own stream table; SET_MESSAGE_INTERVAL changes the link it
 arrives on. Defaults [Hz] (companion / GCS): HEARTBEAT 1/1, SYS_STATUS 1/1, ATTITUDE 50/10,
 LOCAL_POSITION_NED 50/10, ATTITUDE_QUATERNION 10/5, SERVO_OUTPUT_RAW 10/2,
-ACTUATOR_OUTPUT_STATUS 10/2. Publication times lie on a grid of the interval in simulation
-time, so streams of the same interval go out together with the same ``time_boot_ms``; the
-messages of one link published at one step leave in one UDP datagram. Requested messages
-(REQUEST_MESSAGE) follow their COMMAND_ACK at once.
+ACTUATOR_OUTPUT_STATUS 10/2, and on the companion link the flight controller's own TIMESYNC
+requests at 10 Hz (docs/firmware/px4.md PX4-TS-3; the ideal core does as PX4). Publication
+times lie on a grid of the interval in simulation time, so streams of the same interval go out
+together; the messages of one link published at one step leave in one UDP datagram. Requested
+messages (REQUEST_MESSAGE) follow their COMMAND_ACK at once. A personality's timer (ArduPilot's
+TIMESYNC every 10 s, AP-TS-3) rides on the same schedule but is no stream: never forced out at
+boot, and no SET_MESSAGE_INTERVAL or REQUEST_MESSAGE reaches it.
+
+State messages carry their sample's time where the firmware stamps them so (PX4-ST-1/2), and
+then a sample goes out once per link (PX4-ST-3): a slot whose sample was already sent is
+skipped (:attr:`Publisher.state_held` when it is the companion's lockstep state).
 
 During a ``telemetry_freeze`` fault window (``sim.faults`` of the scenario) no state message
 goes to the companion, while physics, the other streams and the GCS links go on.
@@ -31,7 +38,8 @@ COMPANION_RATES_HZ = {HEARTBEAT: 1.0, M.MAVLINK_MSG_ID_SYS_STATUS: 1.0,
                       LOCAL_POSITION_NED: 50.0, ATTITUDE: 50.0,
                       M.MAVLINK_MSG_ID_ATTITUDE_QUATERNION: 10.0,
                       M.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW: 10.0,
-                      M.MAVLINK_MSG_ID_ACTUATOR_OUTPUT_STATUS: 10.0}
+                      M.MAVLINK_MSG_ID_ACTUATOR_OUTPUT_STATUS: 10.0,
+                      M.MAVLINK_MSG_ID_TIMESYNC: 10.0}  # PX4-TS-3: the FC's own requests
 GCS_RATES_HZ = {HEARTBEAT: 1.0, M.MAVLINK_MSG_ID_SYS_STATUS: 1.0, LOCAL_POSITION_NED: 10.0,
                 ATTITUDE: 10.0, M.MAVLINK_MSG_ID_ATTITUDE_QUATERNION: 5.0,
                 M.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW: 2.0,
@@ -50,6 +58,7 @@ class Stream:
     steps: int | None  # physics steps between publications now; None: disabled
     next_step: int = 0  # physics step of the next publication
     phase_steps: int = 0  # offset of the publication grid [physics steps]
+    timer: bool = False  # the firmware's own timer: not forced, not set by the link
 
     def schedule(self, now: int) -> None:
         """Next publication on the interval's grid (shifted by the phase) after step ``now``."""
@@ -66,24 +75,27 @@ class Peer:
     companion: bool  # the lockstep partner; the others are ground stations
     streams: dict[int, Stream] = field(default_factory=dict)
     one_shot: list[int] = field(default_factory=list)  # requested, published after the ACK
+    sent_samples: dict[int, int] = field(default_factory=dict)  # state msg id -> sample [us]
 
     @classmethod
     def with_rates(cls, link: MavLink, companion: bool, rates_hz: dict[int, float],
-                   clock: SimClock, phases_ms: dict[int, float] | None = None) -> Peer:
+                   clock: SimClock, phases_ms: dict[int, float] | None = None,
+                   timers: frozenset[int] = frozenset()) -> Peer:
         """A link streaming ``rates_hz`` ({message id: default rate [Hz]}, 0: known but off),
-        each on its grid shifted by ``phases_ms`` ({message id: offset [ms]})."""
+        each on its grid shifted by ``phases_ms`` ({message id: offset [ms]}); the ids of
+        ``timers`` are the firmware's own timers (:attr:`Stream.timer`)."""
         phases = phases_ms or {}
         streams = {}
         for mid, hz in rates_hz.items():
             n = clock.steps(1.0 / hz) if hz > 0 else None
             phase = round(phases.get(mid, 0.0) * 1e-3 * clock.rate_hz)
-            streams[mid] = Stream(mid, n, n, phase, phase)
+            streams[mid] = Stream(mid, n, n, phase, phase, mid in timers)
         return cls(link, companion, streams)
 
     def set_interval(self, msg_id: float, interval_us: float, clock: SimClock) -> int:
         """MAV_CMD_SET_MESSAGE_INTERVAL: interval [us], -1 off, 0 default; a MAV_RESULT."""
         stream = self.streams.get(int(msg_id)) if float(msg_id).is_integer() else None
-        if stream is None:
+        if stream is None or stream.timer:
             return M.MAV_RESULT_DENIED
         if interval_us == -1:
             stream.steps = None
@@ -99,7 +111,8 @@ class Peer:
     def request(self, msg_id: float) -> int:
         """MAV_CMD_REQUEST_MESSAGE: queue one message of a stream or :data:`ONE_SHOT_IDS`."""
         mid = int(msg_id) if float(msg_id).is_integer() else -1
-        if mid not in self.streams and mid not in ONE_SHOT_IDS:
+        stream = self.streams.get(mid)
+        if (stream is None or stream.timer) and mid not in ONE_SHOT_IDS:
             return M.MAV_RESULT_DENIED
         self.one_shot.append(mid)
         return M.MAV_RESULT_ACCEPTED
@@ -147,6 +160,9 @@ class Publisher:
         self.available = available or (lambda _msg_id: True)
         self.next_step = 0  # physics step of the next due stream over every link
         self.last_state: dict[int, Any] = {}  # msg id -> the last state message the companion got
+        # the companion's lockstep state was due at the last publication of its slot, but its
+        # sample had gone out already (PX4-ST-3): no new state to answer
+        self.state_held = False
 
     def frozen(self, peer: Peer) -> bool:
         """True while a telemetry-freeze fault withholds state from this peer."""
@@ -165,15 +181,21 @@ class Publisher:
             frozen = self.frozen(peer)
             queued = False
             for s in peer.streams.values():
-                if s.steps is None or (s.next_step > step and not force):
+                if s.steps is None or (s.next_step > step and not (force and not s.timer)):
                     continue
                 s.schedule(step)
+                lockstep_slot = peer.companion and s.msg_id == peer.lockstep_id
+                if lockstep_slot:
+                    self.state_held = False
                 if (frozen and s.msg_id in STATE_IDS) or not self.available(s.msg_id):
                     continue
                 msg = self.telemetry.message(s.msg_id)
+                if s.msg_id in STATE_IDS and self._sent_before(peer, s.msg_id, force):
+                    self.state_held = self.state_held or lockstep_slot
+                    continue
                 if peer.companion and s.msg_id in LOCKSTEP_IDS:
                     self.last_state[s.msg_id] = msg
-                    state_sent = state_sent or s.msg_id == peer.lockstep_id
+                    state_sent = state_sent or lockstep_slot
                 peer.link.queue(msg)
                 queued = True
             if peer.one_shot:
@@ -183,6 +205,23 @@ class Publisher:
                 peer.link.flush()
         self.reschedule()
         return state_sent
+
+    def _sent_before(self, peer: Peer, msg_id: int, force: bool) -> bool:
+        """PX4-ST-3: a stream sends a sample once (``_att_sub.update``); True when this one
+        went out on ``peer`` already. A forced publication (the boot re-send) re-sends it."""
+        if not self.telemetry.sample_stamps:
+            return False  # AP-ST-2: ArduPilot sends the current estimate at every slot
+        sample = self.telemetry.sample_usec
+        if peer.sent_samples.get(msg_id) == sample and not force:
+            return True
+        peer.sent_samples[msg_id] = sample
+        return False
+
+    @property
+    def state_usec(self) -> int:
+        """The stamp [us] of the companion's last lockstep state: its ``time_boot_ms``, the
+        time a command answering it carries (:mod:`sitl.firmware.lockstep`)."""
+        return self.last_state[self.peers[0].lockstep_id].time_boot_ms * 1000
 
     def publish_requested(self, peer: Peer) -> None:
         """Send the messages requested on ``peer`` now (after their COMMAND_ACK)."""

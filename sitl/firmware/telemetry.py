@@ -1,8 +1,14 @@
 """The messages the flight controller publishes, built from the plant and its own status.
 
-``time_boot_ms`` / ``time_usec`` are simulation time at publication (sensor latency shows as
-older values, not older stamps). The state (ATTITUDE, ATTITUDE_QUATERNION, LOCAL_POSITION_NED)
-is measured once per physics step, so every state message of one step shares one noise draw.
+``time_boot_ms`` of the state (ATTITUDE, ATTITUDE_QUATERNION, LOCAL_POSITION_NED) is the time
+of its sample, as PX4 stamps its estimator topics (docs/firmware/px4.md PX4-ST-1, PX4-ST-2): the
+sensor model (:mod:`sitl.sensors`) keeps the truth sample's time and delays samples by
+``latency_s``, so the stamp lies that much behind the publication (to the grid of the physics
+steps at which the state is measured). ArduPilot stamps them when sending (AP-ST-1):
+:attr:`Telemetry.sample_stamps` False. Every other stamp is simulation time at publication
+(SERVO_OUTPUT_RAW, ACTUATOR_OUTPUT_STATUS, the flight controller's own TIMESYNC requests).
+The state is measured once per physics step, so every state message of one step shares one
+noise draw.
 SERVO_OUTPUT_RAW carries the PWM of the applied command by the airframe's output mapping (thrust
 cut: pwm_min on the thrust channels, tilts at trim). ACTUATOR_OUTPUT_STATUS: ``actuator[0..5]``
 the applied normalised controls [T1, T2, alpha1, alpha2, beta1, beta2], ``actuator[6..11]`` the
@@ -81,9 +87,14 @@ class Telemetry:
         self.capabilities = M.MAV_PROTOCOL_CAPABILITY_MAVLINK2 | \
             M.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
         self.flight_sw_version = CORE_SW_VERSION
+        # state stamps are the sample's time and a sample goes out once (PX4-ST-1..3); False:
+        # the publication's time at every slot (AP-ST-1, AP-ST-2)
+        self.sample_stamps = True
+        self.timesync_cookie_ns = 0  # added to the ts1 of the FC's own TIMESYNC requests
         self._state_step = -1  # step of the cached measurement
         self._state_msgs: dict[int, Any] = {}
         self._measured: Any = None
+        self.sample_usec = 0  # us, simulation time of the current step's state sample
 
     def message(self, msg_id: int) -> Any:
         """The message ``msg_id`` (a MAVLINK_MSG_ID_*) of this step."""
@@ -106,6 +117,9 @@ class Telemetry:
                                                             SERVO_FEEDBACK_ACTIVE, values)
         if msg_id == M.MAVLINK_MSG_ID_AUTOPILOT_VERSION:
             return autopilot_version_message(self.capabilities, self.flight_sw_version)
+        if msg_id == M.MAVLINK_MSG_ID_TIMESYNC:  # PX4-TS-3, AP-TS-4: a request, boot time [ns]
+            return M.MAVLink_timesync_message(0, self.clock.time_usec * 1000
+                                              + self.timesync_cookie_ns)
         raise KeyError(msg_id)
 
     def _sys_status(self) -> Any:
@@ -122,10 +136,14 @@ class Telemetry:
             self._measured = self.plant.measure()
             self._state_msgs = {}
             self._state_step = self.clock.step
+            # the sample's age in whole microseconds: exact on the physics grid
+            self.sample_usec = self.clock.time_usec - round((self.plant.t - self._measured.t)
+                                                            * 1e6)
         msg = self._state_msgs.get(msg_id)
         if msg is None:
             m = self._measured
-            ms = self.clock.time_boot_ms
+            ms = (self.sample_usec // 1000) & 0xFFFFFFFF if self.sample_stamps else \
+                self.clock.time_boot_ms
             roll, pitch, yaw = m.attitude
             p, q, r = m.rates
             if msg_id == ATTITUDE:
