@@ -7,8 +7,12 @@ wire does in between:
 
 * the state is measured where the SITL measures it (every control period, and at every
   ATTITUDE_QUATERNION publication, which draws its own noise when it falls between periods),
-  stamped with ``time_boot_ms`` and rounded to float32 as ATTITUDE and LOCAL_POSITION_NED
-  carry it;
+  stamped with its sample's ``time_boot_ms`` (docs/firmware/px4.md PX4-ST-1) and rounded to
+  float32 as ATTITUDE and LOCAL_POSITION_NED carry it; a period whose sample went out already
+  brings no state (PX4-ST-3): the plant runs on one more period with the command held;
+* its age is the autopilot's (:class:`autopilot.link.timesync.FcClock` in lockstep): the FC's
+  clock at reception is the publication time that the servo feedback of the same datagram
+  carries (``dualduct sim`` asks for ACTUATOR_OUTPUT_STATUS at the control rate);
 * the answer is rounded to float32 as SET_ACTUATOR_CONTROL_TARGET carries it, checked as
   :mod:`sitl.firmware.intake` checks it, obeyed when armed in OFFBOARD and denormalised with
   the plant's airframe, then the plant advances one control period;
@@ -38,6 +42,7 @@ from autopilot.flight.step import FlightLog
 from autopilot.link.commands import CommandError
 from autopilot.link.endpoint import mavlink
 from autopilot.link.protocol import FORCE_ARM_DISARM, PX4_MAIN_OFFBOARD
+from autopilot.link.timesync import FcClock
 from autopilot.mission.schema import Mission
 from autopilot.types import VehicleState
 from autopilot.vehicle.actuators import controls_valid, denormalize
@@ -126,8 +131,9 @@ class _Firmware:
         return M.MAV_RESULT_UNSUPPORTED
 
 
-def wire_state(measured: VehicleState, time_boot_ms: int) -> VehicleState | None:
-    """A measured state as the companion receives it: ms stamp, float32 fields.
+def wire_state(measured: VehicleState, time_boot_ms: int, age_s: float = 0.0
+               ) -> VehicleState | None:
+    """A measured state as the companion receives it: ms stamp, float32 fields, its age.
 
     Returns None for a state the wire cannot carry or the companion rejects (non-finite).
     """
@@ -138,7 +144,13 @@ def wire_state(measured: VehicleState, time_boot_ms: int) -> VehicleState | None
         return None
     if not all(math.isfinite(x) for x in f):
         return None
-    return VehicleState(time_boot_ms / 1000.0, f[6:9], f[9:12], f[0:3], f[3:6])
+    return VehicleState(time_boot_ms / 1000.0, f[6:9], f[9:12], f[0:3], f[3:6], age_s)
+
+
+def sample_usec(plant: Plant, clock: SimClock, measured: VehicleState) -> int:
+    """Simulation time [us] of a measurement's sample (its age on the physics grid), as
+    :class:`sitl.firmware.telemetry.Telemetry` stamps it."""
+    return clock.time_usec - round((plant.t - measured.t) * 1e6)
 
 
 def fly_in_process(mission: Mission, plant: Plant, config: FlightConfig | None = None,
@@ -168,24 +180,22 @@ def fly_in_process(mission: Mission, plant: Plant, config: FlightConfig | None =
     quaternion_steps = clock.steps(1.0 / COMPANION_RATES_HZ[ATTITUDE_QUATERNION])
     last_step = clock.steps(mission.duration + companion.config.land_timeout_s + _LATE_S)
     reason = "completed"
-    af = plant.airframe
+    fc_clock = FcClock(lockstep=True)
+    sent: int | None = None  # us, the sample of the last state sent
     try:
         while companion.phase is not Phase.DONE:
-            state = wire_state(plant.measure(), clock.time_boot_ms)
-            if state is None:
-                reason = "the state became non-finite (diverged)"
-                break
-            controls = companion.answer(state)
-            for msg in companion.outbox:
-                if msg.get_type() == "COMMAND_LONG":  # the abort's STATUSTEXT needs no answer
-                    result = firmware.command(msg)
-                    companion.acknowledge(msg, result)
-                    if msg.command == M.MAV_CMD_REQUEST_MESSAGE and result == M.MAV_RESULT_ACCEPTED:
-                        companion.autopilot_version(autopilot_version_message(0, CORE_SW_VERSION))
-            companion.outbox.clear()
-            wire = _CONTROLS_F32.unpack(_CONTROLS_F32.pack(*controls))
-            if firmware.armed and firmware.offboard and controls_valid(wire):
-                plant.set_command(denormalize(wire, af))
+            measured = plant.measure()
+            sample = sample_usec(plant, clock, measured)
+            if sample != sent:  # else no state this period (PX4-ST-3)
+                sent = sample
+                fc_clock.new_read(0.0)
+                fc_clock.publication(clock.time_usec)  # the servo feedback beside the state
+                ms = (sample // 1000) & 0xFFFFFFFF
+                state = wire_state(measured, ms, fc_clock.age_s(ms))
+                if state is None:
+                    reason = "the state became non-finite (diverged)"
+                    break
+                _answer(companion, firmware, state, plant)
             end = clock.step + firmware.period
             while clock.step < end:  # stop where a quaternion publication measures
                 nxt = min(end, (clock.step // quaternion_steps + 1) * quaternion_steps)
@@ -206,3 +216,19 @@ def fly_in_process(mission: Mission, plant: Plant, config: FlightConfig | None =
         passed, failures = False, [reason, *failures]
     return InProcessResult(completed, reason, passed, failures, metrics, clock.seconds,
                            time.perf_counter() - wall0, log, companion.events)
+
+
+def _answer(companion: Companion, firmware: _Firmware, state: VehicleState,
+            plant: Plant) -> None:
+    """The companion's answer to a state, and the FC's to its commands, as over the wire."""
+    controls = companion.answer(state)
+    for msg in companion.outbox:
+        if msg.get_type() == "COMMAND_LONG":  # the abort's STATUSTEXT needs no answer
+            result = firmware.command(msg)
+            companion.acknowledge(msg, result)
+            if msg.command == M.MAV_CMD_REQUEST_MESSAGE and result == M.MAV_RESULT_ACCEPTED:
+                companion.autopilot_version(autopilot_version_message(0, CORE_SW_VERSION))
+    companion.outbox.clear()
+    wire = _CONTROLS_F32.unpack(_CONTROLS_F32.pack(*controls))
+    if firmware.armed and firmware.offboard and controls_valid(wire):
+        plant.set_command(denormalize(wire, plant.airframe))

@@ -117,6 +117,10 @@ def test_replay_run_reproduces_the_metrics_over_mavlink(tmp_path):
         assert out["match"] and out["max_difference"] <= 1e-6
         assert out["mavlink_completed"]
         assert out["in_process"]["rms_position_m"] == out["mavlink"]["rms_position_m"]
+        ages = ("state_age_median_ms", "state_age_max_ms")  # the draw's sensor latency
+        assert [out["in_process"][k] for k in ages] == [out["mavlink"][k] for k in ages]
+        assert out["in_process"]["state_age_max_ms"] == \
+            pytest.approx(out["draw"]["sensor_latency_s"] * 1000, abs=4.0)
         assert (Path(out["folder"]) / "autopilot.tlog").exists()
 
 

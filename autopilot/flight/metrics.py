@@ -103,8 +103,16 @@ def tracking_metrics(mission: Mission, log: FlightLog) -> dict[str, Any]:
         # the estimate where it is scored, not after touchdown
         "final_rho_hat": float(np.asarray(log.rho_hat)[sel][-1]),
         "controller_step_median_us": float(np.median(log.step_time_us)),
+        **_age_metrics(log, sel),
         **_tilt_rate_metrics(mission, log, t, sel),
     }
+
+
+def _age_metrics(log: FlightLog, sel: np.ndarray) -> dict[str, Any]:
+    """Median and largest state age [ms] where it is scored (VehicleState.age_s)."""
+    scored = np.asarray(log.age_s, dtype=float)[sel] * 1e3
+    return {"state_age_median_ms": float(np.median(scored)),
+            "state_age_max_ms": float(scored.max())}
 
 
 def acceptance_verdict(mission: Mission, metrics: dict) -> tuple[bool, list[str]]:

@@ -17,7 +17,10 @@ re-send, whatever the position stream does), ends the flight when the flight con
 reboots (``time_boot_ms`` restarted), and watches three clocks: the connect timeout, the phase
 watchdog and the link-lost abort. State older than the telemetry timeout (by the simulator's
 clock against a lockstep SITL) triggers the telemetry-loss failsafe
-(:mod:`autopilot.flight.failsafe`) until fresh state returns. The companion runs each control
+(:mod:`autopilot.flight.failsafe`) until fresh state returns. Each state carries its age
+(``VehicleState.age_s``: the FC's clock at reception less the sample stamp,
+:mod:`autopilot.link.timesync`), and against a real-time FC it sends TIMESYNC requests at
+:data:`~autopilot.link.timesync.REQUEST_RATE_HZ` to sync its clock. The companion runs each control
 step through the loss-of-control watch (:mod:`autopilot.flight.abort`); an abort is an event,
 a STATUSTEXT to the flight controller and :attr:`FlightResult.abort`. Every STATUSTEXT of the
 flight controller is kept (:attr:`FlightResult.statustext`).
@@ -25,6 +28,7 @@ flight controller is kept (:attr:`FlightResult.statustext`).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from collections.abc import Callable
@@ -41,6 +45,7 @@ from autopilot.flight.step import FlightLog
 from autopilot.link.commands import CommandError
 from autopilot.link.endpoint import MavLink, mavlink
 from autopilot.link.state_input import StateAssembler
+from autopilot.link.timesync import FcClock
 from autopilot.mission.schema import Mission
 from autopilot.types import ControlOutput, Reference, VehicleState
 
@@ -62,6 +67,7 @@ class FlightResult:
     sim_time_s: float  # s, time of the last state
     abort: dict[str, Any] | None = None  # the loss-of-control abort: t_s, reason, action
     statustext: list[str] | None = None  # every STATUSTEXT of the FC, "t=... [severity] text"
+    timesync: dict[str, Any] | None = None  # FcClock.stats(): the FC's clock and the ages
 
 
 class Flight:
@@ -102,6 +108,8 @@ class Flight:
         self.profile = self.companion.profile
         self.log = self.companion.log
         self.watchdog = TelemetryWatchdog(cfg.failsafe, cfg.lockstep_timeout_s)
+        self.fc_clock = FcClock(cfg.lockstep_timeout_s is not None,
+                                (cfg.target_system, cfg.target_component))
         self._last_state: VehicleState | None = None
         self._failsafe_since: float | None = None  # s wall
         self._failsafe_entries = 0
@@ -163,6 +171,8 @@ class Flight:
                     self._event(reason + ", flight aborted")
                     break
                 self.commands.retry()
+                if self.phase is not Phase.CONNECT and self.fc_clock.request_due(now):
+                    self.link.queue(self.fc_clock.request(time.monotonic()))
                 self.link.flush()
         except KeyboardInterrupt:
             reason = "interrupted"
@@ -174,7 +184,7 @@ class Flight:
         return FlightResult(reason == "completed", reason, self.log, self.events,
                             dict(self.assembler.rejected), self._failsafe_entries,
                             self.link.stats(), time.monotonic() - self._wall0, self._sim_t,
-                            abort, self.statustext)
+                            abort, self.statustext, self.fc_clock.stats())
 
     # -- messages --------------------------------------------------------------------------
 
@@ -186,6 +196,7 @@ class Flight:
         unless the read brought a new state: that re-send was here before the answer left, so
         a second answer is a duplicate (unstamped, the FC takes it for the next state's)."""
         self._repeat_seen = answered = False
+        self.fc_clock.read(msgs, now)  # the whole read: its stamps may follow the state
         for msg in msgs:
             state = self._handle(msg)
             if state is not None:
@@ -203,6 +214,9 @@ class Flight:
         if mtype in ("ATTITUDE", "LOCAL_POSITION_NED"):
             repeats, reboots = self.assembler.repeats, self.assembler.reboots
             state = self.assembler.add(msg)
+            if state is not None:
+                state = dataclasses.replace(state, age_s=self.fc_clock.age_s(
+                    self.assembler.last_time_ms, self.assembler.position_age_s))
             if self.assembler.repeats != repeats:
                 self._repeat_seen = True  # answered again after the read, if still due
             if self.assembler.reboots != reboots:
@@ -248,7 +262,8 @@ class Flight:
         if self._failsafe_since is not None:
             self._event("telemetry back: control resumed")
             self._failsafe_since = None
-        self.watchdog.fresh_state(now, self.assembler.last_time_ms)
+        # the FC's clock when it arrived: a sample's latency is not staleness
+        self.watchdog.fresh_state(now, self.assembler.last_time_ms + round(state.age_s * 1000))
         self._last_state = state
         controls, step = self._control(state)
         if step is not None and not self.profile.stamped:

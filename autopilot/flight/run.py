@@ -186,6 +186,7 @@ def fly(mission: Mission, endpoint: str, folder: Path, config: FlightConfig,
                                          if not isinstance(v, float) or np.isfinite(v)},
             events=result.events, statustext=result.statustext, rejected_state=result.rejected,
             telemetry_failsafes=result.failsafe_entries, link=result.link_stats,
+            timesync=result.timesync,
             sim_time_s=result.sim_time_s, wall_time_s=result.wall_time_s,
             realtime_factor=result.sim_time_s / result.wall_time_s if result.wall_time_s else 0)
     (folder / "summary.json").write_text(json.dumps(summary, indent=2, default=str) + "\n")

@@ -32,7 +32,9 @@ class FlightLog:
     saturated: list[bool] = field(default_factory=list)
     rho_hat: list[float] = field(default_factory=list)  # max over channels
     rho_channels: list[tuple] = field(default_factory=list)  # per channel (thesis order) or ()
-    stamp: list[float] = field(default_factory=list)  # s, the state's own time (FC boot)
+    stamp: list[float] = field(default_factory=list)  # s, the state's stamp: its sample's
+    # time on the FC's boot clock (the send time on ArduPilot)
+    age_s: list[float] = field(default_factory=list)  # s, the state's age when it came
     step_time_us: list[float] = field(default_factory=list)  # controller wall time
 
 
@@ -50,6 +52,7 @@ class FlightLog:
         self.rho_hat.append(max(out.rho_hat) if out.rho_hat else 0.0)
         self.rho_channels.append(out.rho_hat)
         self.stamp.append(state.t)
+        self.age_s.append(state.age_s)
         self.step_time_us.append(dt_us)
 
 

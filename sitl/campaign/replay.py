@@ -3,7 +3,8 @@
 The run's documents (:func:`sitl.campaign.sampling.run_documents`) are written as files, a
 mission (the law's controller, the perturbed ``sim:`` and ``initial:``, the nominal airframe
 for the controller) and the plant's airframe, and flown with ``dualduct sim`` (two processes
-over UDP, the SITL given ``--airframe``). Its metrics are compared with the in-process ones.
+over UDP, the SITL given ``--airframe``). Its metrics are compared with the in-process ones,
+and so are the states' ages (:data:`AGES`: the autopilot's ``VehicleState.age_s``).
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ import yaml
 from autopilot.flight.config import FlightConfig
 from autopilot.mission.schema import load_mission
 from autopilot.tools.sim import sim
-from sitl.campaign.run import METRICS, fly_documents
+from sitl.campaign.run import AGES, METRICS, fly_documents
 from sitl.campaign.sampling import run_documents
 from sitl.campaign.spec import CampaignSpec
 
@@ -47,13 +48,13 @@ def replay_run(spec: CampaignSpec, index: int, law: str, folder: str | Path,
                   sitl_args=["--firmware", "ideal", "--airframe", str(airframe_file)],
                   report=False)
     flown = summary.get("metrics") or {}
-    wire = {k: float(flown.get(k, math.nan)) for k in METRICS}
+    wire = {k: float(flown.get(k, math.nan)) for k in (*METRICS, *AGES)}
     wire["passed"] = bool(summary.get("passed"))
-    diffs = [abs(local[k] - wire[k]) for k in METRICS
+    diffs = [abs(local[k] - wire[k]) for k in (*METRICS, *AGES)
              if math.isfinite(local[k]) or math.isfinite(wire[k])]
     worst = max((d if math.isfinite(d) else math.inf for d in diffs), default=0.0)
     return {"index": index, "law": law, "draw": docs.draw,
-            "in_process": {k: local[k] for k in (*METRICS, "passed")}, "mavlink": wire,
+            "in_process": {k: local[k] for k in (*METRICS, *AGES, "passed")}, "mavlink": wire,
             "max_difference": worst,
             "match": worst <= TOLERANCE and local["passed"] == wire["passed"],
             "folder": str(folder), "mission_file": str(mission_file),

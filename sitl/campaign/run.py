@@ -26,6 +26,9 @@ METRICS = ("rms_position_m", "max_position_m", "rms_attitude_deg", "max_attitude
            "saturation_share", "tilt_rate_rms_share", "tilt_rate_p99_share",
            "final_rho_hat")  # autopilot.flight.metrics, per row
 OUTCOME = ("passed", "completed", "samples", "sim_time_s", "wall_time_s", "reason")
+# the states' ages (autopilot.flight.metrics): in a row for the MAVLink replay's comparison,
+# not a column of the results table
+AGES = ("state_age_median_ms", "state_age_max_ms")
 
 
 def columns(spec: CampaignSpec) -> list[str]:
@@ -45,12 +48,12 @@ def fly_documents(docs: RunDocuments, source: str) -> dict[str, Any]:
         sim = SimConfig.from_dict(docs.mission.get("sim"), docs.mission.get("initial"), source)
         result = fly_in_process(mission, Plant(plant_airframe, sim))
     except ConfigError as exc:
-        return {**row, **dict.fromkeys(METRICS, math.nan), "passed": False,
+        return {**row, **dict.fromkeys((*METRICS, *AGES), math.nan), "passed": False,
                 "completed": False, "samples": 0, "sim_time_s": 0.0,
                 "wall_time_s": time.perf_counter() - wall0,
                 "reason": f"invalid draw: {exc}", **dict.fromkeys(ADAPTATION, math.nan)}
     m = result.metrics
-    return {**row, **{k: float(m.get(k, math.nan)) for k in METRICS},
+    return {**row, **{k: float(m.get(k, math.nan)) for k in (*METRICS, *AGES)},
             "passed": result.passed, "completed": result.completed,
             "samples": int(m.get("samples", 0)), "sim_time_s": result.sim_time_s,
             "wall_time_s": result.wall_time_s,
