@@ -78,6 +78,20 @@ def test_round_trips_give_the_fc_clock_and_a_state_its_age() -> None:
     assert clock.age_s(sample_ms) == pytest.approx(0.008, abs=0.001)
 
 
+def test_requests_go_out_at_10_hz_once_the_fc_is_heard_and_never_in_lockstep() -> None:
+    sent: list[Any] = []
+    clock = FcClock(lockstep=False)
+    heartbeat = _from_fc(M.MAVLink_heartbeat_message(2, 12, 0, 0, 3, 3))
+    clock.read([], 1.0, sent.append)  # nothing heard yet
+    for t in (1.01, 1.05, 1.12, 1.15, 1.23):
+        clock.read([heartbeat], t, sent.append)
+    assert [(m.tc1, m.ts1) for m in sent] == [(0, 1_010_000_000), (0, 1_120_000_000),
+                                             (0, 1_230_000_000)]
+    lockstep = FcClock(lockstep=True)
+    lockstep.read([heartbeat], 1.0, sent.append)
+    assert len(sent) == 3 and lockstep.requests == 0
+
+
 def test_slow_foreign_and_broken_answers_are_rejected_and_counted() -> None:
     clock = FcClock(lockstep=False)
     _round_trip(clock, 10.0, 0.008, 0.004)  # 12 ms round trip: PX4's 10 ms limit

@@ -74,7 +74,7 @@ def blind(wall_since_state_s: float, fc_since_state_s: float, config: TelemetryL
     wall_since_state_s : float
         Wall time since the last new state arrived [s].
     fc_since_state_s : float
-        The flight controller's newest stamp less the last state's [s].
+        The flight controller's newest stamp less its clock when the last state came [s].
     config : TelemetryLossConfig
     lockstep_timeout_s : float or None
         None for a flight controller in real time; for a lockstep simulator, the silence of
@@ -100,7 +100,7 @@ class TelemetryWatchdog:
         self.config = config
         self.lockstep_timeout_s = lockstep_timeout_s
         self.state_wall = 0.0  # s wall when the last new state arrived
-        self.state_ms = -1  # ms, the last state's boot stamp
+        self.state_ms = -1  # ms, the FC's clock when the last state arrived
         self.fc_ms = -1  # ms, the newest boot stamp the flight controller sent
 
     def heard(self, msg: Any) -> None:
@@ -116,7 +116,8 @@ class TelemetryWatchdog:
         self.fc_ms = ms
 
     def fresh_state(self, now: float, state_ms: int) -> None:
-        """A new state of boot stamp ``state_ms`` arrived at wall time ``now`` [s]."""
+        """A new state arrived at wall time ``now`` [s], the flight controller's clock then
+        at ``state_ms`` (its stamp plus its age: a sample's latency is no staleness)."""
         self.state_wall, self.state_ms = now, state_ms
 
     def blind(self, now: float) -> bool:

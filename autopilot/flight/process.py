@@ -28,7 +28,6 @@ flight controller is kept (:attr:`FlightResult.statustext`).
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import time
 from collections.abc import Callable
@@ -108,8 +107,7 @@ class Flight:
         self.profile = self.companion.profile
         self.log = self.companion.log
         self.watchdog = TelemetryWatchdog(cfg.failsafe, cfg.lockstep_timeout_s)
-        self.fc_clock = FcClock(cfg.lockstep_timeout_s is not None,
-                                (cfg.target_system, cfg.target_component))
+        self.fc_clock = FcClock(cfg.lockstep_timeout_s is not None, self.commands.target)
         self._last_state: VehicleState | None = None
         self._failsafe_since: float | None = None  # s wall
         self._failsafe_entries = 0
@@ -171,8 +169,6 @@ class Flight:
                     self._event(reason + ", flight aborted")
                     break
                 self.commands.retry()
-                if self.phase is not Phase.CONNECT and self.fc_clock.request_due(now):
-                    self.link.queue(self.fc_clock.request(time.monotonic()))
                 self.link.flush()
         except KeyboardInterrupt:
             reason = "interrupted"
@@ -196,7 +192,7 @@ class Flight:
         unless the read brought a new state: that re-send was here before the answer left, so
         a second answer is a duplicate (unstamped, the FC takes it for the next state's)."""
         self._repeat_seen = answered = False
-        self.fc_clock.read(msgs, now)  # the whole read: its stamps may follow the state
+        self.fc_clock.read(msgs, now, self.link.send)  # its stamps may follow the state
         for msg in msgs:
             state = self._handle(msg)
             if state is not None:
@@ -213,10 +209,7 @@ class Flight:
             self.watchdog.heard(msg)
         if mtype in ("ATTITUDE", "LOCAL_POSITION_NED"):
             repeats, reboots = self.assembler.repeats, self.assembler.reboots
-            state = self.assembler.add(msg)
-            if state is not None:
-                state = dataclasses.replace(state, age_s=self.fc_clock.age_s(
-                    self.assembler.last_time_ms, self.assembler.position_age_s))
+            state = self.fc_clock.aged(self.assembler.add(msg), self.assembler.position_age_s)
             if self.assembler.repeats != repeats:
                 self._repeat_seen = True  # answered again after the read, if still due
             if self.assembler.reboots != reboots:
@@ -262,8 +255,7 @@ class Flight:
         if self._failsafe_since is not None:
             self._event("telemetry back: control resumed")
             self._failsafe_since = None
-        # the FC's clock when it arrived: a sample's latency is not staleness
-        self.watchdog.fresh_state(now, self.assembler.last_time_ms + round(state.age_s * 1000))
+        self.watchdog.fresh_state(now, self.assembler.last_time_ms + round(state.age_s * 1e3))
         self._last_state = state
         controls, step = self._control(state)
         if step is not None and not self.profile.stamped:

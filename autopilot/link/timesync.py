@@ -14,6 +14,7 @@ The FC's clock at reception of a read (:meth:`FcClock.read`, one ``recv`` of the
 * Real time: plus our clock synced to the FC's by TIMESYNC round trips, the way PX4's
   ``Timesync`` syncs the companion's (PX4-TS-4, :class:`OffsetFilter`): requests at
   :data:`REQUEST_RATE_HZ` (MAVROS' ``timesync_rate`` default; MAVSDK sends one every 5 s),
+  each sent as soon as a read brought the FC's messages,
   offset = tc1 - (ts1 + t_now) / 2 for each answer, samples with a round trip of
   :data:`MAX_RTT_NS` or more rejected, the rest smoothed. FC now = max(our clock + offset,
   the newest publication stamp of the read). Without an answer yet (an FC that offers no
@@ -38,12 +39,14 @@ publication stamp.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections import Counter, OrderedDict
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from typing import Any
 
 from autopilot.link.dialect import mavlink
+from autopilot.types import VehicleState
 
 M = mavlink
 REQUEST_RATE_HZ = 10.0  # Hz of our TIMESYNC requests (real time): MAVROS' default
@@ -170,12 +173,17 @@ class FcClock:
 
     # -- reads -----------------------------------------------------------------------------
 
-    def read(self, msgs: Iterable[Any], now_s: float) -> None:
-        """A new read at our clock ``now_s`` [s]: take the FC's clock from its messages."""
+    def read(self, msgs: Iterable[Any], now_s: float,
+             send: Callable[[Any], None] | None = None) -> None:
+        """A new read at our clock ``now_s`` [s]: take the FC's clock from its messages.
+        With ``send``, a request due (:meth:`request_due`) goes out now, once the FC is heard
+        (the read had a message of it), stamped as close to its sending as we can."""
         self.new_read(now_s)
+        heard = False
         for msg in msgs:
             if (msg.get_srcSystem(), msg.get_srcComponent()) != self.source:
                 continue
+            heard = True
             mtype = msg.get_type()
             if mtype == "TIMESYNC":
                 self._timesync(msg)
@@ -188,6 +196,8 @@ class FcClock:
                 if usec is not None:
                     self.publication(self._unwrapped(usec) if mtype == "SERVO_OUTPUT_RAW"
                                      else usec)
+        if send is not None and heard and self.request_due(now_s):
+            send(self.request(now_s))
 
     def new_read(self, now_s: float) -> None:
         """Start a read at our clock ``now_s`` [s] (:meth:`read` calls it)."""
@@ -272,6 +282,14 @@ class FcClock:
             self.clamped["negative" if age < 0.0 else "max"] += 1
             age = min(max(age, 0.0), MAX_AGE_S)
         return age
+
+    def aged(self, state: VehicleState | None, position_lag_s: float = 0.0
+             ) -> VehicleState | None:
+        """``state`` of the current read with its :meth:`age_s` (None stays None)."""
+        if state is None:
+            return None
+        return dataclasses.replace(state, age_s=self.age_s(round(state.t * 1000),
+                                                           position_lag_s))
 
     def stats(self) -> dict[str, Any]:
         """For the summary: requests, used samples, the offset, what was not used."""

@@ -86,11 +86,10 @@ class FlightController:
         self.plant = plant
         self.clock = clock = SimClock(plant.config.rate_hz)
         self.config = config = failsafe or FailsafeConfig()
-        phases, timers = self.stream_phases_ms, self.timer_ids
-        self.peers = [Peer.with_rates(companion, True, self.companion_rates_hz, clock, phases,
-                                      timers)] + [
-            Peer.with_rates(link, False, self.gcs_rates_hz, clock, phases, timers)
-            for link in gcs]
+        links = [(companion, True, self.companion_rates_hz)] + [
+            (link, False, self.gcs_rates_hz) for link in gcs]
+        self.peers = [Peer.with_rates(*link, clock, self.stream_phases_ms, self.timer_ids)
+                      for link in links]
         self.status = VehicleStatus(mav_type=self.mav_type, mav_autopilot=self.mav_autopilot)
         self.counters = Counters()
         self.outputs = Outputs(plant, airframe)
@@ -110,8 +109,9 @@ class FlightController:
                                    idle_steps=self._report_steps,
                                    available=self.stream_available)
         self.params = self.parameters()
-        self.commands = CommandHandler(self.commander, self.publisher, clock, self.params,
-                                       self.interval_result, self.fc_time_ns)
+        self.commands = CommandHandler(
+            self.commander, self.publisher, clock, self.params, self.interval_result,
+            lambda: self.lockstep.boot_time_ns(clock.time_usec, time.monotonic()))
         self._end_step: int | None = None
         self._stop = False
         self._started_wall = time.monotonic()
@@ -135,14 +135,6 @@ class FlightController:
     def stream_available(self, msg_id: int) -> bool:
         """False while the firmware has nothing to publish for ``msg_id`` (always True here)."""
         return True
-
-    def fc_time_ns(self) -> int:
-        """The flight controller's boot clock now [ns]: simulation time; in real time the
-        clock runs between physics events too (``hrt_absolute_time()``, ``micros64()``)."""
-        usec = self.clock.time_usec
-        if self.lockstep.realtime and self.lockstep.paced:
-            usec = max(usec, self.lockstep.pacing_usec(time.monotonic()))
-        return usec * 1000
 
     def stop(self) -> None:
         """Ask :meth:`run` to return (signal handlers call this)."""
@@ -297,16 +289,13 @@ class FlightController:
             self.counters.ignored += 1
 
     def _tick(self) -> None:
-        """One lockstep period: the companion answered the published state. A slot whose
-        sample went out already publishes no state (PX4-ST-3), so there is nothing to answer
-        there: the clock goes on to the next slot (the sensors' latency has filled after at
-        most ``latency_s``)."""
+        """Answered: one lockstep period, then on past the slots with no new state (PX4-ST-3)."""
         if self.lockstep.tick(time.monotonic()):
             self.reporter.statustext(M.MAV_SEVERITY_INFO, "Lockstep: companion back")
-        self._advance(self._capped(self.clock.step + self.peers[0].control_period(self.clock)))
+        period = self.peers[0].control_period(self.clock)
+        self._advance(self._capped(self.clock.step + period))
         while self.publisher.state_held and not self._ended():
-            self._advance(self._capped(self.clock.step +
-                                       self.peers[0].control_period(self.clock)))
+            self._advance(self._capped(self.clock.step + period))
 
 
 def _data_waiting(link: MavLink) -> bool:

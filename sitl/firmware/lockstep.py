@@ -202,6 +202,14 @@ class Lockstep:
         base_wall, base_step = self._pacing_base
         return round(base_step * 1e6 / self.rate_hz + (now - base_wall) * 1e6)
 
+    def boot_time_ns(self, step_usec: int, now: float) -> int:
+        """The flight controller's boot clock [ns] at wall time ``now`` [s]: ``step_usec``,
+        the simulation time of its physics step; in real time the clock runs between physics
+        events too (``hrt_absolute_time()``, ``micros64()``)."""
+        if self.realtime and self.paced:
+            step_usec = max(step_usec, self.pacing_usec(now))
+        return step_usec * 1000
+
     def pacing_step(self, now: float) -> int:
         """Real time: the simulation step that wall time ``now`` [s] has reached."""
         base_wall, base_step = self._pacing_base
