@@ -15,10 +15,19 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
-from processes import ENV, ROOT, SHARED_LOG_NAMES, dualduct, fly_short, packet_offsets, shared_log
+from processes import (
+    ENV,
+    ROOT,
+    SHARED_LOG_NAMES,
+    dualduct,
+    fly_short,
+    packet_offsets,
+    shared_log,
+    short_mission,
+)
 
-from autopilot.analysis.replay import shadow
-from autopilot.logs import scan_tlog
+from autopilot.analysis.replay import compare_commands, shadow
+from autopilot.logs import read_log, scan_tlog
 
 pytestmark = pytest.mark.process  # real sockets and separate processes
 
@@ -43,6 +52,28 @@ def test_shadow_replay_reproduces_our_own_run(flown_run):
                 "saturation_share", "final_rho_hat"):
         assert result["tracking"][key] == pytest.approx(summary["metrics"][key], rel=1e-12)
     assert result["timing"]["logged_loop"]["command_latency_median_us"] > 0
+
+
+def test_a_late_state_replays_with_its_logged_age(tmp_path):
+    """With 8 ms of sensor latency the states are 8 ms old and the prediction moves them: our
+    log keeps each step's age (NAMED_VALUE_FLOAT age_us), and the replay feeds it back."""
+    data = yaml.safe_load(short_mission(tmp_path).read_text())
+    data["sim"].setdefault("sensors", {})["latency_s"] = 0.008
+    late = tmp_path / "late.yaml"
+    late.write_text(yaml.safe_dump(data))
+    folder = tmp_path / "late-run"
+    r = dualduct("sim", str(late), "--log", str(folder), "--json", "--no-report", timeout=120)
+    assert r.returncode in (0, 1), r.stderr[-2000:]
+    result = replay_json(str(folder / "autopilot.tlog"), "--mission", str(late))
+    c = result["commands"]
+    assert c["compared"] == result["steps"] > 1000
+    assert c["match"] and c["max_abs_diff_wire"] <= 1e-9
+    ages = read_log(folder / "autopilot.tlog").named["age_us"][1]
+    assert np.median(ages) == 8000.0
+    # without the ages (age 0 for every state) the prediction differs: the age is what it used
+    run = shadow(folder / "autopilot.tlog", late)
+    run.data.named.pop("age_us")
+    assert not compare_commands(shadow(run.data, late))["match"]
 
 
 def test_sitl_side_log_reproduces_the_same_commands(flown_run):

@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import json
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -246,15 +246,28 @@ def shadow(log: str | Path | FlightData, mission: str | Path | Mission | None = 
     out_log = FlightLog()
     q_norm = np.empty(len(index))
     states = data.states
+    ages = _logged_ages(data)
     w_start = time.perf_counter()
     for n, i in enumerate(index):
         state = states.state(int(i))
+        if ages:
+            state = replace(state, age_s=ages.get(int(states.key[i]), 0.0))
         tm = state.t - t0
         ref = refs[n] if refs is not None else placed.update(tm)
         _, out, _ = control_step(controller, airframe, tm, state, ref, out_log)
         q_norm[n] = out.q_norm
     wall = time.perf_counter() - w_start
     return ShadowRun(data, flown, reference, notes, index, t0, out_log, q_norm, wall, reason)
+
+
+def _logged_ages(data: FlightData) -> dict[int, float]:
+    """Each step's measured state age [s] by time_boot_ms, from our own log's NAMED_VALUE_FLOAT
+    ``age_us`` (empty for other logs: their states replay with age 0)."""
+    logged = data.named.get("age_us")
+    if logged is None:
+        return {}
+    keys, values = logged
+    return {int(k): float(v) * 1e-6 for k, v in zip(keys, values, strict=True)}
 
 
 def _reason(asked: str, chosen: str, origin: str, have_mission: bool) -> str:

@@ -30,6 +30,12 @@ from autopilot.types import Vec6
 MAX_TAU_S = 0.05  # s, longest prediction: an age beyond it is not a latency the loop can undo
 
 
+def age_us(age_s: float) -> int:
+    """A state's age at the 1 us resolution the flight log keeps (NAMED_VALUE_FLOAT
+    ``age_us``, exact in float32 below 16 s), so a shadow replay predicts what the flight did."""
+    return round(min(max(age_s, 0.0), 16.0) * 1e6)
+
+
 class StatePredictor:
     """Carries the actuators' reached virtual input and moves states forward by their age.
 
@@ -81,7 +87,7 @@ class StatePredictor:
     def predict(self, q: Vec6, qdot: Vec6, age_s: float,
                 d_hat: Vec6 | None = None) -> tuple[Vec6, Vec6]:
         """(q, q') moved forward by ``age_s`` plus the hold, on the control model."""
-        tau = min(max(age_s, 0.0) + self.hold_s, MAX_TAU_S)
+        tau = min(age_us(age_s) * 1e-6 + self.hold_s, MAX_TAU_S)
         if self._u_act is None or tau <= 0.0:
             return q, qdot
         if self.acceleration:

@@ -268,22 +268,23 @@ class Flight:
             self._publish(*step)
         self._report_progress(state, now)
 
-    def _control(self, state: VehicleState
-                 ) -> tuple[tuple[float, ...], tuple[float, Reference, ControlOutput] | None]:
+    def _control(self, state: VehicleState) -> tuple[
+            tuple[float, ...], tuple[VehicleState, Reference, ControlOutput] | None]:
         """The companion's answer to a new state and, while flying, what the step publishes
         (:meth:`_publish` arguments)."""
         controls = self.companion.answer(state)
         ref, out = self.companion.reference, self.companion.output
-        return controls, (state.t, ref, out) if ref is not None and out is not None else None
+        return controls, (state, ref, out) if ref is not None and out is not None else None
 
-    def _publish(self, t: float, ref: Reference, out: ControlOutput) -> None:
-        """The step's reference, estimate and position age: logged every step, on the wire at
-        ``reference_wire_hz``."""
+    def _publish(self, state: VehicleState, ref: Reference, out: ControlOutput) -> None:
+        """The step's reference, estimate, position age and state age: logged every step, on
+        the wire at ``reference_wire_hz``."""
+        t = state.t
         wire = on_the_wire(t, self._reference_sent_t, self.config.reference_wire_hz)
         if wire:
             self._reference_sent_t = t
         for msg in reference_messages(t, ref, out, self.mission.airframe,
-                                      self.assembler.position_age_s):
+                                      self.assembler.position_age_s, state.age_s):
             (self.link.queue if wire else self.link.record)(msg)
 
     def _send_controls(self, controls: tuple[float, ...], t: float) -> None:

@@ -17,6 +17,7 @@ from __future__ import annotations
 import math
 from typing import Any
 
+from autopilot.control.prediction import age_us
 from autopilot.frames import euler_rates_to_body_rates, euler_to_quaternion
 from autopilot.link.endpoint import mavlink
 from autopilot.types import ControlOutput, Reference
@@ -40,7 +41,8 @@ def on_the_wire(t: float, previous_t: float | None, rate_hz: float = REFERENCE_W
 
 
 def reference_messages(t: float, ref: Reference, out: ControlOutput,
-                       airframe: Airframe, position_age_s: float | None = None) -> list[Any]:
+                       airframe: Airframe, position_age_s: float | None = None,
+                       state_age_s: float | None = None) -> list[Any]:
     """The messages that publish one control step's reference and estimate.
 
     Parameters
@@ -55,12 +57,15 @@ def reference_messages(t: float, ref: Reference, out: ControlOutput,
         Its maximum thrust scales ATTITUDE_TARGET's thrust to 0..1.
     position_age_s : float, optional
         Age of the state's position [s]: NAMED_VALUE_FLOAT ``pos_age`` when given.
+    state_age_s : float, optional
+        The state's measured age (:attr:`autopilot.types.VehicleState.age_s`): NAMED_VALUE_FLOAT
+        ``age_us`` [us] when given, what a shadow replay feeds the state prediction.
 
     Returns
     -------
     list of pymavlink MAVLink_message
         POSITION_TARGET_LOCAL_NED, ATTITUDE_TARGET, NAMED_VALUE_FLOAT ``rho_hat``, ``q_norm``
-        and the optional ``pos_age``, in the order they are sent.
+        and the optional ``pos_age`` and ``age_us``, in the order they are sent.
     """
     ms = int(round(t * 1000))
     p, v, a = ref.position, ref.velocity, ref.acceleration
@@ -78,4 +83,7 @@ def reference_messages(t: float, ref: Reference, out: ControlOutput,
     ]
     if position_age_s is not None:
         msgs.append(mavlink.MAVLink_named_value_float_message(ms, b"pos_age", position_age_s))
+    if state_age_s is not None:
+        msgs.append(mavlink.MAVLink_named_value_float_message(ms, b"age_us",
+                                                              float(age_us(state_age_s))))
     return msgs
