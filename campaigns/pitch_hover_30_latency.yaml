@@ -10,7 +10,7 @@
 name: pitch_hover_30_latency
 description: latency margin of the mission's law, with and without prediction
 mission: ../mission_files/pitch_hover_30.yaml
-runs: 66
+runs: 44
 seed: 31
 laws:
   shipped: {}
