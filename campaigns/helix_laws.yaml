@@ -5,7 +5,7 @@
 name: helix_laws
 description: adaptive vs tuned PID on the thesis helix, held out from the tuning draws
 mission: ../mission_files/helix.yaml
-runs: 100
+runs: 50
 seed: 2027
 laws:
   adaptive: {}                      # the mission's controller block as it is

@@ -5,7 +5,7 @@
 name: pitch_hover_60_laws
 description: adaptive vs tuned PID on the 60 deg pitched hover, held out from the tuning draws
 mission: ../mission_files/pitch_hover_60.yaml
-runs: 100
+runs: 50
 seed: 2027
 laws:
   adaptive: {}                      # the mission's controller block as it is
