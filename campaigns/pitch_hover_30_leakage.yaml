@@ -12,10 +12,12 @@ description: sigma leakage vs the cap-pinned estimate against a disturbance that
 mission: ../mission_files/pitch_hover_30.yaml
 runs: 200
 seed: 4049
+# every law without the steady-disturbance estimate (controller: bias), which would take the
+# constant part of the disturbance this campaign measures the adaptive estimate against
 laws:
-  sigma: {}                                   # the mission's controller block as it is
-  capped: {adaptive: {leakage: none, leakage_factor: null, delta_floor: 0.02, gamma: 5.0}}  # the law shipped before
-  no_leakage: {adaptive: {leakage: none, leakage_factor: null}}  # the mission's law, leakage off
+  sigma: {bias: {gain_per_s2: 0}}             # the mission's adaptive block as it is
+  capped: {bias: {gain_per_s2: 0}, adaptive: {leakage: none, leakage_factor: null, delta_floor: 0.02, gamma: 5.0}}  # the law shipped before
+  no_leakage: {bias: {gain_per_s2: 0}, adaptive: {leakage: none, leakage_factor: null}}  # the mission's law, leakage off
 parameters:
   disturbance_torque_n_m: {uniform: [0.0, 0.15]}  # N m, every body axis (2 x roll bound < rho_max 3)
   disturbance_force_n: {uniform: [0.0, 6.0]}      # N, every NED axis (2 x 0.92 m/s^2 < rho_max 2)

@@ -106,19 +106,19 @@ def test_reference_and_debug_traffic_reaches_the_fc_at_2_hz_and_the_tlog_every_s
         ours = Counter(m.get_type() for m in msgs if m.get_srcComponent() == COMPANION)
         return {k: v / seconds for k, v in ours.items()}, seconds
 
-    # our own tlog: every flying step's reference, estimate and position age (the 8 s
+    # our own tlog: every flying step's reference, estimate, position and state age (the 8 s
     # mission and the touchdown hold at 250 Hz)
     logged = Counter(m.get_type() if m.get_type() != "NAMED_VALUE_FLOAT" else m.name
                      for m in read_tlog(offset_run / "autopilot.tlog"))
     steps = logged["POSITION_TARGET_LOCAL_NED"]
     assert 8.0 * 250 < steps < 9.0 * 250
     assert logged["ATTITUDE_TARGET"] == logged["rho_hat"] == logged["q_norm"] == \
-        logged["pos_age"] == steps
+        logged["pos_age"] == logged["age_us"] == steps
     fc, seconds = rates(offset_run / "sitl.tlog")
     assert fc["SET_ACTUATOR_CONTROL_TARGET"] == pytest.approx(250.0, rel=0.02)
     flying = steps / 250.0 / seconds  # share of the run with the mission's controller
     for kind, per_step in (("POSITION_TARGET_LOCAL_NED", 1), ("ATTITUDE_TARGET", 1),
-                           ("NAMED_VALUE_FLOAT", 3)):  # rho_hat, q_norm, pos_age
+                           ("NAMED_VALUE_FLOAT", 4)):  # rho_hat, q_norm, pos_age, age_us
         assert fc[kind] == pytest.approx(2.0 * per_step * flying, abs=0.5 * per_step), kind
     # besides the commands: HEARTBEAT, a few COMMAND_LONG, the 2 Hz reference (was 41.5 /s)
     assert sum(v for k, v in fc.items() if k != "SET_ACTUATOR_CONTROL_TARGET") < 15.0

@@ -277,11 +277,10 @@ class Flight:
         return controls, (state, ref, out) if ref is not None and out is not None else None
 
     def _publish(self, state: VehicleState, ref: Reference, out: ControlOutput) -> None:
-        """The step's reference, estimate, position age and state age: logged every step, on
-        the wire at ``reference_wire_hz``."""
+        """The step's reference, estimate, position and state age: logged every step, on the
+        wire at ``reference_wire_hz``."""
         t = state.t
-        wire = on_the_wire(t, self._reference_sent_t, self.config.reference_wire_hz)
-        if wire:
+        if wire := on_the_wire(t, self._reference_sent_t, self.config.reference_wire_hz):
             self._reference_sent_t = t
         for msg in reference_messages(t, ref, out, self.mission.airframe,
                                       self.assembler.position_age_s, state.age_s):

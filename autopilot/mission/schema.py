@@ -13,7 +13,8 @@ Angles in degrees, NED/FRD. Segment kinds:
 * ``waypoints: {points: [{position_m, attitude_deg}, ...], transition_s, dwell_s}``;
 * ``helix: {radius_m, rate_rad_s, climb_m_s, attitude_deg, duration_s, ramp_s, direction,
   transition_s}``: starts where the vehicle is, after an attitude transition if needed;
-* ``land: {duration_s, level_s}``: level out (over ``level_s``), descend to the start height;
+* ``land: {duration_s, level_s}``: level out (over ``level_s``), descend to the start height
+  (a mission whose last segment is not a landing gets one of ``IMPLICIT_LAND_S``);
   the autopilot then disarms.
 
 ``abort:`` sets the loss-of-control abort (:func:`autopilot.flight.abort.abort_config`).
@@ -67,6 +68,7 @@ from autopilot.vehicle.airframe import Airframe, load_airframe
 
 SEGMENT_KINDS = ("takeoff", "hold", "waypoints", "helix", "land")
 LAND_OVERSHOOT_M = 0.1  # m below the start height that a landing aims for
+IMPLICIT_LAND_S = 5.0  # s, descent of the landing added to a mission that does not end in one
 _DEG = math.pi / 180.0
 SINGULARITY_MARGIN_DEG = 10.0  # deg: |pitch| <= 90 - this everywhere on the reference
 TRANSITION_CHECKS = 7  # interior points of an attitude transition checked for hover trim
@@ -176,6 +178,12 @@ def _segments(top: Section, airframe: Airframe, start: Pose) -> tuple[list[Segme
     kinds: list[str] = []
     transitions: list[float] = []
     current = start
+    last = items[-1]
+    if not (isinstance(last, dict) and "land" in last):
+        # the autopilot lands at the mission's end (SPEC 5): a mission that does not end in a
+        # landing gets one, or a vehicle held on the ground (or hovering) would never touch
+        # down with thrust below its weight and the flight would never end
+        items = [*items, {"land": {"duration_s": IMPLICIT_LAND_S}}]
     for i, item in enumerate(items):
         where = f"segments[{i}]"
         if not isinstance(item, dict) or len(item) != 1:
