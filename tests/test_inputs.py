@@ -24,6 +24,7 @@ from autopilot.config import MAX_FILE_BYTES, ConfigError, load_yaml
 from autopilot.flight.abort import AbortConfig, LossOfControl
 from autopilot.flight.run import run_folder
 from autopilot.mission.schema import (
+    IMPLICIT_LAND_S,
     MAX_GAIN_STEP,
     MAX_POSES,
     MAX_SEGMENT_S,
@@ -112,7 +113,21 @@ def test_75_and_80_degrees_still_load():
     for pitch in (75.0, 90.0 - SINGULARITY_MARGIN_DEG):
         data = _mission(segments=[{"takeoff": {"altitude_m": 2.0, "duration_s": 6.0}},
                                   {"hold": {"attitude_deg": [0, pitch, 0], "duration_s": 5.0}}])
-        assert mission_from_dict(data, "m.yaml").duration == pytest.approx(16.0)
+        # 16 s of segments, then the landing every mission ends with: levelling (5 s by
+        # default) and the descent
+        assert mission_from_dict(data, "m.yaml").duration == pytest.approx(
+            16.0 + 5.0 + IMPLICIT_LAND_S)
+
+
+def test_a_mission_that_does_not_end_in_a_landing_gets_one():
+    data = _mission(segments=[{"hold": {"duration_s": 0.5}}])
+    mission = mission_from_dict(data, "m.yaml")
+    assert mission.segment_kinds[0] == "hold" and mission.segment_kinds[-1] == "land"
+    end = mission.trajectory.update(mission.duration)
+    # aims below the ground it stands on, so touchdown comes with thrust below the weight
+    assert end.position[2] > mission.initial.position[2] and end.near_ground
+    landed = _mission(segments=[{"hold": {"duration_s": 0.5}}, {"land": {"duration_s": 2.0}}])
+    assert mission_from_dict(landed, "m.yaml").segment_kinds.count("land") == 1
 
 
 def test_every_shipped_mission_still_loads():
