@@ -4,8 +4,8 @@
 # the margin. Three versions of the mission's law on the same draws:
 # * shipped: as in the mission (steady-disturbance estimate, prediction over the measured age);
 # * no_prediction: the same without the state prediction;
-# * sigma_only: neither the estimate nor the prediction, pitch nu low-pass at 10 Hz (the
-#   mission's law before both).
+# * sigma_only: the same gains with neither the estimate nor the prediction, pitch nu
+#   low-pass at 10 Hz.
 # Run: dualduct campaign campaigns/pitch_hover_30_latency.yaml
 name: pitch_hover_30_latency
 description: latency margin of the mission's law, with and without prediction
