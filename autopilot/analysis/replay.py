@@ -46,6 +46,7 @@ from autopilot.vehicle.airframe import Airframe, load_airframe
 
 REFERENCES = ("auto", "mission", "log", "hold")
 MATCH_TOLERANCE = 1e-9  # largest |replayed - logged| wire value counted as a match
+MAX_LATENCY_S = 1.0  # s, longest state-to-command latency taken as a loop latency
 CONTROL_NAMES = ("T1", "T2", "alpha1", "alpha2", "beta1", "beta2")
 SAME_REFERENCE_M = 0.05  # m: float32 targets round to ~1e-6 m, a step lost to damage shifts ~4 mm
 SAME_REFERENCE_DEG = 1.0  # deg: another mission differs by metres or degrees
@@ -363,7 +364,9 @@ def latencies_us(data: FlightData) -> np.ndarray:
     pos = {int(k): i for i, k in enumerate(s.key)}
     lat = np.array([cmds.sent[j] - s.received[pos[int(k)]] for j, k in enumerate(cmds.key)
                     if int(k) in pos]) * 1e6
-    return lat[np.isfinite(lat)]
+    # a command answers its state within a control period; seconds between them is a damaged
+    # record time the neighbour check could not see (the log's first or last record)
+    return lat[np.isfinite(lat) & (lat <= MAX_LATENCY_S * 1e6)]
 
 
 def replay_result(run: ShadowRun) -> dict[str, Any]:
