@@ -1,4 +1,4 @@
-"""The px4-1.13 and px4-1.14 SITL personalities against PX4's rules (notes/px4-rules.md).
+"""The px4-1.13 and px4-1.14 SITL personalities against PX4's rules (sitl/firmware/px4.py).
 
 A personality around a real :class:`~sitl.plant.Plant` talks over real UDP loopback to a
 client link in the test, message by message, in lockstep: every answer of the client ticks the

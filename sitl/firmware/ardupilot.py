@@ -1,7 +1,7 @@
 """ArduPilot personality ``ardupilot-copter``: ArduCopter as this autopilot meets it.
 
 What it does, each rule from the ArduPilot source (file and function in the modules named;
-all of them in /work/notes/ardupilot-rules.md):
+the committed readings: docs/firmware/ardupilot.md):
 
 * AUTOPILOT_VERSION on MAV_CMD_REQUEST_MESSAGE: 4.5.7 official (:data:`COPTER_SW_VERSION`).
 * TIMESYNC: a request answered with the receive time (AP-TS-1), answers never answered

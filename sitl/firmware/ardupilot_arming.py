@@ -1,6 +1,6 @@
 """ArduCopter's arming, disarming and mode changes, with its checks and texts.
 
-Sources (/work/notes/ardupilot-rules.md R11, R21-R29):
+Sources (ArduPilot files and functions, below):
 
 * libraries/GCS_MAVLink/GCS_Common.cpp ``handle_command_component_arm_disarm``: param1 1 arms
   (already armed: ACCEPTED), param2 2989 or 21196 skips the checks, a refusal is

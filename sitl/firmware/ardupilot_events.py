@@ -2,7 +2,7 @@
 
 It takes the core's failsafe slot (``next_event`` / ``on_step``): ArduCopter has no offboard
 loss and no hold loop of its own for outputs it does not mix. Rules
-(/work/notes/ardupilot-rules.md R7, R16, R19, R31, R32):
+(ArduPilot files and functions, below):
 
 * EKF origin: LOCAL_POSITION_NED and position checks need it (GCS_Common.cpp
   ``send_local_position``); the EKF sets it on its first good GPS fix. Modelled: after

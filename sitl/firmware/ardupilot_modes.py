@@ -1,6 +1,6 @@
 """ArduCopter's flight modes: numbers, HEARTBEAT flags, and which ones arm or need a position.
 
-Sources (/work/notes/ardupilot-rules.md R8, R9, R27-R29):
+Sources (ArduPilot files and functions, below):
 
 * Numbers: ArduCopter/mode.h ``enum class Mode::Number``; HEARTBEAT.custom_mode is the number
   (ArduCopter/GCS_Mavlink.cpp ``GCS_Copter::custom_mode``). The vehicle boots in STABILIZE

@@ -1,6 +1,7 @@
 """PX4 personalities: ``px4-1.13`` (:class:`Px4v113`) and ``px4-1.14`` (:class:`Px4v114`).
 
-Rules, each from the PX4/PX4-Autopilot source (notes/px4-rules.md has the reading):
+Rules, each from the PX4/PX4-Autopilot source (file and function below; committed readings:
+docs/firmware/px4.md):
 
 * HEARTBEAT: MAV_AUTOPILOT_PX4, PX4's custom_mode (:mod:`~sitl.firmware.modes`).
 * Streams: the companion link is a MAVLINK_MODE_ONBOARD instance (``mavlink_main.cpp``

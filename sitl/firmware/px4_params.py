@@ -8,7 +8,7 @@ comes up configured as README "Real flight controllers" tells a user to configur
 what an unconfigured PX4 does. The offboard-loss timeout and action boot from the SITL's
 :class:`~sitl.firmware.failsafe.FailsafeConfig` (the mission's ``sim.failsafe`` block).
 
-Sources (stored PX4/PX4-Autopilot files, notes/px4-rules.md):
+Sources (PX4/PX4-Autopilot files, below):
 
 * v1.13: src/modules/commander/commander_params.c before the v1.14 failsafe rework
   (COM_OBL_ACT still exists; COM_OF_LOSS_T 0.5 s, COM_PREARM_MODE 1, COM_RC_IN_MODE 0..2 in

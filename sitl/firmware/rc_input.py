@@ -1,6 +1,6 @@
 """ArduPilot's RC input stage: RC_CHANNELS_OVERRIDE and a receiver into 16 ``radio_in`` values.
 
-Rules (ArduPilot source, file and function; /work/notes/ardupilot-rules.md R1-R3, R13-R16):
+Rules (ArduPilot source, file and function below):
 
 * Overrides are taken only from the ground station, SYSID_MYGCS
   (libraries/GCS_MAVLink/GCS_Common.cpp, ``GCS_MAVLINK::handle_rc_channels_override``: returns

@@ -1,6 +1,6 @@
 """ArduPilot's servo output stage: SERVOn_FUNCTION decides what each of the 16 outputs carries.
 
-Rules (ArduPilot source; /work/notes/ardupilot-rules.md R17-R20, R22):
+Rules (ArduPilot source, file and function below):
 
 * RCIN passthrough: ``SRV_Channel::output_ch`` (libraries/SRV_Channel/SRV_Channel_aux.cpp)
   copies ``rc().channel(function - k_rcin1)->get_radio_in()`` to an output whose function is
