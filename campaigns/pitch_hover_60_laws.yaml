@@ -9,7 +9,7 @@ runs: 50
 seed: 2027
 laws:
   adaptive: {}                      # the mission's controller block as it is
-  pid: {law: pid, pid: {pos_p: [2.2988, 2.2988, 3.4485], vel_p: [1.3374, 1.3374, 1.7834], vel_i: [0.4446, 0.4446, 0.667], att_p: [4.9052, 2.4526, 3.6789], rate_p: [4.1663, 2.0831, 3.1247], rate_i: [5.8945, 2.9473, 2.9473]}}
+  pid: {law: pid, pid: {pos_p: [2.7036, 2.7036, 4.0558], vel_p: [1.1462, 1.1462, 1.5284], vel_i: [0.581, 0.581, 0.8716], att_p: [5.0998, 2.5499, 3.8249], rate_p: [4.0577, 2.0288, 3.0433], rate_i: [5.5764, 2.7882, 2.7882]}}
 parameters:
   mass_scale: {uniform: [0.85, 1.15]}
   inertia_scale: {uniform: [0.9, 1.1]}
