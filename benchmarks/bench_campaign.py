@@ -1,6 +1,6 @@
 """In-process flight speed and campaign throughput (README, Campaigns).
 
-1. One in-process flight (:mod:`sitl.inprocess`) of a 20 s mission on one core: the real-time
+1. One in-process flight (:mod:`harness.inprocess`) of a 20 s mission on one core: the real-time
    factor, median over ``--repeats`` flights (target >= 40x).
 2. A campaign of ``--runs`` runs of that mission (the shipped spec's perturbations, one law)
    with 1 and with 2 worker processes: runs per second, the 1 -> 2 worker scaling, and what
@@ -28,8 +28,8 @@ from pathlib import Path
 import yaml
 
 from autopilot.mission.schema import load_mission
-from sitl.campaign import load_campaign, run_campaign
-from sitl.inprocess import fly_in_process
+from harness.campaign import load_campaign, run_campaign
+from harness.inprocess import fly_in_process
 from sitl.plant import Plant
 from sitl.scenario import SimConfig
 

@@ -26,14 +26,14 @@ from autopilot.control.laws import make_controller  # noqa: E402 - after the che
 from autopilot.control.model import ControlModel  # noqa: E402
 from autopilot.flight.publish import reference_messages  # noqa: E402
 from autopilot.flight.step import FlightLog, control_step  # noqa: E402
-from autopilot.link.codec import LeanCodec  # noqa: E402
-from autopilot.link.dialect import mavlink  # noqa: E402
-from autopilot.link.outputs import output_profile  # noqa: E402
 from autopilot.link.state_input import StateAssembler  # noqa: E402
-from autopilot.link.tlog import TlogWriter  # noqa: E402
 from autopilot.mission.schema import load_mission  # noqa: E402
 from autopilot.vehicle.actuators import denormalize  # noqa: E402
-from sitl.firmware.intake import ActuatorAcceptance  # noqa: E402
+from autopilot.wire.codec import LeanCodec  # noqa: E402
+from autopilot.wire.dialect import mavlink  # noqa: E402
+from autopilot.wire.output_profiles import output_profile  # noqa: E402
+from autopilot.wire.tlog_writer import TlogWriter  # noqa: E402
+from sitl.flight_controller.intake import ActuatorAcceptance  # noqa: E402
 from sitl.plant import Plant  # noqa: E402
 from sitl.scenario import SimConfig  # noqa: E402
 

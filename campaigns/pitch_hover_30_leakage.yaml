@@ -3,7 +3,7 @@
 # the thesis's (4.49), with its delta floor and gamma) on the same draws: a disturbance
 # of drawn size, constant or 1 rad/s, turned on in the take-off's last seconds and off in the
 # middle of the scored hold. Rows carry the bound |M^-1 d|_j and the estimate while it acts and
-# after (sitl/campaign/adaptation.py); summary.json's "adaptation" holds the ratios.
+# after (harness/campaign/adaptation.py); summary.json's "adaptation" holds the ratios.
 # no_leakage isolates the leakage: the mission's gamma and boundary layer without it.
 # The plant is nominal apart from its sensor noise: model error is not in the bound.
 # Run: dualduct campaign campaigns/pitch_hover_30_leakage.yaml

@@ -9,11 +9,11 @@
 * :mod:`sitl.environment`: the wind and the generalized disturbance d(t);
 * :mod:`sitl.scenario`: the ``sim:`` and ``initial:`` blocks of a mission file;
 * :mod:`sitl.clock`: simulation time as an integer count of physics steps;
-* :mod:`sitl.firmware`: the PX4-like flight controller on MAVLink around the plant (streams,
-  commands, actuator intake, the lockstep handshake, failsafe);
+* :mod:`sitl.flight_controller`: the PX4-like flight controller on MAVLink around the plant
+  (streams, commands, actuator intake, the lockstep handshake, failsafe);
 * :mod:`sitl.cli`: ``python -m sitl`` / ``dualduct sitl``, the SITL as a process.
 
 None of them uses :mod:`autopilot.control`: the controller is tested against physics it did
 not write. To add a physical effect, see :mod:`sitl.plant`; to add a flight-controller
-personality, see :mod:`sitl.firmware`.
+personality, see :mod:`sitl.flight_controller`.
 """

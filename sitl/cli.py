@@ -16,10 +16,10 @@ from pathlib import Path
 from typing import Any
 
 from autopilot.config import flag_number
-from autopilot.link.waits import SPIN_CHOICES, SPIN_HELP, force_spin
-from autopilot.tools.processes import die_with_parent
-from sitl.firmware.failsafe import FAILSAFE_ACTIONS, FailsafeConfig
-from sitl.firmware.personalities import DEFAULT_FIRMWARE, FIRMWARES
+from autopilot.processes import die_with_parent
+from autopilot.wire.waits import SPIN_CHOICES, SPIN_HELP, force_spin
+from sitl.flight_controller.failsafe import FAILSAFE_ACTIONS, FailsafeConfig
+from sitl.flight_controller.personalities import DEFAULT_FIRMWARE, FIRMWARES
 
 DEFAULT_COMPANION = "udpout:127.0.0.1:14540"
 
@@ -117,13 +117,13 @@ def _failsafe_config(args: argparse.Namespace, mission: FailsafeConfig) -> Fails
 def run(args: argparse.Namespace) -> int:
     """Run the SITL with parsed options; return the exit code."""
     from autopilot.config import ConfigError
-    from autopilot.link.addresses import LinkError
-    from autopilot.link.endpoint import MavLink
-    from autopilot.link.signing import key_file_exposed, load_signing_key
-    from autopilot.link.tlog import TlogWriter
     from autopilot.vehicle.airframe import load_airframe
-    from sitl.firmware.identity import COMPONENT_ID, SYSTEM_ID
-    from sitl.firmware.personalities import firmware_class
+    from autopilot.wire.addresses import LinkError
+    from autopilot.wire.endpoint import MavLink
+    from autopilot.wire.signing import key_file_exposed, load_signing_key
+    from autopilot.wire.tlog_writer import TlogWriter
+    from sitl.flight_controller.identity import COMPONENT_ID, SYSTEM_ID
+    from sitl.flight_controller.personalities import firmware_class
     from sitl.plant import Plant
     from sitl.scenario import SimConfig
 

@@ -74,7 +74,11 @@ from typing import Any
 
 from autopilot.config import ConfigError, Section, load_yaml
 from autopilot.types import ZERO3, Vec3
-from sitl.firmware.failsafe import FAILSAFE_ACTIONS, MAX_OFFBOARD_LOSS_TIMEOUT_S, FailsafeConfig
+from sitl.flight_controller.failsafe import (
+    FAILSAFE_ACTIONS,
+    MAX_OFFBOARD_LOSS_TIMEOUT_S,
+    FailsafeConfig,
+)
 
 _DEG = math.pi / 180.0
 

@@ -10,9 +10,9 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from autopilot.link.endpoint import mavlink  # noqa: E402
-from sitl.firmware import personalities  # noqa: E402
-from sitl.firmware.core import FlightController  # noqa: E402
+from autopilot.wire.endpoint import mavlink  # noqa: E402
+from sitl.flight_controller import personalities  # noqa: E402
+from sitl.flight_controller.core import FlightController  # noqa: E402
 
 POSITION_PHASE_MS = 3.0  # ms after the attitude's grid
 

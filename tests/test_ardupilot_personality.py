@@ -23,12 +23,12 @@ from typing import Any
 import pytest
 from processes import ENV, ROOT, Inbox, dualduct, short_mission, stop
 
-from autopilot.link.addresses import free_udp_port
-from autopilot.link.endpoint import MavLink, mavlink
-from autopilot.link.protocol import decode_flight_sw_version
 from autopilot.vehicle.airframe import load_airframe
-from sitl.firmware.ardupilot import ArduCopter
-from sitl.firmware.identity import COMPONENT_ID, SYSTEM_ID
+from autopilot.wire.addresses import free_udp_port
+from autopilot.wire.endpoint import MavLink, mavlink
+from autopilot.wire.protocol import decode_flight_sw_version
+from sitl.flight_controller.ardupilot import ArduCopter
+from sitl.flight_controller.identity import COMPONENT_ID, SYSTEM_ID
 from sitl.plant import Plant
 from sitl.scenario import InitialState, SimConfig
 
@@ -331,8 +331,8 @@ def test_script_outputs_take_set_output_pwm_chan_timeout(copter) -> None:
 
 
 def test_the_lua_host_drives_script_outputs_and_its_frame_arms(copter) -> None:
-    from autopilot.firmware.ardupilot import SCRIPT, lua_parameters
-    from sitl.firmware.scripting import ScriptHost
+    from autopilot.fc_files.ardupilot_lua import SCRIPT, lua_parameters
+    from sitl.flight_controller.scripting import ScriptHost
 
     c = copter()
     fc = c.fc

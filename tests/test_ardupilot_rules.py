@@ -8,14 +8,14 @@ from typing import Any
 
 import pytest
 
-from autopilot.link.commands import remedy
-from autopilot.link.endpoint import mavlink
-from autopilot.link.outputs import output_profile
+from autopilot.link.command_client import remedy
 from autopilot.vehicle.airframe import load_airframe
-from sitl.firmware.ardupilot_modes import decode_mode_request
-from sitl.firmware.ardupilot_params import COPTER_PARAMETERS
-from sitl.firmware.rc_input import RcInputs, override_values
-from sitl.firmware.servos import ServoOutputs, servo_controls
+from autopilot.wire.endpoint import mavlink
+from autopilot.wire.output_profiles import output_profile
+from sitl.flight_controller.ardupilot_modes import decode_mode_request
+from sitl.flight_controller.ardupilot_params import COPTER_PARAMETERS
+from sitl.flight_controller.rc_input import RcInputs, override_values
+from sitl.flight_controller.servos import ServoOutputs, servo_controls
 
 M = mavlink
 DEFAULTS = {name: value for name, value, _ in COPTER_PARAMETERS}

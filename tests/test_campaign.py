@@ -13,13 +13,13 @@ from processes import ROOT, short_mission
 
 from autopilot.config import ConfigError
 from autopilot.types import VehicleState
-from sitl.campaign import load_campaign
-from sitl.campaign.run import fly_documents, fly_run
-from sitl.campaign.sampling import draw_run, run_documents
-from sitl.campaign.spec import campaign_from_dict
-from sitl.campaign.summary import acceptance_ratio, influence, paired, wilson_interval
-from sitl.campaign.table import TableWriter, read_table
-from sitl.inprocess import wire_state
+from harness.campaign import load_campaign
+from harness.campaign.sampling import draw_run, run_documents
+from harness.campaign.single_run import fly_documents, fly_run
+from harness.campaign.spec import campaign_from_dict
+from harness.campaign.summary import acceptance_ratio, influence, paired, wilson_interval
+from harness.campaign.table import TableWriter, read_table
+from harness.inprocess import wire_state
 
 SPEC = {"name": "t", "mission": "short_hover.yaml", "runs": 6, "seed": 5,
         "laws": {"adaptive": {}, "nominal": {"law": "nominal"}},

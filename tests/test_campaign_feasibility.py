@@ -18,12 +18,12 @@ from autopilot.control.trim import THRUST_SHARE, TILT_MARGIN_DEG, hover_trim, ma
 from autopilot.mission.feasibility import mission_feasibility
 from autopilot.mission.schema import load_mission, mission_from_dict
 from autopilot.vehicle.airframe import load_airframe
-from sitl.campaign import run_campaign
-from sitl.campaign.run import TRIM, columns, draw_trim, fly_run
-from sitl.campaign.sampling import draw_run
-from sitl.campaign.spec import campaign_from_dict
-from sitl.campaign.summary import law_summary, summarize, trim_summary
-from sitl.campaign.table import TableWriter, read_table, table_columns
+from harness.campaign import run_campaign
+from harness.campaign.sampling import draw_run
+from harness.campaign.single_run import TRIM, columns, draw_trim, fly_run
+from harness.campaign.spec import campaign_from_dict
+from harness.campaign.summary import law_summary, summarize, trim_summary
+from harness.campaign.table import TableWriter, read_table, table_columns
 
 LIMITS = {"rms_position_m": 0.02, "rms_attitude_deg": 1.0, "max_position_m": math.inf}
 

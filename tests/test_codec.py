@@ -1,7 +1,7 @@
 """The lean codec against pymavlink, field by field, both directions, signed and unsigned.
 
 Every example builds two pymavlink ``MAVLink`` objects in the same state: one packs or parses
-with pymavlink, the other with :class:`~autopilot.link.codec.LeanCodec`; the bytes, the
+with pymavlink, the other with :class:`~autopilot.wire.codec.LeanCodec`; the bytes, the
 messages (every field, NaN and infinities included, headers, signature flags, raw buffers), the
 BAD_DATA verdicts and every counter pymavlink keeps must be the same. The endpoint-level test
 (real sockets) checks that ``MavLink.stats()`` counts hostile datagrams the same way.
@@ -17,8 +17,8 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from autopilot.link.codec import HOT_MESSAGES, LeanCodec
-from autopilot.link.dialect import mavlink
+from autopilot.wire.codec import HOT_MESSAGES, LeanCodec
+from autopilot.wire.dialect import mavlink
 
 M = mavlink
 KEY = bytes(range(32))
@@ -268,8 +268,8 @@ def test_unknown_incompat_flags_are_rejected_as_pymavlink_does(flags: int) -> No
 @pytest.mark.parametrize("key", [None, KEY])
 def test_the_endpoint_counts_hostile_datagrams_as_with_pymavlink_alone(key: bytes | None
                                                                         ) -> None:
-    from autopilot.link.addresses import free_udp_port
-    from autopilot.link.endpoint import MavLink
+    from autopilot.wire.addresses import free_udp_port
+    from autopilot.wire.endpoint import MavLink
 
     def link() -> MavLink:
         return MavLink(f"udpout:127.0.0.1:{free_udp_port()}", 1, 191, signing_key=key,

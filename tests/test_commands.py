@@ -1,4 +1,5 @@
-"""autopilot.link.commands: COMMAND_LONG out, COMMAND_ACK matched back, retries, typed answers.
+"""autopilot.link.command_client: COMMAND_LONG out, COMMAND_ACK matched back, retries, typed
+answers.
 
 No sockets: the client sends into a list and reads a clock the test sets; ACKs are built with
 pymavlink's dialect, and what goes on the wire is packed and decoded with pymavlink's codec.
@@ -10,9 +11,9 @@ from typing import Any
 
 import pytest
 
-from autopilot.link.commands import CommandClient, CommandError, CommandResult
-from autopilot.link.endpoint import mavlink
-from autopilot.link.protocol import FORCE_ARM_DISARM
+from autopilot.link.command_client import CommandClient, CommandError, CommandResult
+from autopilot.wire.endpoint import mavlink
+from autopilot.wire.protocol import FORCE_ARM_DISARM
 
 pytestmark = pytest.mark.unit
 

@@ -18,8 +18,8 @@ import time
 import pytest
 from processes import ENV, ROOT, read_tlog, stop
 
-from autopilot.link.addresses import free_udp_port
-from autopilot.link.endpoint import MavLink
+from autopilot.wire.addresses import free_udp_port
+from autopilot.wire.endpoint import MavLink
 
 pytestmark = pytest.mark.process  # real sockets and separate processes
 

@@ -24,8 +24,8 @@ import pytest
 import yaml
 from processes import ENV, ROOT, dualduct, read_tlog
 
-from autopilot.link.addresses import LinkError
 from autopilot.tools.proxy import DirectionStats, FaultProxy, LinkFaults
+from autopilot.wire.addresses import LinkError
 
 pytestmark = pytest.mark.process  # real sockets and separate processes
 

@@ -1,7 +1,7 @@
 """The SITL's flight controller in the test process: commands, modes, arming, intake.
 
-A :class:`~sitl.firmware.core.FlightController` around a real :class:`~sitl.plant.Plant`
-talks over real UDP loopback links to a client :class:`~autopilot.link.endpoint.MavLink` in
+A :class:`~sitl.flight_controller.core.FlightController` around a real :class:`~sitl.plant.Plant`
+talks over real UDP loopback links to a client :class:`~autopilot.wire.endpoint.MavLink` in
 the test. The test drives it message by message: the client sends, the controller handles
 what arrived (:meth:`FlightController.handle`), the client reads the replies. Lockstep
 advances the clock only on answers, so every test is deterministic and fast.
@@ -16,14 +16,14 @@ from typing import Any
 import pytest
 from processes import Inbox
 
-from autopilot.link.addresses import free_udp_port
-from autopilot.link.endpoint import MavLink, mavlink
-from autopilot.link.protocol import FORCE_ARM_DISARM, PX4_MAIN_OFFBOARD, px4_main_mode
 from autopilot.vehicle.actuators import to_actuator_set
 from autopilot.vehicle.airframe import load_airframe
-from sitl.firmware.core import FlightController
-from sitl.firmware.identity import COMPONENT_ID, SYSTEM_ID
-from sitl.firmware.outputs import CUT
+from autopilot.wire.addresses import free_udp_port
+from autopilot.wire.endpoint import MavLink, mavlink
+from autopilot.wire.protocol import FORCE_ARM_DISARM, PX4_MAIN_OFFBOARD, px4_main_mode
+from sitl.flight_controller.core import FlightController
+from sitl.flight_controller.identity import COMPONENT_ID, SYSTEM_ID
+from sitl.flight_controller.outputs import CUT
 from sitl.plant import Plant
 from sitl.scenario import InitialState, SimConfig
 

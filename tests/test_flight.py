@@ -19,9 +19,9 @@ import yaml
 from processes import ENV, ROOT, dualduct, stop
 
 from autopilot.analysis.report import PLOTS
-from autopilot.link.addresses import free_udp_port
-from autopilot.link.endpoint import MavLink, mavlink
 from autopilot.mission.schema import load_mission
+from autopilot.wire.addresses import free_udp_port
+from autopilot.wire.endpoint import MavLink, mavlink
 
 pytestmark = pytest.mark.process  # real sockets and separate processes
 

@@ -12,17 +12,19 @@ from pathlib import Path
 
 import pytest
 
-from autopilot.flight.config import FlightConfig
 from autopilot.flight.errors import FlightError
+from autopilot.flight.flight_config import FlightConfig
 from autopilot.flight.phases import (
     PHASE_TIMEOUT_S,
     SETPOINTS_BEFORE_OFFBOARD,
     FlightPhases,
     Phase,
 )
-from autopilot.link.commands import CommandClient, CommandError, CommandResult
-from autopilot.link.endpoint import mavlink
-from autopilot.link.protocol import (
+from autopilot.link.command_client import CommandClient, CommandError, CommandResult
+from autopilot.mission.schema import Mission, load_mission
+from autopilot.types import VehicleState
+from autopilot.wire.endpoint import mavlink
+from autopilot.wire.protocol import (
     COPTER_LAND,
     FORCE_ARM_DISARM,
     PX4_AUTO_LAND,
@@ -30,8 +32,6 @@ from autopilot.link.protocol import (
     PX4_MAIN_OFFBOARD,
     px4_custom_mode,
 )
-from autopilot.mission.schema import Mission, load_mission
-from autopilot.types import VehicleState
 
 pytestmark = pytest.mark.unit
 
@@ -533,7 +533,7 @@ def _setup_answered(rig: Rig) -> None:
 
 def test_px4_113_is_refused_for_px4_actuator_set_before_the_mode_change(mission) -> None:
     from autopilot.flight.errors import FirmwareRefused
-    from autopilot.link.outputs import Px4ActuatorSet
+    from autopilot.wire.output_profiles import Px4ActuatorSet
 
     rig = Rig(mission, firmware=Px4ActuatorSet.firmware_refusal)
     _setup_answered(rig)
@@ -549,7 +549,7 @@ def test_px4_113_is_refused_for_px4_actuator_set_before_the_mode_change(mission)
 
 
 def test_px4_114_and_other_firmwares_fly_px4_actuator_set(mission) -> None:
-    from autopilot.link.outputs import Px4ActuatorSet
+    from autopilot.wire.output_profiles import Px4ActuatorSet
 
     for autopilot, raw in ((M.MAV_AUTOPILOT_PX4, PX4_1_14_0),
                            (M.MAV_AUTOPILOT_ARDUPILOTMEGA, PX4_1_13_3)):  # not PX4: no check
@@ -570,7 +570,7 @@ def test_px4_114_and_other_firmwares_fly_px4_actuator_set(mission) -> None:
 ])
 def test_a_flight_controller_that_does_not_tell_its_version_is_flown(mission, answer,
                                                                      why) -> None:
-    from autopilot.link.outputs import Px4ActuatorSet
+    from autopilot.wire.output_profiles import Px4ActuatorSet
 
     rig = Rig(mission, firmware=Px4ActuatorSet.firmware_refusal)
     _setup_answered(rig)
@@ -601,7 +601,7 @@ def test_an_unanswered_version_request_is_retried_then_flown_as_unknown(mission)
 
 
 def test_an_accepted_request_without_the_message_is_asked_again(mission) -> None:
-    from autopilot.flight.firmware import VERSION_REQUESTS, VERSION_WAIT_S
+    from autopilot.flight.fc_release import VERSION_REQUESTS, VERSION_WAIT_S
 
     rig = Rig(mission)
     _setup_answered(rig)

@@ -113,7 +113,7 @@ def test_a_disturbance_beyond_recovery_ends_in_the_declared_abort(action, tmp_pa
             if m.get_type() == "STATUSTEXT" and m.get_srcComponent() != 1]
     assert f"Companion: loss of control, abort {action}" in sent
     # the in-process engine (campaigns) makes the same decision at the same state
-    from sitl.inprocess import fly_in_process
+    from harness.inprocess import fly_in_process
     from sitl.plant import Plant
     from sitl.scenario import SimConfig
 

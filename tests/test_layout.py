@@ -193,7 +193,7 @@ print("imported", len({names!r}))
 def test_dualduct_fly_flies_with_sitl_absent(tmp_path):
     """The companion side without the simulator: a SITL started as its own program, and
     ``dualduct fly`` in a Python where ``import sitl`` fails."""
-    from autopilot.link.addresses import free_udp_port
+    from autopilot.wire.addresses import free_udp_port
 
     mission = ROOT / "mission_files" / "pitch_hover_30.yaml"
     port = free_udp_port()

@@ -24,11 +24,11 @@ from autopilot.control.laws import controller_config
 from autopilot.control.model import ControlModel
 from autopilot.frames import reference_to_thesis
 from autopilot.vehicle.airframe import load_airframe
-from sitl.campaign.adaptation import CHANNELS, channel_acceleration
-from sitl.campaign.plots import estimate_vs_bound
-from sitl.campaign.run import fly_run
-from sitl.campaign.sampling import draw_run
-from sitl.campaign.spec import load_campaign
+from harness.campaign.adaptation import CHANNELS, channel_acceleration
+from harness.campaign.figures import estimate_vs_bound
+from harness.campaign.sampling import draw_run
+from harness.campaign.single_run import fly_run
+from harness.campaign.spec import load_campaign
 from sitl.environment import Disturbance
 from sitl.scenario import DisturbanceConfig
 

@@ -9,9 +9,9 @@ from pathlib import Path
 
 import pytest
 
-from autopilot.link.addresses import LinkError, free_udp_port
-from autopilot.link.endpoint import MavLink, mavlink
-from autopilot.link.signing import load_signing_key
+from autopilot.wire.addresses import LinkError, free_udp_port
+from autopilot.wire.endpoint import MavLink, mavlink
+from autopilot.wire.signing import load_signing_key
 
 
 def _pair(**server_kw: object) -> tuple[MavLink, MavLink, int]:

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import pytest
 
-from sitl.firmware.lockstep import BOOT_RESEND_S, Answer, Due, Lockstep
+from sitl.flight_controller.lockstep import BOOT_RESEND_S, Answer, Due, Lockstep
 
 pytestmark = pytest.mark.unit
 

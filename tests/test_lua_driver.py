@@ -2,7 +2,7 @@
 
 The script is the packaged file, byte for byte the one ``dualduct firmware ardupilot-lua``
 installs; it runs with the parameters that command prints, on a model of ArduPilot's servo
-outputs (:mod:`sitl.firmware.srv_channels`), fed with frames from pymavlink's own encoder.
+outputs (:mod:`sitl.flight_controller.srv_channels`), fed with frames from pymavlink's own encoder.
 Time is the flight controller's millis, advanced by the tests: a 400 Hz main loop (2.5 ms)
 counts the overrides down, the script runs when it is due.
 """
@@ -23,13 +23,13 @@ from hypothesis import strategies as st
 from processes import dualduct
 
 from autopilot.cli import main as cli_main
-from autopilot.firmware.ardupilot import SCRIPT, TIMEOUT_MS, lua_parameters
-from autopilot.link.endpoint import mavlink
-from autopilot.link.outputs import output_profile
+from autopilot.fc_files.ardupilot_lua import SCRIPT, TIMEOUT_MS, lua_parameters
 from autopilot.vehicle.actuators import controls_to_pwm
 from autopilot.vehicle.airframe import Airframe, load_airframe
-from sitl.firmware.scripting import ScriptHost
-from sitl.firmware.srv_channels import ServoChannel, SrvChannels
+from autopilot.wire.endpoint import mavlink
+from autopilot.wire.output_profiles import output_profile
+from sitl.flight_controller.scripting import ScriptHost
+from sitl.flight_controller.srv_channels import ServoChannel, SrvChannels
 
 DEFAULT = load_airframe("default")
 # channels 9-14, every other output reversed, an off-centre trim: the mapping's corners

@@ -15,11 +15,11 @@ from typing import Any
 import pytest
 from processes import ENV, ROOT, dualduct, read_tlog, stop
 
-from autopilot.firmware.ardupilot import SCRIPT, TIMEOUT_MS, boot_parameters, install
-from autopilot.link.addresses import free_udp_port
-from autopilot.link.endpoint import MavLink, mavlink
+from autopilot.fc_files.ardupilot_lua import SCRIPT, TIMEOUT_MS, boot_parameters, install
 from autopilot.mission.schema import load_mission
 from autopilot.vehicle.airframe import load_airframe
+from autopilot.wire.addresses import free_udp_port
+from autopilot.wire.endpoint import MavLink, mavlink
 
 pytestmark = pytest.mark.process
 

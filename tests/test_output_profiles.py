@@ -15,16 +15,16 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from autopilot.link.endpoint import mavlink
-from autopilot.link.outputs import (
+from autopilot.vehicle.airframe import Airframe, load_airframe
+from autopilot.wire.endpoint import mavlink
+from autopilot.wire.output_profiles import (
     PROFILE_CLASSES,
     PROFILES,
     OutputProfile,
     Px4ActuatorSet,
     output_profile,
 )
-from autopilot.link.protocol import decode_flight_sw_version
-from autopilot.vehicle.airframe import Airframe, load_airframe
+from autopilot.wire.protocol import decode_flight_sw_version
 
 pytestmark = pytest.mark.unit
 M = mavlink

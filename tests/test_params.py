@@ -1,4 +1,4 @@
-"""The SITL's parameter table and the PARAM protocol (sitl/firmware/params.py)."""
+"""The SITL's parameter table and the PARAM protocol (sitl/flight_controller/params.py)."""
 
 from __future__ import annotations
 
@@ -10,8 +10,8 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from autopilot.link.endpoint import mavlink
-from sitl.firmware.params import (
+from autopilot.wire.endpoint import mavlink
+from sitl.flight_controller.params import (
     Parameter,
     ParameterTable,
     decode_value,

@@ -17,7 +17,7 @@ import pytest
 from processes import ENV, ROOT, dualduct, fly_short, read_tlog, short_mission, stop
 from pymavlink import mavutil
 
-from autopilot.link.addresses import free_udp_port
+from autopilot.wire.addresses import free_udp_port
 
 pytestmark = pytest.mark.process
 M = mavutil.mavlink

@@ -1,4 +1,4 @@
-"""The px4-1.13 and px4-1.14 SITL personalities against PX4's rules (sitl/firmware/px4.py).
+"""The px4-1.13 and px4-1.14 SITL personalities against PX4's rules (sitl/flight_controller/px4.py).
 
 A personality around a real :class:`~sitl.plant.Plant` talks over real UDP loopback to a
 client link in the test, message by message, in lockstep: every answer of the client ticks the
@@ -18,15 +18,15 @@ from typing import Any
 import pytest
 from processes import Inbox
 
-from autopilot.link.addresses import free_udp_port
-from autopilot.link.endpoint import MavLink, mavlink
-from autopilot.link.outputs import Px4ActuatorSet
-from autopilot.link.protocol import PX4_MAIN_OFFBOARD, decode_flight_sw_version, px4_main_mode
 from autopilot.vehicle.actuators import from_actuator_set
 from autopilot.vehicle.airframe import load_airframe
-from sitl.firmware.identity import COMPONENT_ID, SYSTEM_ID
-from sitl.firmware.outputs import CUT
-from sitl.firmware.px4 import Px4, Px4v113, Px4v114
+from autopilot.wire.addresses import free_udp_port
+from autopilot.wire.endpoint import MavLink, mavlink
+from autopilot.wire.output_profiles import Px4ActuatorSet
+from autopilot.wire.protocol import PX4_MAIN_OFFBOARD, decode_flight_sw_version, px4_main_mode
+from sitl.flight_controller.identity import COMPONENT_ID, SYSTEM_ID
+from sitl.flight_controller.outputs import CUT
+from sitl.flight_controller.px4 import Px4, Px4v113, Px4v114
 from sitl.plant import Plant
 from sitl.scenario import SimConfig
 

@@ -7,12 +7,12 @@ import math
 
 import pytest
 
-from autopilot.link.commands import CommandError, CommandResult, remedy
-from autopilot.link.endpoint import mavlink
-from autopilot.link.outputs import Px4ActuatorSet
+from autopilot.link.command_client import CommandError, CommandResult, remedy
 from autopilot.vehicle.airframe import load_airframe
-from sitl.firmware.px4_outputs import setpoint_keepalive
-from sitl.firmware.reporting import statustext_chunks
+from autopilot.wire.endpoint import mavlink
+from autopilot.wire.output_profiles import Px4ActuatorSet
+from sitl.flight_controller.px4_outputs import setpoint_keepalive
+from sitl.flight_controller.reporting import statustext_chunks
 
 pytestmark = pytest.mark.unit
 M = mavlink

@@ -19,8 +19,8 @@ import pytest
 import yaml
 from processes import ENV, ROOT, dualduct, read_tlog, short_mission, stop
 
-from autopilot.link.addresses import free_udp_port
-from autopilot.link.outputs import PROFILE_CLASSES
+from autopilot.wire.addresses import free_udp_port
+from autopilot.wire.output_profiles import PROFILE_CLASSES
 
 pytestmark = pytest.mark.process
 

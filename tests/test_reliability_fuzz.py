@@ -29,9 +29,9 @@ from hypothesis import strategies as st
 from processes import ENV, ROOT, stop
 from pymavlink import mavutil
 
-from autopilot.link.addresses import free_udp_port
-from autopilot.link.endpoint import mavlink
 from autopilot.tools.proxy import FaultProxy
+from autopilot.wire.addresses import free_udp_port
+from autopilot.wire.endpoint import mavlink
 
 pytestmark = pytest.mark.process  # real sockets and separate processes
 

@@ -1,7 +1,7 @@
 """MAVLink 2 signing end to end (issue 6 item 4).
 
 Separate processes over UDP on 127.0.0.1: ``dualduct sim``/``fly`` and ``python -m sitl``. Signing
-is pymavlink's (``setup_signing`` via :class:`autopilot.link.endpoint.MavLink`); forged packets are
+is pymavlink's (``setup_signing`` via :class:`autopilot.wire.endpoint.MavLink`); forged packets are
 pymavlink-signed packets with a flipped signature byte, a wrong key, or an old timestamp
 (replay). Waits are bounded condition waits; checks are on counts and simulation time.
 """
@@ -23,9 +23,9 @@ import pytest
 import yaml
 from processes import ENV, ROOT, read_tlog, stop
 
-from autopilot.link.addresses import free_udp_port
-from autopilot.link.endpoint import MavLink, mavlink
-from autopilot.link.signing import load_signing_key
+from autopilot.wire.addresses import free_udp_port
+from autopilot.wire.endpoint import MavLink, mavlink
+from autopilot.wire.signing import load_signing_key
 
 pytestmark = pytest.mark.process  # real sockets and separate processes
 

@@ -2,7 +2,7 @@
 
 Each test starts ``python -m sitl`` (the ``ideal`` personality unless a test names another
 ``--firmware``: these are the core's rules) on ephemeral loopback ports and talks to it with a
-pymavlink client (:class:`autopilot.link.endpoint.MavLink`). Timing is checked in simulation time
+pymavlink client (:class:`autopilot.wire.endpoint.MavLink`). Timing is checked in simulation time
 (``time_boot_ms``/``time_usec``); wall-clock waits are bounded condition waits only.
 """
 
@@ -23,10 +23,10 @@ from typing import Any
 
 import pytest
 
-from autopilot.link.addresses import free_udp_port
-from autopilot.link.endpoint import MavLink, mavlink
-from autopilot.link.tlog import TlogWriter
 from autopilot.vehicle.actuators import to_actuator_set
+from autopilot.wire.addresses import free_udp_port
+from autopilot.wire.endpoint import MavLink, mavlink
+from autopilot.wire.tlog_writer import TlogWriter
 
 pytestmark = pytest.mark.process  # real sockets and separate processes
 
@@ -656,7 +656,7 @@ class _StalledClock:
 class _InProcess:
     """A core SITL in this process after its t = 0 state, and a client link to it."""
 
-    fc: Any  # sitl.firmware.core.FlightController
+    fc: Any  # sitl.flight_controller.core.FlightController
     client: MavLink
     link: MavLink  # the SITL's side
     period: int  # physics steps of one control period
@@ -666,7 +666,7 @@ class _InProcess:
 @pytest.fixture
 def in_process() -> Iterator[_InProcess]:
     from autopilot.vehicle.airframe import load_airframe
-    from sitl.firmware.core import FlightController
+    from sitl.flight_controller.core import FlightController
     from sitl.plant import Plant
     from sitl.scenario import SimConfig
 
@@ -691,7 +691,7 @@ def test_a_stall_of_the_sitl_itself_is_not_the_companions_silence(
     """The SITL is descheduled for longer than ``lockstep_timeout_s`` right after publishing a
     state, and the answer arrives meanwhile: on waking the answer ticks the clock; the stall is
     neither a re-send nor the real-time fallback (a loaded CI machine did this to flights)."""
-    from sitl.firmware import core
+    from sitl.flight_controller import core
 
     fc, client, period_us = in_process.fc, in_process.client, in_process.period_us
     stalled_at = 5 * period_us  # the state after which the SITL stalls
@@ -755,7 +755,7 @@ def test_a_stall_between_the_tick_and_the_state_it_draws_is_not_the_companions_s
     """The SITL is descheduled for longer than ``lockstep_timeout_s`` after a tick and before
     the state it draws goes out (seen in a Lua-driver flight under load: answer in, 1.6 s, the
     next state out, then the fallback): the companion's time to answer starts at the state."""
-    from sitl.firmware import core
+    from sitl.flight_controller import core
 
     fc, client, period_us = in_process.fc, in_process.client, in_process.period_us
     clock = _StalledClock()

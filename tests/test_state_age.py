@@ -18,15 +18,15 @@ import pytest
 import yaml
 from processes import Inbox, dualduct, short_mission
 
-from autopilot.link.addresses import free_udp_port
-from autopilot.link.endpoint import MavLink, mavlink
 from autopilot.mission.schema import load_mission
 from autopilot.vehicle.airframe import load_airframe
-from sitl.firmware.ardupilot import ArduCopter
-from sitl.firmware.core import FlightController
-from sitl.firmware.identity import COMPONENT_ID, SYSTEM_ID
-from sitl.firmware.px4 import Px4v113, Px4v114
-from sitl.inprocess import fly_in_process
+from autopilot.wire.addresses import free_udp_port
+from autopilot.wire.endpoint import MavLink, mavlink
+from harness.inprocess import fly_in_process
+from sitl.flight_controller.ardupilot import ArduCopter
+from sitl.flight_controller.core import FlightController
+from sitl.flight_controller.identity import COMPONENT_ID, SYSTEM_ID
+from sitl.flight_controller.px4 import Px4v113, Px4v114
 from sitl.plant import Plant
 from sitl.scenario import SensorConfig, SimConfig
 

@@ -10,9 +10,9 @@ import math
 
 import pytest
 
-from autopilot.link.endpoint import mavlink
 from autopilot.link.state_input import MAX_POSITION_AGE_S, REBOOT_BACKSTEP_S, StateAssembler
 from autopilot.types import VehicleState
+from autopilot.wire.endpoint import mavlink
 
 pytestmark = pytest.mark.unit
 

@@ -1,12 +1,17 @@
 """The telemetry watchdog's clock: the wall against a flight controller in real time, the
-simulator's own stamps against a lockstep SITL (:func:`autopilot.flight.failsafe.blind`)."""
+simulator's own stamps against a lockstep SITL (:func:`autopilot.flight.telemetry_loss.blind`)."""
 
 from __future__ import annotations
 
 import pytest
 
-from autopilot.flight.failsafe import TelemetryLossConfig, TelemetryWatchdog, blind, fc_time_ms
-from autopilot.link.endpoint import mavlink
+from autopilot.flight.telemetry_loss import (
+    TelemetryLossConfig,
+    TelemetryWatchdog,
+    blind,
+    fc_time_ms,
+)
+from autopilot.wire.endpoint import mavlink
 
 M = mavlink
 CONFIG = TelemetryLossConfig(telemetry_timeout_s=0.3)

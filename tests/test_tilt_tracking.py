@@ -13,10 +13,10 @@ from autopilot.analysis.report import build_report
 from autopilot.analysis.tilt_tracking import TiltTracking, servo_tracking_metrics
 from autopilot.cli.logs import _print_report
 from autopilot.flight.metrics import TILTS
-from autopilot.link.protocol import SERVO_FEEDBACK_ACTIVE
 from autopilot.logs import read_log
 from autopilot.vehicle.actuators import denormalize
 from autopilot.vehicle.airframe import load_airframe
+from autopilot.wire.protocol import SERVO_FEEDBACK_ACTIVE
 
 P = 0.004  # s, control period of the synthetic samples (250 Hz)
 SLEW = np.array([300.0, 300.0, 300.0, 300.0])  # deg/s

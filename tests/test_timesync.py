@@ -10,7 +10,6 @@ from typing import Any
 
 import pytest
 
-from autopilot.link.dialect import mavlink
 from autopilot.link.timesync import (
     CONVERGENCE_WINDOW,
     MAX_AGE_S,
@@ -18,7 +17,8 @@ from autopilot.link.timesync import (
     FcClock,
     OffsetFilter,
 )
-from sitl.firmware.lockstep import Lockstep
+from autopilot.wire.dialect import mavlink
+from sitl.flight_controller.lockstep import Lockstep
 
 M = mavlink
 FC_AHEAD_NS = 5_000_000_000  # the FC's boot clock minus ours in these tests

@@ -14,9 +14,9 @@ from pathlib import Path
 
 import pytest
 
-from autopilot.link.addresses import free_udp_port
-from autopilot.link.endpoint import MavLink, mavlink
-from autopilot.link.tlog import TlogWriter
+from autopilot.wire.addresses import free_udp_port
+from autopilot.wire.endpoint import MavLink, mavlink
+from autopilot.wire.tlog_writer import TlogWriter
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -130,8 +130,8 @@ def _child(script: str) -> subprocess.Popen:
 def test_normal_exit_without_close_loses_nothing(tmp_path: Path) -> None:
     path = tmp_path / "f.tlog"
     proc = _child(f"""
-        from autopilot.link.tlog import TlogWriter
-        from autopilot.link.endpoint import mavlink
+        from autopilot.wire.tlog_writer import TlogWriter
+        from autopilot.wire.endpoint import mavlink
         def _packets(n):
             mav = mavlink.MAVLink(None, 1, 1)
             return [mavlink.MAVLink_attitude_message(i, 0, 0, 0, 0, 0, 0).pack(mav)
@@ -150,8 +150,8 @@ def test_idle_buffer_is_flushed_before_a_kill(tmp_path: Path) -> None:
     path = tmp_path / "g.tlog"
     proc = _child(f"""
         import sys
-        from autopilot.link.tlog import TlogWriter
-        from autopilot.link.endpoint import mavlink
+        from autopilot.wire.tlog_writer import TlogWriter
+        from autopilot.wire.endpoint import mavlink
         def _packets(n):
             mav = mavlink.MAVLink(None, 1, 1)
             return [mavlink.MAVLink_attitude_message(i, 0, 0, 0, 0, 0, 0).pack(mav)

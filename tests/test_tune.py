@@ -12,7 +12,7 @@ from processes import ROOT, dualduct
 
 from autopilot.config import Section, load_yaml
 from autopilot.control.laws import controller_config
-from sitl.campaign.tune import KNOBS, block_for, cost, start_gains
+from harness.campaign.tuning import KNOBS, block_for, cost, start_gains
 
 LIMITS = {"rms_position_m": 0.02, "rms_attitude_deg": 1.0, "tilt_rate_rms_share": 0.25,
           "tilt_rate_p99_share": 1.0}

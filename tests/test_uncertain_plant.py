@@ -16,8 +16,8 @@ from __future__ import annotations
 import pytest
 from processes import ROOT
 
-from sitl.campaign.run import fly_run
-from sitl.campaign.spec import campaign_from_dict
+from harness.campaign.single_run import fly_run
+from harness.campaign.spec import campaign_from_dict
 
 PLANT = {"mass_scale": 1.12, "com_s_m": 0.015, "com_h_m": 0.03, "sensor_latency_s": 0.008}
 STEADY_PLANT = {**PLANT, "com_s_m": 0.012, "com_h_m": 0.0}

@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 from autopilot.flight.publish import REFERENCE_WIRE_HZ, on_the_wire
-from autopilot.link.waits import (
+from autopilot.wire.waits import (
     DEFAULT_SPIN_S,
     MIN_SPIN_S,
     PROBE_EVERY,

@@ -36,13 +36,13 @@ from autopilot.control.laws import ControllerConfig, make_controller
 from autopilot.control.model import ControlModel
 from autopilot.flight.metrics import tracking_metrics
 from autopilot.flight.step import FlightLog, control_step
-from autopilot.link.outputs import output_profile
 from autopilot.logs import FlightData, LogError, read_log
 from autopilot.mission.references import Pose, Trajectory, hold
 from autopilot.mission.schema import Acceptance, Mission, load_mission
 from autopilot.mission.start import StartedTrajectory
 from autopilot.types import Reference
 from autopilot.vehicle.airframe import Airframe, load_airframe
+from autopilot.wire.output_profiles import output_profile
 
 REFERENCES = ("auto", "mission", "log", "hold")
 MATCH_TOLERANCE = 1e-9  # largest |replayed - logged| wire value counted as a match

@@ -1,6 +1,6 @@
 """``dualduct campaign``: a Monte Carlo campaign of one mission, locally or on a Dask cluster.
 
-The campaign library is :mod:`sitl.campaign` (imported here, in the command, so the autopilot
+The campaign library is :mod:`harness.campaign` (imported here, in the command, so the autopilot
 runs where the simulator is not installed). Exit codes: 0 the campaign ran (whatever its pass
 rate) or the replayed run matched, 1 the replay differed, 2 bad input.
 """
@@ -107,7 +107,7 @@ def _medians(channels: dict[str, Any], key: str) -> str:
 
 
 def _replay(args: argparse.Namespace, spec: Any, folder: str) -> int:
-    from sitl.campaign.replay import replay_run
+    from harness.campaign.mavlink_replay import replay_run
 
     law = args.law or spec.law_names[0]
     if law not in spec.law_names:
@@ -132,7 +132,7 @@ def _replay(args: argparse.Namespace, spec: Any, folder: str) -> int:
 
 def _campaign(args: argparse.Namespace) -> int:
     try:
-        from sitl.campaign import CampaignError, load_campaign, run_campaign
+        from harness.campaign import CampaignError, load_campaign, run_campaign
     except ImportError:
         print("dualduct: campaign needs the simulator (the sitl package)", file=sys.stderr)
         return EXIT_BAD_INPUT

@@ -8,7 +8,7 @@ from pathlib import Path
 
 from autopilot.cli.console import EXIT_BAD_INPUT, EXIT_OK
 from autopilot.config import flag_number
-from autopilot.firmware.ardupilot import PARAM_FILE, SCRIPT, TIMEOUT_MS, install
+from autopilot.fc_files.ardupilot_lua import PARAM_FILE, SCRIPT, TIMEOUT_MS, install
 from autopilot.vehicle.airframe import load_airframe
 
 TARGETS = ("ardupilot-lua",)

@@ -22,12 +22,12 @@ from autopilot.cli.console import (
     ProgressLine,
 )
 from autopilot.config import flag_number
-from autopilot.flight.config import FlightConfig
+from autopilot.flight.flight_config import FlightConfig
 
 TELEMETRY_TIMEOUT_S = (0.05, 10.0)  # s: above a few control periods, below a crash
 
 def _flight_config(args: argparse.Namespace) -> FlightConfig:
-    from autopilot.flight.failsafe import TelemetryLossConfig
+    from autopilot.flight.telemetry_loss import TelemetryLossConfig
 
     return FlightConfig(output=args.output, failsafe=TelemetryLossConfig(
         telemetry_timeout_s=args.telemetry_timeout), position_rate_hz=args.position_rate,
@@ -70,8 +70,8 @@ def _print_summary(summary: dict, as_json: bool) -> None:
 
 def _signing_key(args: argparse.Namespace) -> bytes | None:
     """The --signing-key file's key (LinkError when unusable), warning when others can read it."""
-    from autopilot.link.addresses import LinkError
-    from autopilot.link.signing import key_file_exposed, load_signing_key
+    from autopilot.wire.addresses import LinkError
+    from autopilot.wire.signing import key_file_exposed, load_signing_key
 
     if not args.signing_key:
         if args.require_signed:
@@ -86,25 +86,25 @@ def _signing_key(args: argparse.Namespace) -> bytes | None:
 
 def _sim(args: argparse.Namespace) -> int:
     from autopilot.flight.run import run_folder
-    from autopilot.link.addresses import LinkError
-    from autopilot.link.outputs import PROFILE_CLASSES
-    from autopilot.link.waits import force_spin
     from autopilot.mission.schema import load_mission
     from autopilot.tools.proxy import faults_from_args
-    from autopilot.tools.sim import StartError, has_scenario, sim
+    from autopilot.wire.addresses import LinkError
+    from autopilot.wire.output_profiles import PROFILE_CLASSES
+    from autopilot.wire.waits import force_spin
 
     force_spin(args.spin_wait)  # before any link opens; the SITL child inherits it
     try:  # the simulator is a separate package: a companion computer may not have it
-        from sitl.firmware.personalities import FIRMWARES
-        from sitl.scenario import SimConfig
+        from harness.sitl_command import check_scenario, firmware_refusal
     except ImportError:
         print("dualduct: sim needs the simulator (the sitl package); use fly on a vehicle",
               file=sys.stderr)
         return EXIT_BAD_INPUT
+    from harness.sim import StartError, has_scenario, sim
+
     firmware = args.firmware or PROFILE_CLASSES[args.output].firmware
-    if firmware not in FIRMWARES:
-        print(f"dualduct: unknown --firmware {firmware!r}; choose one of "
-              f"{', '.join(FIRMWARES)}", file=sys.stderr)
+    refusal = firmware_refusal(firmware)
+    if refusal is not None:
+        print(f"dualduct: {refusal}", file=sys.stderr)
         return EXIT_BAD_INPUT
     sitl_args = ["--firmware", firmware]
     if args.start_offset:
@@ -113,7 +113,7 @@ def _sim(args: argparse.Namespace) -> int:
         sitl_args += ["--defaults", str(Path(args.defaults).resolve())]
     mission = load_mission(args.mission)
     if has_scenario(mission):
-        SimConfig.from_mission(args.mission)  # the SITL's part of the file, checked first
+        check_scenario(args.mission)  # the SITL's part of the file, checked first
     try:
         faults = faults_from_args(args)
         _signing_key(args)
@@ -145,7 +145,7 @@ def _lua_setup(mission: Any, folder: Path, defaults: str | None) -> list[str]:
     and its parameters installed as ``dualduct firmware ardupilot-lua --out RUN/firmware``
     installs them, and the SITL booted with both (the user's ``--defaults`` instead of the
     parameters when given)."""
-    from autopilot.firmware.ardupilot import boot_parameters, install
+    from autopilot.fc_files.ardupilot_lua import boot_parameters, install
 
     out = folder / "firmware"
     params = install(out, mission.airframe)
@@ -159,9 +159,9 @@ def _lua_setup(mission: Any, folder: Path, defaults: str | None) -> list[str]:
 
 def _fly(args: argparse.Namespace) -> int:
     from autopilot.flight.run import fly, run_folder
-    from autopilot.link.addresses import LinkError
-    from autopilot.link.waits import force_spin
     from autopilot.mission.schema import load_mission
+    from autopilot.wire.addresses import LinkError
+    from autopilot.wire.waits import force_spin
 
     force_spin(args.spin_wait)
     mission = load_mission(args.mission)
@@ -202,9 +202,9 @@ def _exit_code(summary: dict) -> int:
 
 def _flight_arguments(p: argparse.ArgumentParser) -> None:
     from autopilot.flight.publish import REFERENCE_WIRE_HZ
-    from autopilot.link.outputs import PROFILES
     from autopilot.link.state_input import MAX_POSITION_AGE_S
-    from autopilot.link.waits import SPIN_CHOICES, SPIN_HELP
+    from autopilot.wire.output_profiles import PROFILES
+    from autopilot.wire.waits import SPIN_CHOICES, SPIN_HELP
 
     p.add_argument("mission", help="mission YAML file")
     p.add_argument("--output", choices=PROFILES, default="actuator-target",
@@ -280,9 +280,8 @@ def add_fly(sub: argparse._SubParsersAction) -> None:
 
 def add_sitl(sub: argparse._SubParsersAction) -> None:
     try:
-        from sitl import cli as sitl_cli
+        from harness.sitl_command import add_sitl_arguments
     except ImportError:  # SITL not installed alongside
         return
     p = sub.add_parser("sitl", help="run the SITL plant as a MAVLink flight controller")
-    sitl_cli.build_parser(p)
-    p.set_defaults(func=sitl_cli.run)
+    p.set_defaults(func=add_sitl_arguments(p))

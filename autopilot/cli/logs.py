@@ -18,9 +18,9 @@ from autopilot.cli.console import (
     print_source,
 )
 from autopilot.config import ConfigError, flag_number
-from autopilot.link.addresses import LinkError
 from autopilot.logs import LogError
 from autopilot.tools.republish import republish
+from autopilot.wire.addresses import LinkError
 
 
 def _print_states_from(r: dict[str, Any]) -> None:

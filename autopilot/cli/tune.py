@@ -1,6 +1,6 @@
 """``dualduct tune MISSION --law L``: tune a law's gains on a small Monte Carlo set.
 
-The tuning library is :mod:`sitl.campaign.tune` (imported in the command: it flies the
+The tuning library is :mod:`harness.campaign.tuning` (imported in the command: it flies the
 campaign engine's in-process runs). Writes ``controller.yaml`` (the tuned ``controller:`` keys,
 ready to paste into a mission or a campaign's ``laws:``) and ``history.csv`` (every evaluation)
 into ``--out``. Exit codes: 0 tuned, 2 bad input.
@@ -22,7 +22,7 @@ from autopilot.config import flag_number
 
 def _tune(args: argparse.Namespace) -> int:
     try:
-        from sitl.campaign.tune import TUNABLE, tune
+        from harness.campaign.tuning import TUNABLE, tune
     except ImportError:
         print("dualduct: tune needs the simulator (the sitl package)", file=sys.stderr)
         return EXIT_BAD_INPUT
@@ -86,7 +86,7 @@ def _tune(args: argparse.Namespace) -> int:
 def add_tune(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("tune", help="tune a law's gains on a small Monte Carlo set",
                        description="Nelder-Mead on log-scale factors of the law's gain groups, "
-                                   "minimising the cost of sitl.campaign.tune over a fixed "
+                                   "minimising the cost of harness.campaign.tuning over a fixed "
                                    "set of perturbed in-process runs.")
     p.add_argument("mission", help="mission YAML (its controller: gives the starting gains)")
     p.add_argument("--law", required=True, help="pid, nominal, robust or adaptive")

@@ -20,7 +20,7 @@ metrics     tracking metrics and the acceptance verdict
 Units: SI, NED position [m] and velocity [m/s], Euler angles [rad]; the state's time [s] is
 the flight controller's attitude stamp (simulation time in lockstep), mission time [s] is 0
 at the first armed state, whose pose is the start the mission is flown from; timeouts in
-:class:`~autopilot.flight.config.FlightConfig` are wall-clock [s].
+:class:`~autopilot.flight.flight_config.FlightConfig` are wall-clock [s].
 
 To change the sequence (a new phase, another arming rule): ``phases`` alone decides what to
 ask the flight controller and when to move on; ``process`` only carries messages.

@@ -23,7 +23,8 @@ from dataclasses import dataclass
 
 from autopilot.config import Section
 
-ABORT_ACTIONS = ("hold-trim", "land", "disarm")  # as sitl.firmware.failsafe.FAILSAFE_ACTIONS
+# as the SITL's offboard-loss actions (sitl.flight_controller.failsafe.FAILSAFE_ACTIONS)
+ABORT_ACTIONS = ("hold-trim", "land", "disarm")
 
 
 @dataclass(frozen=True)

@@ -2,7 +2,7 @@
 
 :class:`Companion` decides what the autopilot does with each new state, minus the I/O:
 :class:`autopilot.flight.process.Flight` holds one and carries its messages, and an
-in-process simulation (:mod:`sitl.inprocess`) drives one directly. The phase machine
+in-process simulation (:mod:`harness.inprocess`) drives one directly. The phase machine
 (:mod:`autopilot.flight.phases`) takes the state, then the state is answered with one set of
 normalised controls: zero thrust before take-off, the mission's
 :func:`~autopilot.flight.step.control_step` while flying (logged in a
@@ -23,17 +23,17 @@ from typing import Any
 from autopilot.control.laws import make_controller
 from autopilot.control.model import ControlModel
 from autopilot.flight.abort import LossOfControl
-from autopilot.flight.config import FlightConfig
-from autopilot.flight.failsafe import trim_controls
+from autopilot.flight.flight_config import FlightConfig
 from autopilot.flight.phases import FlightPhases, Phase
 from autopilot.flight.step import FlightLog, control_step
-from autopilot.link.commands import CommandClient
-from autopilot.link.endpoint import mavlink
-from autopilot.link.outputs import output_profile
+from autopilot.flight.telemetry_loss import trim_controls
+from autopilot.link.command_client import CommandClient
 from autopilot.mission.schema import Mission
 from autopilot.mission.start import StartedTrajectory
 from autopilot.types import ControlOutput, Reference, VehicleState
 from autopilot.vehicle.actuators import denormalize
+from autopilot.wire.endpoint import mavlink
+from autopilot.wire.output_profiles import output_profile
 
 M = mavlink
 CUT_CONTROLS = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)  # thrust cut, tilts centred (normalised)

@@ -2,7 +2,7 @@
 
 :class:`FlightPhases` decides *what* to ask the flight controller and *when* to move on, from
 what it confirmed: its HEARTBEAT, the answers to our commands (through a
-:class:`~autopilot.link.commands.CommandClient`) and each new state. It does no I/O of its own
+:class:`~autopilot.link.command_client.CommandClient`) and each new state. It does no I/O of its own
 and reads the wall clock only for its watchdog, so it is driven and tested without sockets.
 
 The sequence (README, "Real flight controllers")::
@@ -41,7 +41,7 @@ start height, slower than ``landed_speed_m_s``, and commanding less thrust than 
 disarms on a timer: no touchdown ``land_timeout_s`` after the landing began is reported once
 (an event and a STATUSTEXT) while the landing or hold-trim goes on, for the pilot to take over.
 
-A refusal raises :class:`~autopilot.link.commands.CommandError` with the result and the
+A refusal raises :class:`~autopilot.link.command_client.CommandError` with the result and the
 firmware's own STATUSTEXT; a phase that makes no progress raises :class:`FlightError`.
 """
 
@@ -53,12 +53,15 @@ from collections.abc import Callable
 from enum import StrEnum
 from typing import Any
 
-from autopilot.flight.config import FlightConfig
 from autopilot.flight.errors import FlightError, StartRefused
-from autopilot.flight.firmware import FirmwareQuery, FirmwareRefusal
-from autopilot.link.commands import CommandAnswer, CommandClient
-from autopilot.link.endpoint import mavlink
-from autopilot.link.protocol import (
+from autopilot.flight.fc_release import FirmwareQuery, FirmwareRefusal
+from autopilot.flight.flight_config import FlightConfig
+from autopilot.link.command_client import CommandAnswer, CommandClient
+from autopilot.mission.references import Pose
+from autopilot.mission.schema import Mission
+from autopilot.types import VehicleState
+from autopilot.wire.endpoint import mavlink
+from autopilot.wire.protocol import (
     COPTER_LAND,
     FORCE_ARM_DISARM,
     PX4_AUTO_LAND,
@@ -66,9 +69,6 @@ from autopilot.link.protocol import (
     PX4_MAIN_OFFBOARD,
     px4_main_mode,
 )
-from autopilot.mission.references import Pose
-from autopilot.mission.schema import Mission
-from autopilot.types import VehicleState
 
 M = mavlink
 PHASE_TIMEOUT_S = 15.0  # s wall for setup, mode, arming and disarming to make progress

@@ -3,7 +3,7 @@
 :class:`Flight` is the loop that does the I/O. It heartbeats at 1 Hz as an onboard controller;
 routes the flight controller's HEARTBEAT and AUTOPILOT_VERSION to the phase machine
 (:mod:`autopilot.flight.phases`, which decides what to ask and when to move on) and its
-COMMAND_ACK and STATUSTEXT to the command client (:mod:`autopilot.link.commands`); answers
+COMMAND_ACK and STATUSTEXT to the command client (:mod:`autopilot.link.command_client`); answers
 every new state with exactly one actuator command, the one its
 :class:`~autopilot.flight.companion.Companion` decides (zero thrust before take-off, which
 also feeds PX4's offboard setpoint requirement and the SITL's lockstep clock; the mission's
@@ -17,7 +17,7 @@ re-send, whatever the position stream does), ends the flight when the flight con
 reboots (``time_boot_ms`` restarted), and watches three clocks: the connect timeout, the phase
 watchdog and the link-lost abort. State older than the telemetry timeout (by the simulator's
 clock against a lockstep SITL) triggers the telemetry-loss failsafe
-(:mod:`autopilot.flight.failsafe`) until fresh state returns. Each state carries its age
+(:mod:`autopilot.flight.telemetry_loss`) until fresh state returns. Each state carries its age
 (``VehicleState.age_s``: the FC's clock at reception less the sample stamp,
 :mod:`autopilot.link.timesync`), and against a real-time FC it sends TIMESYNC requests at
 :data:`~autopilot.link.timesync.REQUEST_RATE_HZ` to sync its clock. The companion runs each control
@@ -35,18 +35,18 @@ from dataclasses import dataclass
 from typing import Any
 
 from autopilot.flight.companion import Companion
-from autopilot.flight.config import FlightConfig
 from autopilot.flight.errors import FlightError
-from autopilot.flight.failsafe import TelemetryWatchdog, trim_controls
+from autopilot.flight.flight_config import FlightConfig
 from autopilot.flight.phases import Phase
 from autopilot.flight.publish import on_the_wire, reference_messages
 from autopilot.flight.step import FlightLog
-from autopilot.link.commands import CommandError
-from autopilot.link.endpoint import MavLink, mavlink
+from autopilot.flight.telemetry_loss import TelemetryWatchdog, trim_controls
+from autopilot.link.command_client import CommandError
 from autopilot.link.state_input import StateAssembler
 from autopilot.link.timesync import FcClock
 from autopilot.mission.schema import Mission
 from autopilot.types import ControlOutput, Reference, VehicleState
+from autopilot.wire.endpoint import MavLink, mavlink
 
 M = mavlink
 

@@ -8,8 +8,8 @@ own tlog, all stamped with the state's time, so the log holds the whole loop (sh
 reports read them there). The flight controller does nothing with them and a serial link to it
 has no bandwidth to spare (at 250 Hz they were four messages every period), so they go on the
 wire only at :data:`REFERENCE_WIRE_HZ` of simulation time by default
-(:attr:`~autopilot.flight.config.FlightConfig.reference_wire_hz`, 0: never), enough for a ground
-station behind it to plot them. The messages are built here, without a link.
+(:attr:`~autopilot.flight.flight_config.FlightConfig.reference_wire_hz`, 0: never), enough for a
+ground station behind it to plot them. The messages are built here, without a link.
 """
 
 from __future__ import annotations
@@ -19,9 +19,9 @@ from typing import Any
 
 from autopilot.control.prediction import age_us
 from autopilot.frames import euler_rates_to_body_rates, euler_to_quaternion
-from autopilot.link.endpoint import mavlink
 from autopilot.types import ControlOutput, Reference
 from autopilot.vehicle.airframe import Airframe
+from autopilot.wire.endpoint import mavlink
 
 REFERENCE_WIRE_HZ = 2.0  # Hz, reference messages sent to the flight controller (all are logged)
 

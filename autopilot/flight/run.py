@@ -1,7 +1,7 @@
 """One flight into a run folder: ``dualduct fly`` on any MAVLink endpoint.
 
 :func:`fly` connects to a flight controller (PX4, ArduPilot, or a SITL started by hand or by
-:func:`autopilot.tools.sim.sim`), flies the mission with :class:`~autopilot.flight.process.Flight`
+:func:`harness.sim.sim`), flies the mission with :class:`~autopilot.flight.process.Flight`
 and writes the run folder (default ``runs/<mission>-<timestamp>/``): ``autopilot.tlog``,
 ``summary.json`` (metrics, acceptance verdict, versions, seed), a copy of the mission flown and,
 unless disabled, ``report.json`` and the plots. Run folders are created atomically
@@ -27,14 +27,14 @@ import numpy as np
 from autopilot import __version__
 from autopilot.config import MAX_FILE_BYTES, ConfigError
 from autopilot.flight.companion import AUTOPILOT_COMPONENT
-from autopilot.flight.config import FlightConfig
 from autopilot.flight.errors import FirmwareRefused, FlightError, StartRefused
+from autopilot.flight.flight_config import FlightConfig
 from autopilot.flight.metrics import acceptance_verdict, tracking_metrics
 from autopilot.flight.process import Flight
-from autopilot.link.commands import CommandError, CommandResult, command_name
-from autopilot.link.endpoint import MavLink
-from autopilot.link.tlog import TlogWriter
+from autopilot.link.command_client import CommandError, CommandResult, command_name
 from autopilot.mission.schema import Mission
+from autopilot.wire.endpoint import MavLink
+from autopilot.wire.tlog_writer import TlogWriter
 
 
 def run_folder(mission: Mission, log_dir: str | None, runs: Path = Path("runs")) -> Path:

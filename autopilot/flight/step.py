@@ -12,7 +12,7 @@ import time
 from dataclasses import dataclass, field
 
 from autopilot.control.laws import Controller
-from autopilot.flight.failsafe import trim_controls
+from autopilot.flight.telemetry_loss import trim_controls
 from autopilot.types import ControlOutput, Reference, VehicleState
 from autopilot.vehicle.actuators import controls_valid, normalize
 from autopilot.vehicle.airframe import Airframe

@@ -45,8 +45,8 @@ from collections import Counter, OrderedDict
 from collections.abc import Callable, Iterable
 from typing import Any
 
-from autopilot.link.dialect import mavlink
 from autopilot.types import VehicleState
+from autopilot.wire.dialect import mavlink
 
 M = mavlink
 REQUEST_RATE_HZ = 10.0  # Hz of our TIMESYNC requests (real time): MAVROS' default

@@ -15,7 +15,7 @@ Modules, one per format around one series model:
   (:func:`scan_tlog`).
 * :mod:`~autopilot.logs.tlog`: tlogs (ours, MAVProxy's, QGroundControl's): ATTITUDE +
   LOCAL_POSITION_NED states, POSITION_TARGET_LOCAL_NED + ATTITUDE_TARGET references, commands
-  of every output profile (:mod:`autopilot.link.outputs`).
+  of every output profile (:mod:`autopilot.wire.output_profiles`).
 * :mod:`~autopilot.logs.dataflash`: ArduPilot DataFlash ``.bin`` of every generation, TimeUS
   or TimeMS (pymavlink ``DFReader``; the messages read per era are in its docstring).
 * :mod:`~autopilot.logs.ulog`: PX4 ULog ``.ulg`` (``pyulog``).

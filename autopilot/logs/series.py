@@ -128,7 +128,7 @@ class CommandSeries:
     wire: np.ndarray  # (N, 6) values as on the wire (controls, DO_SET_ACTUATOR -1..1, or PWM)
     controls: np.ndarray  # (N, 6) normalised [T1, T2, alpha1, alpha2, beta1, beta2]
     sent: np.ndarray  # s, log record time
-    profile: str  # output profile of the messages (autopilot.link.outputs.PROFILES)
+    profile: str  # output profile of the messages (autopilot.wire.output_profiles.PROFILES)
 
     def __len__(self) -> int:
         return len(self.key)
@@ -137,7 +137,7 @@ class CommandSeries:
 @dataclass
 class ServoFeedbackSeries:
     """What the flight controller applied and what the actuators achieved, sampled together
-    (the SITL's ACTUATOR_OUTPUT_STATUS, :data:`autopilot.link.protocol.SERVO_FEEDBACK_ACTIVE`)."""
+    (the SITL's ACTUATOR_OUTPUT_STATUS, :data:`autopilot.wire.protocol.SERVO_FEEDBACK_ACTIVE`)."""
 
     t: np.ndarray  # s, vehicle time of each sample (time_usec)
     applied: np.ndarray  # (N, 6) normalised [T1, T2, alpha1, alpha2, beta1, beta2] being applied

@@ -7,12 +7,12 @@
 * References: POSITION_TARGET_LOCAL_NED joined with ATTITUDE_TARGET by ``time_boot_ms``, type
   masks honoured.
 * Commands: whatever a registered output profile decodes
-  (:data:`autopilot.link.outputs.PROFILES`), keyed by the state they answer: the
+  (:data:`autopilot.wire.output_profiles.PROFILES`), keyed by the state they answer: the
   ``time_usec`` of SET_ACTUATOR_CONTROL_TARGET, else the control step the sender announced
   last (NAMED_VALUE_FLOAT ``q_norm``), else the latest state.
 * NAMED_VALUE_FLOAT series (``rho_hat``, ``q_norm``).
 * Servo feedback: the SITL's ACTUATOR_OUTPUT_STATUS (applied controls and actual actuator
-  states, :data:`autopilot.link.protocol.SERVO_FEEDBACK_ACTIVE`) from the state's sender;
+  states, :data:`autopilot.wire.protocol.SERVO_FEEDBACK_ACTIVE`) from the state's sender;
   other firmwares' ACTUATOR_OUTPUT_STATUS (their commanded outputs) is not feedback, skipped.
 * Control steps (what shadow replay re-runs): the ``q_norm`` marks of our autopilot and every
   state a command answered between the first mark and the last.
@@ -27,13 +27,6 @@ from typing import Any
 import numpy as np
 
 from autopilot.frames import body_rates_to_euler_rates, quaternion_to_euler
-from autopilot.link.endpoint import mavlink
-from autopilot.link.outputs import PROFILES, OutputProfile, output_profile
-from autopilot.link.protocol import (
-    SERVO_FEEDBACK_ACTIVE,
-    SERVO_FEEDBACK_ACTUAL,
-    SERVO_FEEDBACK_APPLIED,
-)
 from autopilot.link.state_input import StateAssembler
 from autopilot.logs.resample import increasing, interpolated_states, rows
 from autopilot.logs.series import (
@@ -50,6 +43,13 @@ from autopilot.logs.tlog_records import scan_tlog
 from autopilot.types import VehicleState
 from autopilot.vehicle.actuators import N_CONTROLS
 from autopilot.vehicle.airframe import Airframe, load_airframe
+from autopilot.wire.endpoint import mavlink
+from autopilot.wire.output_profiles import PROFILES, OutputProfile, output_profile
+from autopilot.wire.protocol import (
+    SERVO_FEEDBACK_ACTIVE,
+    SERVO_FEEDBACK_ACTUAL,
+    SERVO_FEEDBACK_APPLIED,
+)
 
 # type_mask bits of POSITION_TARGET_LOCAL_NED and ATTITUDE_TARGET: a set bit means "ignore"
 _IGNORE_POSITION = (mavlink.POSITION_TARGET_TYPEMASK_X_IGNORE

@@ -23,9 +23,9 @@ import math
 from pathlib import Path
 from typing import Any
 
-from autopilot.link.endpoint import mavlink
-from autopilot.link.tlog import TLOG_STAMP
 from autopilot.logs.series import Damage, LogError
+from autopilot.wire.endpoint import mavlink
+from autopilot.wire.tlog_writer import TLOG_STAMP
 
 _MAGIC_V1, _MAGIC_V2 = mavlink.PROTOCOL_MARKER_V1, mavlink.PROTOCOL_MARKER_V2
 MAGIC_BYTES = (_MAGIC_V1, _MAGIC_V2)  # first byte of a MAVLink 1 or 2 packet

@@ -40,7 +40,7 @@ from pathlib import Path
 from typing import Any
 
 from autopilot.config import flag_number
-from autopilot.link.addresses import LinkError, is_loopback, parse_endpoint
+from autopilot.wire.addresses import LinkError, is_loopback, parse_endpoint
 
 REORDER_HOLD_S = 0.05  # s, longest a held-back datagram waits for one to overtake it
 _MAX_DATAGRAM = 65535
@@ -400,7 +400,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     """Run ``dualduct proxy`` with parsed options; return the exit code."""
     if args.exit_with_parent:
-        from autopilot.tools.processes import die_with_parent
+        from autopilot.processes import die_with_parent
 
         die_with_parent()
     try:

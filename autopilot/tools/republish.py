@@ -45,7 +45,7 @@ def republish(path: str | Path, endpoint: str, speed: float = 1.0,
     LinkError
         Unusable endpoint.
     """
-    from autopilot.link.endpoint import MavLink
+    from autopilot.wire.endpoint import MavLink
 
     if not speed > 0:
         raise LogError(f"--speed must be > 0, got {speed:g}")

@@ -1,0 +1,142 @@
+"""PX4's Commander in small, per version: arming checks with PX4's texts and results, the
+OFFBOARD switch rule, and the GCS link.
+
+Both versions answer a refused arming or mode switch with TEMPORARILY_REJECTED
+(``Commander::handle_command``: ``arming_res == TRANSITION_DENIED``), a refused disarm in the
+air too ("Disarming denied: not landed", ``Commander::disarm``); OFFBOARD without a fresh
+offboard signal is refused with ``printRejectMode``'s "Switching to Offboard is currently not
+available". The landed, level and active-failsafe checks are the SITL's own (as in
+:class:`~sitl.flight_controller.commander.Commander`), worded per version.
+
+* v1.13 (``PreFlightCheck/checks/preArmCheck.cpp`` ``Commander::preArmCheck``): manual
+  control is required only in manual modes, so OFFBOARD arms without RC or GCS; texts
+  "Arming denied! ...".
+* v1.14 (``HealthAndArmingChecks``): failing checks report their own text, then
+  ``Commander::arm`` "Arming denied: Resolve system health failures first".
+  ``checks/modeCheck.cpp``: "No offboard signal" (PX4 sends it as an EVENT; the SITL as
+  STATUSTEXT, so a MAVLink-only companion can name it). ``checks/rcAndDataLinkCheck.cpp``: no
+  RC (COM_RC_IN_MODE != 4 "stick input disabled": the SITL has no RC) or NAV_DLL_ACT > 0
+  makes a GCS link required: "Preflight Fail: No connection to the ground control station".
+
+PX4 sends texts longer than STATUSTEXT's 50 characters in chunks (``id``, ``chunk_seq``);
+so does the SITL's :class:`~sitl.flight_controller.reporting.Reporter` for every personality.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+from autopilot.wire.endpoint import mavlink
+from autopilot.wire.protocol import FORCE_ARM_DISARM
+from sitl.clock import SimClock
+from sitl.flight_controller.commander import Commander
+from sitl.flight_controller.modes import decode_mode_request
+from sitl.flight_controller.params import ParameterTable
+from sitl.flight_controller.px4_params import RC_DISABLED
+
+M = mavlink
+REJECTED = M.MAV_RESULT_TEMPORARILY_REJECTED
+NO_OFFBOARD_SIGNAL = "No offboard signal"
+NO_GCS = "Preflight Fail: No connection to the ground control station"
+RESOLVE_FIRST = "Arming denied: Resolve system health failures first"
+OFFBOARD_UNAVAILABLE = "Switching to Offboard is currently not available"
+
+
+class GcsLink:
+    """``Commander::dataLinkCheck``: only a HEARTBEAT of MAV_TYPE_GCS is a GCS connection (an
+    onboard controller's is not); lost COM_DL_LOSS_T after the last one, lost at boot."""
+
+    def __init__(self, clock: SimClock) -> None:
+        self.clock = clock
+        self.last_step: int | None = None  # physics step of the last GCS heartbeat
+        self.loss_s = 10.0  # s, COM_DL_LOSS_T
+
+    def heartbeat(self, msg: Any) -> None:
+        """Any HEARTBEAT received; a GCS's refreshes the link."""
+        if msg.type == M.MAV_TYPE_GCS:
+            self.last_step = self.clock.step
+
+    def connected(self) -> bool:
+        """True while a GCS heartbeat is younger than COM_DL_LOSS_T."""
+        return (self.last_step is not None
+                and self.clock.step - self.last_step < self.clock.steps(self.loss_s))
+
+
+class Px4Commander(Commander):
+    """Arming and mode switches with PX4's results and texts; the checks per version.
+
+    The personality sets :attr:`params`, :attr:`gcs` and :attr:`after_change` (called after
+    every change of arming or mode, to recompute its outputs).
+    """
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self.params = ParameterTable()
+        self.gcs = GcsLink(self.clock)
+        self.after_change: Callable[[], None] = lambda: None
+
+    def text(self, text: str, severity: int = M.MAV_SEVERITY_CRITICAL) -> None:
+        """A STATUSTEXT on every link (chunked by the reporter when over 50 characters)."""
+        self.reporter.statustext(severity, text)
+
+    def arming_failures(self) -> list[str]:
+        """The STATUSTEXTs of a refused arming, in PX4's order; empty when it may arm."""
+        raise NotImplementedError
+
+    def offboard_signal(self) -> bool:
+        """True while the offboard signal is fresh (COM_OF_LOSS_T)."""
+        return self.stream.fresh(self.clock.step)
+
+    def arm_disarm(self, arm: float, force: float) -> int:
+        forced = force == FORCE_ARM_DISARM
+        if arm == 1 and not self.status.armed and not forced:
+            texts = self.arming_failures()
+            if texts:
+                for t in texts:
+                    self.text(t)
+                return REJECTED
+            result = super().arm_disarm(arm, FORCE_ARM_DISARM)
+        elif arm == 0 and self.status.armed and not forced and not self.plant.on_ground:
+            self.text("Disarming denied: not landed")
+            return REJECTED
+        else:
+            result = super().arm_disarm(arm, force)
+        self.after_change()
+        return result
+
+    def set_mode(self, base: float, main: float, sub: float) -> int:
+        mode, _ = decode_mode_request(base, main, sub)
+        if mode is not None and mode.offboard and not self.offboard_signal():
+            self.text(OFFBOARD_UNAVAILABLE)
+            return REJECTED
+        result = super().set_mode(base, main, sub)
+        self.after_change()
+        return result
+
+
+class Px4v113Commander(Px4Commander):
+    """v1.13: "Arming denied! ..." and no RC or GCS requirement in OFFBOARD."""
+
+    def arming_failures(self) -> list[str]:
+        reason = self.sitl_failure()
+        if reason is None and self.status.mode.offboard and not self.offboard_signal():
+            reason = "offboard signal lost"
+        return [] if reason is None else [f"Arming denied! {reason}"]
+
+
+class Px4v114Commander(Px4Commander):
+    """v1.14: the health checks' texts, then "Arming denied: Resolve system health failures
+    first"."""
+
+    def arming_failures(self) -> list[str]:
+        texts = []
+        reason = self.sitl_failure()
+        if reason is not None:
+            texts.append(f"Arming denied: {reason}")
+        if self.status.mode.offboard and not self.offboard_signal():
+            texts.append(NO_OFFBOARD_SIGNAL)
+        rc_lost = int(self.params["COM_RC_IN_MODE"]) != RC_DISABLED
+        if not self.gcs.connected() and (rc_lost or self.params["NAV_DLL_ACT"] > 0):
+            texts.append(NO_GCS)
+        return texts + [RESOLVE_FIRST] if texts else []
