@@ -50,7 +50,7 @@ from autopilot.wire.endpoint import mavlink
 from autopilot.wire.protocol import FORCE_ARM_DISARM, PX4_MAIN_OFFBOARD
 from sitl.clock import SimClock
 from sitl.flight_controller.commander import tilt_deg
-from sitl.flight_controller.failsafe import FailsafeConfig
+from sitl.flight_controller.failsafe_config import FailsafeConfig
 from sitl.flight_controller.outputs import CUT
 from sitl.flight_controller.status import VehicleStatus, heartbeat_message
 from sitl.flight_controller.streams import COMPANION_RATES_HZ, DEFAULT_CONTROL_PERIOD_S

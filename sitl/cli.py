@@ -18,7 +18,7 @@ from typing import Any
 from autopilot.config import flag_number
 from autopilot.processes import die_with_parent
 from autopilot.wire.waits import SPIN_CHOICES, SPIN_HELP, force_spin
-from sitl.flight_controller.failsafe import FAILSAFE_ACTIONS, FailsafeConfig
+from sitl.flight_controller.failsafe_config import FAILSAFE_ACTIONS, FailsafeConfig
 from sitl.flight_controller.personalities import DEFAULT_FIRMWARE, FIRMWARES
 
 DEFAULT_COMPANION = "udpout:127.0.0.1:14540"

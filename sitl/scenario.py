@@ -74,7 +74,7 @@ from typing import Any
 
 from autopilot.config import ConfigError, Section, load_yaml
 from autopilot.types import ZERO3, Vec3
-from sitl.flight_controller.failsafe import (
+from sitl.flight_controller.failsafe_config import (
     FAILSAFE_ACTIONS,
     MAX_OFFBOARD_LOSS_TIMEOUT_S,
     FailsafeConfig,

@@ -82,7 +82,7 @@ def test_numeric_flags_are_finite_and_in_range(argv, capsys):
 
 def test_the_sitl_flags_are_validated_too(capsys):
     from sitl.cli import build_parser as sitl_parser
-    from sitl.flight_controller.failsafe import FailsafeConfig
+    from sitl.flight_controller.failsafe_config import FailsafeConfig
 
     for flag in ("--offboard-loss-timeout", "--lockstep-timeout", "--max-arm-tilt",
                  "--duration"):

@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 from autopilot.config import Section
 
-# as the SITL's offboard-loss actions (sitl.flight_controller.failsafe.FAILSAFE_ACTIONS)
+# as the SITL's offboard-loss actions (sitl.flight_controller.failsafe_config.FAILSAFE_ACTIONS)
 ABORT_ACTIONS = ("hold-trim", "land", "disarm")
 
 

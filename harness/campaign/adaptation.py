@@ -35,8 +35,8 @@ CHANNELS = ("roll", "pitch", "yaw", "north", "east", "down")
 SETTLED_S = 3.0  # s, averaging window of the settled estimate
 AFTER_S = 2.0  # s, averaging window of the estimate after the disturbance stopped
 SAMPLE_S = 0.005  # s, grid on which the bound is searched
-METRICS = tuple(f"{kind}_{ch}" for kind in ("bound", "rho_hat", "rho_hat_after")
-                for ch in CHANNELS)
+ADAPTATION_METRICS = tuple(f"{kind}_{ch}" for kind in ("bound", "rho_hat", "rho_hat_after")
+                           for ch in CHANNELS)
 
 
 def channel_acceleration(airframe: Airframe, attitude: tuple[float, float, float],
@@ -92,7 +92,7 @@ def disturbance_bound(airframe: Airframe, attitude: tuple[float, float, float],
 def adaptation_metrics(mission: Mission, log: FlightLog, config: DisturbanceConfig,
                        ) -> dict[str, float]:
     """The ``bound_*``, ``rho_hat_*`` and ``rho_hat_after_*`` columns of one run."""
-    nan = dict.fromkeys(METRICS, math.nan)
+    nan = dict.fromkeys(ADAPTATION_METRICS, math.nan)
     if not log.t or not log.rho_channels or len(log.rho_channels[-1]) != 6:
         return nan  # not the per-channel adaptive law, or nothing flown
     stamp = np.asarray(log.stamp)
@@ -111,11 +111,13 @@ def adaptation_metrics(mission: Mission, log: FlightLog, config: DisturbanceConf
     settle_end = config.stop_s if stops else end
     settled = scored & (stamp <= settle_end) & (stamp > settle_end - SETTLED_S)
     after = scored & (stamp > end - AFTER_S)
-    out = dict(zip(METRICS[:6], bound, strict=True))
-    out.update(zip(METRICS[6:12], (rho[settled].mean(axis=0) if settled.any()
-                                   else [math.nan] * 6), strict=True))
+    out = dict(zip(ADAPTATION_METRICS[:6], bound, strict=True))
+    out.update(zip(ADAPTATION_METRICS[6:12],
+                   (rho[settled].mean(axis=0) if settled.any() else [math.nan] * 6),
+                   strict=True))
     fell = stops and config.stop_s <= end - AFTER_S
-    out.update(zip(METRICS[12:], (rho[after].mean(axis=0) if fell else [math.nan] * 6),
+    out.update(zip(ADAPTATION_METRICS[12:],
+                   (rho[after].mean(axis=0) if fell else [math.nan] * 6),
                    strict=True))
     return {k: float(v) for k, v in out.items()}
 

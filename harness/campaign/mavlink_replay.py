@@ -18,8 +18,9 @@ import yaml
 from autopilot.flight.flight_config import FlightConfig
 from autopilot.mission.schema import load_mission
 from harness.campaign.sampling import run_documents
-from harness.campaign.single_run import AGES, METRICS, fly_documents
+from harness.campaign.single_run import AGES, fly_documents
 from harness.campaign.spec import CampaignSpec
+from harness.campaign.table import METRICS
 from harness.sim import sim
 
 TOLERANCE = 1e-6  # largest difference of a metric between the two paths

@@ -22,17 +22,14 @@ from autopilot.config import ConfigError
 from autopilot.mission.feasibility import mission_feasibility
 from autopilot.mission.schema import Mission, mission_from_dict
 from autopilot.vehicle.airframe import Airframe, airframe_from_dict
-from harness.campaign.adaptation import METRICS as ADAPTATION
-from harness.campaign.adaptation import adaptation_metrics
+from harness.campaign.adaptation import ADAPTATION_METRICS, adaptation_metrics
 from harness.campaign.sampling import RunDocuments, run_documents
 from harness.campaign.spec import CampaignSpec
+from harness.campaign.table import METRICS
 from harness.inprocess import fly_in_process
 from sitl.plant import Plant
 from sitl.scenario import SimConfig
 
-METRICS = ("rms_position_m", "max_position_m", "rms_attitude_deg", "max_attitude_deg",
-           "saturation_share", "tilt_rate_rms_share", "tilt_rate_p99_share",
-           "final_rho_hat")  # autopilot.flight.metrics, per row
 OUTCOME = ("passed", "completed", "samples", "sim_time_s", "wall_time_s", "reason")
 TRIM = ("trim_feasible", "trim_margin", "trim_limit")  # the draw's feasibility, per row
 LOSS_OF_CONTROL = "loss of control"  # how autopilot.flight.abort's reasons begin
@@ -44,7 +41,7 @@ AGES = ("state_age_median_ms", "state_age_max_ms")
 def columns(spec: CampaignSpec) -> list[str]:
     """The results table's columns, in order."""
     return ["index", "law", "plant_seed", *[d.name for d in spec.parameters], *METRICS,
-            *OUTCOME, *TRIM, *ADAPTATION]
+            *OUTCOME, *TRIM, *ADAPTATION_METRICS]
 
 
 def unknown_trim(why: str) -> dict[str, Any]:
@@ -94,7 +91,8 @@ def fly_documents(docs: RunDocuments, source: str) -> dict[str, Any]:
         return {**row, **dict.fromkeys((*METRICS, *AGES), math.nan), "passed": False,
                 "completed": False, "samples": 0, "sim_time_s": 0.0,
                 "wall_time_s": time.perf_counter() - wall0,
-                "reason": f"invalid draw: {exc}", **trim, **dict.fromkeys(ADAPTATION, math.nan)}
+                "reason": f"invalid draw: {exc}", **trim,
+                **dict.fromkeys(ADAPTATION_METRICS, math.nan)}
     m = result.metrics
     return {**row, **{k: float(m.get(k, math.nan)) for k in (*METRICS, *AGES)},
             "passed": result.passed, "completed": result.completed,

@@ -37,6 +37,7 @@ from autopilot.config import ConfigError, Section, load_yaml
 from autopilot.mission.schema import mission_from_dict
 from autopilot.vehicle.airframe import AIRFRAME_DIR, resolve_airframe_path
 from harness.campaign.parameters import PARAMETERS
+from harness.campaign.table import METRICS
 from sitl.scenario import SimConfig
 
 DISTRIBUTIONS = ("uniform", "normal", "choice", "value")
@@ -79,10 +80,7 @@ class CampaignSpec:
 
     def fingerprint(self) -> str:
         """A hash of everything that decides the runs' results (not ``runs``)."""
-        from harness.campaign.single_run import (
-            METRICS,  # a results table of other columns is another
-        )
-
+        # a results table of other columns is another campaign
         body = json.dumps([METRICS, self.mission_data, self.airframe_data, self.seed,
                            [list(law) for law in self.laws],
                            [[d.name, d.kind, list(d.args)] for d in self.parameters]],

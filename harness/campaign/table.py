@@ -14,6 +14,9 @@ import math
 from pathlib import Path
 from typing import Any
 
+METRICS = ("rms_position_m", "max_position_m", "rms_attitude_deg", "max_attitude_deg",
+           "saturation_share", "tilt_rate_rms_share", "tilt_rate_p99_share",
+           "final_rho_hat")  # the flight's metrics in a row (autopilot.flight.metrics)
 _INTS = ("index", "plant_seed", "samples")
 _BOOLS = ("passed", "completed")
 _MAYBE = ("trim_feasible",)  # True, False, or None (an empty cell: not known)

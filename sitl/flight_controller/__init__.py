@@ -3,8 +3,8 @@
 Interface: build a :class:`sitl.flight_controller.core.FlightController` from a
 :class:`~sitl.plant.Plant`, its :class:`~autopilot.vehicle.airframe.Airframe`, the companion's
 :class:`~autopilot.wire.endpoint.MavLink` and any GCS links, with ``lockstep`` and a
-:class:`sitl.flight_controller.failsafe.FailsafeConfig`; call ``run(duration)`` (simulation time
-[s]) and ``summary()``; ``stop()`` from a signal handler. :mod:`sitl.cli` does exactly this.
+:class:`sitl.flight_controller.failsafe_config.FailsafeConfig`; call ``run(duration)`` (simulation
+time [s]) and ``summary()``; ``stop()`` from a signal handler. :mod:`sitl.cli` does exactly this.
 
 On the wire it is system 1, component 1, booting disarmed in AUTO.LOITER. It publishes state
 and status streams per link, answers commands with COMMAND_ACK, obeys normalised actuator
@@ -32,8 +32,8 @@ Modules, one job each:
 * :mod:`~sitl.flight_controller.commander`: arming, pre-arm checks and mode switches;
 * :mod:`~sitl.flight_controller.modes`: flight modes and their PX4 encoding;
 * :mod:`~sitl.flight_controller.status`: ``VehicleStatus`` and its HEARTBEAT;
-* :mod:`~sitl.flight_controller.failsafe`: ``FailsafeConfig``, offboard loss, the own hold/land
-  loop;
+* :mod:`~sitl.flight_controller.failsafe`: offboard loss, the own hold/land loop;
+* :mod:`~sitl.flight_controller.failsafe_config`: their settings, ``FailsafeConfig``;
 * :mod:`~sitl.flight_controller.reporting`: counters, rejection and signing reports, the exit
   summary;
 * :mod:`~sitl.flight_controller.identity`: system and component ids, addressing;
@@ -73,5 +73,5 @@ publication, and swap the seams it names as class attributes:
   flies the vehicle itself).
 
 This package's door imports nothing, so :mod:`sitl.scenario` can import
-:mod:`sitl.flight_controller.failsafe` without a circle.
+:mod:`sitl.flight_controller.failsafe_config` without a circle.
 """

@@ -52,7 +52,7 @@ from sitl.flight_controller.ardupilot_modes import BOOT_MODE, MODES, CopterMode,
 from sitl.flight_controller.ardupilot_params import COPTER_PARAMETERS, FRAME_MAV_TYPE, FRAME_MOTORS
 from sitl.flight_controller.commands import command_params
 from sitl.flight_controller.core import FlightController
-from sitl.flight_controller.failsafe import FailsafeConfig
+from sitl.flight_controller.failsafe_config import FailsafeConfig
 from sitl.flight_controller.identity import addressed_to_us
 from sitl.flight_controller.intake import ACTUATOR_MESSAGES
 from sitl.flight_controller.lockstep import Answer

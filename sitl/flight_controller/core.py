@@ -29,7 +29,8 @@ from autopilot.wire.endpoint import MavLink, mavlink
 from sitl.clock import SimClock
 from sitl.flight_controller.commander import Commander
 from sitl.flight_controller.commands import CommandHandler, command_params
-from sitl.flight_controller.failsafe import PX4_OBL_RC_ACT, Failsafe, FailsafeConfig
+from sitl.flight_controller.failsafe import Failsafe
+from sitl.flight_controller.failsafe_config import PX4_OBL_RC_ACT, FailsafeConfig
 from sitl.flight_controller.identity import AUTOPILOT_TYPE, VEHICLE_TYPE
 from sitl.flight_controller.intake import (
     ACTUATOR_MESSAGES,

@@ -54,7 +54,7 @@ from autopilot.vehicle.airframe import Airframe
 from autopilot.wire.endpoint import MavLink, mavlink
 from sitl.flight_controller.commands import CommandHandler, command_params
 from sitl.flight_controller.core import FlightController
-from sitl.flight_controller.failsafe import FailsafeConfig
+from sitl.flight_controller.failsafe_config import FailsafeConfig
 from sitl.flight_controller.identity import COMPONENT_ID, SYSTEM_ID, addressed_to_us
 from sitl.flight_controller.lockstep import Answer
 from sitl.flight_controller.params import ParameterTable

@@ -6,7 +6,8 @@ comes up configured as README "Real flight controllers" tells a user to configur
 ``dualduct sim`` flies; every value is readable and settable over the PARAM protocol
 (PX4's bytewise integers, :mod:`sitl.flight_controller.params`), and setting PX4's default back
 shows what an unconfigured PX4 does. The offboard-loss timeout and action boot from the SITL's
-:class:`~sitl.flight_controller.failsafe.FailsafeConfig` (the mission's ``sim.failsafe`` block).
+:class:`~sitl.flight_controller.failsafe_config.FailsafeConfig` (the mission's ``sim.failsafe``
+block).
 
 Sources (PX4/PX4-Autopilot files, below):
 
@@ -26,7 +27,7 @@ from dataclasses import dataclass
 
 from autopilot.vehicle.airframe import Airframe
 from autopilot.wire.endpoint import mavlink
-from sitl.flight_controller.failsafe import FailsafeConfig
+from sitl.flight_controller.failsafe_config import FailsafeConfig
 from sitl.flight_controller.params import Parameter, ParameterTable
 
 M = mavlink
