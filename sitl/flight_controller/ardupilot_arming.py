@@ -28,7 +28,7 @@ Sources (ArduPilot files and functions, below):
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any, Protocol
 
 from autopilot.wire.endpoint import mavlink
 from sitl.flight_controller.ardupilot_modes import CopterMode, decode_mode_request
@@ -36,7 +36,12 @@ from sitl.flight_controller.ardupilot_params import FRAME_MOTORS, FRAME_SCRIPTIN
 from sitl.flight_controller.commander import Commander, tilt_deg
 
 if TYPE_CHECKING:
-    from sitl.flight_controller.ardupilot import ArduCopter
+    from sitl.clock import SimClock
+    from sitl.flight_controller.lockstep import Lockstep
+    from sitl.flight_controller.rc_input import RcInputs
+    from sitl.flight_controller.reporting import Reporter
+    from sitl.flight_controller.servos import ServoOutputs
+    from sitl.flight_controller.status import VehicleStatus
 
 M = mavlink
 MAGIC_FORCE_ARM = 2989  # GCS_MAVLINK magic_force_arm_value
@@ -46,12 +51,41 @@ THROTTLE_ZERO_PWM = 1130  # us: RC3_MIN 1100 + RC3_DZ 30, control_in 0 at or bel
 THROTTLE_MID_TOP_PWM = 1580  # us: mid stick + THR_DZ 100 (get_pilot_desired_climb_rate > 0)
 
 
+class Copter(Protocol):
+    """What ArduCopter's arming checks and timed events (:mod:`.ardupilot_events`) read of the
+    personality, :class:`sitl.flight_controller.ardupilot.ArduCopter`, so neither imports it."""
+
+    @property
+    def clock(self) -> SimClock: ...
+    @property
+    def commander(self) -> CopterCommander: ...
+    @property
+    def lockstep(self) -> Lockstep: ...
+    @property
+    def rc(self) -> RcInputs: ...
+    @property
+    def reporter(self) -> Reporter: ...
+    @property
+    def script_host(self) -> Any: ...
+    @property
+    def servos(self) -> ServoOutputs: ...
+    @property
+    def status(self) -> VehicleStatus: ...
+
+    def param(self, name: str) -> float: ...
+    def origin_set(self) -> bool: ...
+    def land_complete(self) -> bool: ...
+    def on_arming_change(self) -> None: ...
+    def read_mode_switch(self) -> None: ...
+    def update_outputs(self) -> None: ...
+
+
 class CopterCommander(Commander):
     """Arms, disarms and switches modes as ArduCopter does; :meth:`bind` to the personality."""
 
-    fc: ArduCopter
+    fc: Copter
 
-    def bind(self, fc: ArduCopter) -> None:
+    def bind(self, fc: Copter) -> None:
         """Attach the personality whose parameters, RC input and estimator the checks read."""
         self.fc = fc
 

@@ -23,13 +23,10 @@ loss and no hold loop of its own for outputs it does not mix. Rules
 from __future__ import annotations
 
 import time
-from typing import TYPE_CHECKING
 
 from autopilot.wire.endpoint import mavlink
+from sitl.flight_controller.ardupilot_arming import Copter
 from sitl.flight_controller.ardupilot_modes import CopterMode
-
-if TYPE_CHECKING:
-    from sitl.flight_controller.ardupilot import ArduCopter
 
 M = mavlink
 EKF_ORIGIN_DELAY_S = 1.0  # s, boot to EKF origin (GPS fix and EKF settling, shortened)
@@ -42,11 +39,11 @@ class CopterEvents:
 
     Parameters
     ----------
-    fc : ArduCopter
+    fc : Copter
         The personality (clock, parameters, RC input, servos, commander).
     """
 
-    def __init__(self, fc: ArduCopter) -> None:
+    def __init__(self, fc: Copter) -> None:
         self.fc = fc
         self.origin = False  # the EKF has an origin (position estimate available)
         self.boot_wall = time.monotonic()  # s wall: the clock of the origin before the first tick

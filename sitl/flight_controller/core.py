@@ -70,8 +70,7 @@ class FlightController:
     failsafe : FailsafeConfig
         Failsafe, pre-arm and lockstep settings.
 
-    A firmware personality subclasses it and swaps the seams below (``sitl.flight_controller``'s
-    door).
+    A firmware personality subclasses it and swaps the seams below (the package's door).
     """
 
     name: str = "ideal"  # the --firmware choice (sitl.flight_controller.personalities)
