@@ -180,7 +180,7 @@ def test_the_simulator_reaches_only_the_shared_vocabulary():
     via = _reached({m for m in MODULES if _within(m, "sitl")}, RUNS)
     allowed = {p for m in MODULES if _within(m, SHARED) for p in (m, *_packages_of(m))}
     offenders = {m: via[m] for m in via if not _within(m, "sitl") and m not in allowed}
-    assert any(_within(m, "autopilot.wire") for m in via)  # the walk really left sitl
+    assert any(_within(m, "autopilot.vehicle") for m in via)  # the walk really left sitl
     assert offenders == {}
 
 

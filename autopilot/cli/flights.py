@@ -203,11 +203,11 @@ def _exit_code(summary: dict) -> int:
 def _flight_arguments(p: argparse.ArgumentParser) -> None:
     from autopilot.flight.publish import REFERENCE_WIRE_HZ
     from autopilot.link.state_input import MAX_POSITION_AGE_S
-    from autopilot.wire.output_profiles import PROFILES
+    from autopilot.wire.output_profiles import DEFAULT_PROFILE, PROFILES
     from autopilot.wire.waits import SPIN_CHOICES, SPIN_HELP
 
     p.add_argument("mission", help="mission YAML file")
-    p.add_argument("--output", choices=PROFILES, default="actuator-target",
+    p.add_argument("--output", choices=PROFILES, default=DEFAULT_PROFILE,
                    help="actuator message profile (default: actuator-target)")
     p.add_argument("--log", metavar="DIR", help="run folder (default runs/<mission>-<time>)")
     low, high = TELEMETRY_TIMEOUT_S

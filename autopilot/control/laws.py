@@ -93,26 +93,26 @@ def controller_config(sec: Section) -> ControllerConfig:
     ad = sec.section("adaptive", {})
     form = ad.string("form", "channel", choices=("channel", "scalar"))
     n = 6 if form == "channel" else 1
-    rho_max_default = [math.inf] * n
+    ad_d = AdaptiveOptions()  # the one owner of the defaults; per channel they repeat [0]
     rho_max = ad.raw("rho_max", None)
     max_gain = ad.raw("max_gain_per_s", None)
     adaptive = AdaptiveOptions(
         per_channel=form == "channel",
-        gamma=ad.number("gamma", 1.0, minimum=0.0),
-        delta0=ad.number("delta0", 10.0, minimum=0.0),
-        delta_decay=ad.number("delta_decay_per_s", 0.1, minimum=0.0),
-        delta_floor=ad.number("delta_floor", 0.0, minimum=0.0),
-        rho0=ad.number("rho0", 0.0, minimum=0.0),
-        rho_max=tuple(rho_max_default) if rho_max is None
+        gamma=ad.number("gamma", ad_d.gamma, minimum=0.0),
+        delta0=ad.number("delta0", ad_d.delta0, minimum=0.0),
+        delta_decay=ad.number("delta_decay_per_s", ad_d.delta_decay, minimum=0.0),
+        delta_floor=ad.number("delta_floor", ad_d.delta_floor, minimum=0.0),
+        rho0=ad.number("rho0", ad_d.rho0, minimum=0.0),
+        rho_max=ad_d.rho_max[:n] if rho_max is None
         else ad.vector("rho_max", n, positive=True),
-        dead_zone=ad.number("dead_zone", 0.0, minimum=0.0),
-        freeze_on_saturation=ad.boolean("freeze_on_saturation", False),
-        reset_delta_on_segment=ad.boolean("reset_delta_on_segment", False),
-        q_filter=ad.vector("q_filter_rad_s", 6, 0.0, minimum=0.0),
-        max_gain=(math.inf,) * n if max_gain is None
+        dead_zone=ad.number("dead_zone", ad_d.dead_zone, minimum=0.0),
+        freeze_on_saturation=ad.boolean("freeze_on_saturation", ad_d.freeze_on_saturation),
+        reset_delta_on_segment=ad.boolean("reset_delta_on_segment", ad_d.reset_delta_on_segment),
+        q_filter=ad.vector("q_filter_rad_s", 6, ad_d.q_filter[0], minimum=0.0),
+        max_gain=ad_d.max_gain[:n] if max_gain is None
         else ad.vector("max_gain_per_s", n, positive=True),
-        leakage=ad.string("leakage", "none", choices=LEAKAGE),
-        leakage_gain=ad.vector("leakage_gain", n, 0.0, minimum=0.0),
+        leakage=ad.string("leakage", ad_d.leakage, choices=LEAKAGE),
+        leakage_gain=ad.vector("leakage_gain", n, ad_d.leakage_gain[0], minimum=0.0),
     )
     adaptive = _leakage_from_factor(ad, adaptive, l2)
     if adaptive.delta0 == 0.0 and adaptive.delta_floor == 0.0:

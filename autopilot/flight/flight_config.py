@@ -12,13 +12,14 @@ from dataclasses import dataclass, field
 from autopilot.flight.publish import REFERENCE_WIRE_HZ
 from autopilot.flight.telemetry_loss import TelemetryLossConfig
 from autopilot.link.state_input import MAX_POSITION_AGE_S
+from autopilot.wire.output_profiles import DEFAULT_PROFILE
 
 
 @dataclass(frozen=True)
 class FlightConfig:
     """Link-level settings of a flight."""
 
-    output: str = "actuator-target"  # output profile (autopilot.wire.output_profiles)
+    output: str = DEFAULT_PROFILE  # output profile (autopilot.wire.output_profiles)
     target_system: int = 1
     target_component: int = 1
     connect_timeout_s: float = 20.0  # s wall to wait for the flight controller

@@ -284,6 +284,7 @@ class ArdupilotLua(ActuatorTarget):
 PROFILE_CLASSES: dict[str, type[OutputProfile]] = {
     cls.name: cls for cls in (ActuatorTarget, Px4ActuatorSet, ArdupilotRcOverride, ArdupilotLua)}
 PROFILES = tuple(PROFILE_CLASSES)  # the profile names, in the order the CLI offers them
+DEFAULT_PROFILE = ActuatorTarget.name  # what dualduct fly and sim send without --output
 
 
 def output_profile(name: str, airframe: Airframe, target_system: int = 1,

@@ -17,6 +17,8 @@ from __future__ import annotations
 import importlib
 from typing import TYPE_CHECKING
 
+from autopilot.wire.output_profiles import DEFAULT_PROFILE, PROFILE_CLASSES
+
 if TYPE_CHECKING:
     from sitl.flight_controller.core import FlightController
 
@@ -26,7 +28,8 @@ FIRMWARES = {
     "px4-1.14": "sitl.flight_controller.px4:Px4v114",
     "ardupilot-copter": "sitl.flight_controller.ardupilot:ArduCopter",
 }
-DEFAULT_FIRMWARE = "px4-1.13"  # dualduct sitl without --firmware: what `dualduct fly` targets
+# dualduct sitl without --firmware: the personality the default output profile targets
+DEFAULT_FIRMWARE = PROFILE_CLASSES[DEFAULT_PROFILE].firmware
 
 
 def firmware_class(name: str) -> type[FlightController]:
