@@ -13,7 +13,9 @@
   (streams, commands, actuator intake, the lockstep handshake, failsafe);
 * :mod:`sitl.cli`: ``python -m sitl`` / ``dualduct sitl``, the SITL as a process.
 
-None of them uses :mod:`autopilot.control`: the controller is tested against physics it did
-not write. To add a physical effect, see :mod:`sitl.plant`; to add a flight-controller
+None of them uses the autopilot's control, flight, link or analysis code, only the vocabulary
+both sides share (types, frames, config, the airframe, :mod:`autopilot.wire`): the controller
+is tested against physics it did not write. Flying the autopilot against it is
+:mod:`harness`'s job. To add a physical effect, see :mod:`sitl.plant`; to add a flight-controller
 personality, see :mod:`sitl.flight_controller`.
 """
