@@ -21,7 +21,7 @@ wire does in between:
   come before the next state, as a lockstep COMMAND_ACK does (:mod:`sitl.firmware.commander`).
 
 So the metrics equal those of the MAVLink flight of the same mission, airframe and seed
-(``tests/test_campaign_replay.py`` checks it). Not modelled: link faults, telemetry freezes
+(``tests/test_campaign_process.py`` checks it). Not modelled: link faults, telemetry freezes
 and the offboard-loss failsafe (no command is ever missing here).
 """
 

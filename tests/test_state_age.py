@@ -1,8 +1,9 @@
 """Latency as a real flight controller shows it, end to end over real UDP.
 
 The SITL's state stamps are the sample's time (PX4, the ideal core) or the send time
-(ArduPilot), docs/firmware/px4.md PX4-ST-1..3 and ardupilot.md AP-ST-1/2; every personality
-answers TIMESYNC as its firmware does and sends its own requests (PX4-TS-1..3, AP-TS-1..4):
+(ArduPilot), docs/firmware/px4.md PX4-ST-1, PX4-ST-2, PX4-ST-3 and ardupilot.md AP-ST-1,
+AP-ST-2; every personality answers TIMESYNC as its firmware does and sends its own requests
+(PX4-TS-1, PX4-TS-2, PX4-TS-3; AP-TS-1, AP-TS-2, AP-TS-3, AP-TS-4):
 a flight controller in this process on loopback links, driven message by message in lockstep.
 Then the autopilot's measured age of each state (``VehicleState.age_s``) in ``dualduct sim``
 flights, lockstep and real time, and the in-process engine's, which is the lockstep flight's.

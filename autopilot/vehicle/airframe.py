@@ -1,7 +1,7 @@
 """Airframe parameters: loading and validating the airframe YAML files.
 
-An airframe is a name from ``autopilot/airframes/`` (``default``, ``thesis_table``) or a path to a
-YAML file. Angles are degrees in YAML and radians in :class:`Airframe`.
+An airframe is a name from ``autopilot/vehicle/airframes/`` (``default``, ``thesis_table``) or a
+path to a YAML file. Angles are degrees in YAML and radians in :class:`Airframe`.
 """
 
 from __future__ import annotations

@@ -10,8 +10,8 @@ another system or component gets no ACK (that one may answer). MAV_CMD_DO_SET_AC
 actuator command (:mod:`sitl.firmware.intake`), streamed without ACK.
 
 Requests: TIMESYNC (:meth:`CommandHandler.timesync`: a request answered with the flight
-controller's time now, docs/firmware/px4.md PX4-TS-1/2 and ardupilot.md AP-TS-1/2, alike on the
-wire), MISSION_REQUEST_LIST (no mission: count 0) and the parameter protocol
+controller's time now, docs/firmware/px4.md PX4-TS-1, PX4-TS-2 and ardupilot.md AP-TS-1,
+AP-TS-2, alike on the wire), MISSION_REQUEST_LIST (no mission: count 0) and the parameter protocol
 (PARAM_REQUEST_LIST, PARAM_REQUEST_READ, PARAM_SET: the personality's
 :class:`~sitl.firmware.params.ParameterTable`).
 """

@@ -11,8 +11,8 @@ docs/firmware/px4.md):
   always, here), stamped by its own topic (``lpos.timestamp``), ATTITUDE by
   ``vehicle_attitude``'s: the seams :attr:`Px4v113.stream_phases_ms` and
   :attr:`position_interval_min_us` carry PX4's skew and EKF rate. Those stamps are the
-  estimator's sample times, and a sample goes out once (docs/firmware/px4.md PX4-ST-1..3,
-  :mod:`~sitl.firmware.telemetry`, :mod:`~sitl.firmware.streams`).
+  estimator's sample times, and a sample goes out once (docs/firmware/px4.md PX4-ST-1,
+  PX4-ST-2, PX4-ST-3, :mod:`~sitl.firmware.telemetry`, :mod:`~sitl.firmware.streams`).
 * TIMESYNC (docs/firmware/px4.md, both versions alike on the wire): requests answered with
   ``hrt_absolute_time()`` in ns (PX4-TS-1, the core's :meth:`~sitl.firmware.commands.
   CommandHandler.timesync`), answers never answered (PX4-TS-2); the onboard link streams
@@ -80,7 +80,7 @@ ONBOARD_RATES_HZ = {**COMPANION_RATES_HZ, M.MAVLINK_MSG_ID_ATTITUDE: 100.0,
 # and the EKF2 filter period that bounds its rate (EKF2_PREDICT_US = 10000 us, ekf2_params.c):
 # 0 for now: switched on after merging wt-auto's pairing, pitch_hover_30 flies (0.53 cm,
 # 0.13 deg on both versions) but the *_disturbed missions miss the tilt-rate RMS share
-# (pitch_hover_30_disturbed 0.2548 > 0.25) and tests/test_logs counts unskewed pairs
+# (pitch_hover_30_disturbed 0.2548 > 0.25) and tests/test_logs.py counts unskewed pairs
 PX4_POSITION_PHASE_MS = 3.0
 PX4_POSITION_INTERVAL_MIN_US = 10000.0
 

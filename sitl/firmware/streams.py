@@ -11,7 +11,7 @@ messages (REQUEST_MESSAGE) follow their COMMAND_ACK at once. A personality's tim
 TIMESYNC every 10 s, AP-TS-3) rides on the same schedule but is no stream: never forced out at
 boot, and no SET_MESSAGE_INTERVAL or REQUEST_MESSAGE reaches it.
 
-State messages carry their sample's time where the firmware stamps them so (PX4-ST-1/2), and
+State messages carry their sample's time where the firmware stamps them so (PX4-ST-1, PX4-ST-2), and
 then a sample goes out once per link (PX4-ST-3): a slot whose sample was already sent is
 skipped (:attr:`Publisher.state_held` when it is the companion's lockstep state).
 

@@ -87,8 +87,8 @@ class Telemetry:
         self.capabilities = M.MAV_PROTOCOL_CAPABILITY_MAVLINK2 | \
             M.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
         self.flight_sw_version = CORE_SW_VERSION
-        # state stamps are the sample's time and a sample goes out once (PX4-ST-1..3); False:
-        # the publication's time at every slot (AP-ST-1, AP-ST-2)
+        # state stamps are the sample's time and a sample goes out once (PX4-ST-1, PX4-ST-2,
+        # PX4-ST-3); False: the publication's time at every slot (AP-ST-1, AP-ST-2)
         self.sample_stamps = True
         self.timesync_cookie_ns = 0  # added to the ts1 of the FC's own TIMESYNC requests
         self._state_step = -1  # step of the cached measurement
