@@ -34,8 +34,9 @@ from typing import Any
 from autopilot.link.endpoint import mavlink
 
 REASON_TEXTS = 4  # STATUSTEXTs kept as a command's reason, the latest
-# What to change for a firmware's refusal, by a fragment of its STATUSTEXT (PX4 v1.13/v1.14:
-# the texts are PX4's own, from the files sitl/firmware/px4*.py cite).
+# What to change for a firmware's refusal, by a fragment of its STATUSTEXT: PX4 v1.13/v1.14's
+# own texts (docs/firmware/px4.md PX4-ARM-6 GCS link, PX4-ARM-5 offboard signal and health
+# checks, PX4-ARM-3 OFFBOARD switch).
 REMEDIES = (
     ("No connection to the ground control station",
      "PX4 arms only with a GCS link or RC: connect QGroundControl, or set COM_RC_IN_MODE=4 "
@@ -48,7 +49,7 @@ REMEDIES = (
      "v1.13 --output actuator-target; COM_OF_LOSS_T must exceed the stream's period"),
     ("Resolve system health failures first",
      "PX4's health checks failed: QGroundControl lists which (PX4 reports them as events)"),
-    # ArduCopter (ArduCopter/AP_Arming.cpp, libraries/AP_Motors)
+    # ArduCopter's texts, docs/firmware/ardupilot.md AP-ARM-3
     ("Motors: Check frame class and type",
      "ArduCopter: set FRAME_CLASS 1 and Motor1..4 on spare outputs (SERVO9..12_FUNCTION "
      "33..36), SERVO1..6_FUNCTION 59..64 (firmware_params/ardupilot-rc-override.parm); or "

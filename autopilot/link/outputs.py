@@ -14,8 +14,8 @@ the six normalised outputs of :mod:`autopilot.vehicle.actuators`.
   (:meth:`OutputProfile.keepalive`): a zero velocity setpoint, which PX4 counts as the offboard
   signal (``handle_message_set_position_target_local_ned``) and whose control output reaches
   no output of an all-actuator-set vehicle. With COM_OBL_RC_ACT = 7 (Disarm) the outputs go to
-  their disarmed values COM_OF_LOSS_T after the companion stops (sitl/firmware/px4.py cites
-  the source).
+  their disarmed values COM_OF_LOSS_T after the companion stops (docs/firmware/px4.md
+  PX4-FS-2).
 * ``ardupilot-rc-override``: RC_CHANNELS_OVERRIDE with PWM from the airframe's output mapping
   on RCIN9..14 (ArduPilot SERVOn_FUNCTION = RCIN9..14 = 59..64 passthrough), sticks and mode
   channel left alone.

@@ -4,12 +4,14 @@ What it does, each rule from the ArduPilot source (file and function in the modu
 the committed readings: docs/firmware/ardupilot.md):
 
 * AUTOPILOT_VERSION on MAV_CMD_REQUEST_MESSAGE: 4.5.7 official (:data:`COPTER_SW_VERSION`).
+  [AP-ID-1]
 * TIMESYNC: a request answered with the receive time (AP-TS-1), answers never answered
   (AP-TS-2); its own request on every link every 10 s, not a stream (AP-TS-3), ts1 in ns
   plus the system id (AP-TS-4).
 * HEARTBEAT: MAV_AUTOPILOT_ARDUPILOTMEGA, type from FRAME_CLASS (ArduCopter/system.cpp
   ``get_frame_mav_type``), custom_mode the ArduCopter mode number, base_mode as
   ``GCS_MAVLINK_Copter::base_mode`` (:mod:`~sitl.firmware.ardupilot_modes`); boots in STABILIZE.
+  [AP-HB-1, AP-HB-2]
 * Streams: HEARTBEAT only until asked (every SRn_ rate defaults to 0, ArduCopter/GCS_Mavlink.cpp
   ``GCS_MAVLINK_Parameters::var_info``); stamped at send time (``AP_HAL::millis()`` in
   ``send_attitude`` / ``send_local_position``, docs/firmware/ardupilot.md AP-ST-1: latency
@@ -17,20 +19,23 @@ the committed readings: docs/firmware/ardupilot.md):
   SET_MESSAGE_INTERVAL faster than 0.8 x
   SCHED_LOOP_RATE denied with ArduPilot's text (GCS_Common.cpp ``set_message_interval``,
   ``cap_message_interval``); LOCAL_POSITION_NED only once the EKF has an origin
-  (``send_local_position``; :mod:`~sitl.firmware.ardupilot_events`).
+  (``send_local_position``; :mod:`~sitl.firmware.ardupilot_events`). [AP-SR-1, AP-SR-2, AP-SR-3]
 * RC_CHANNELS_OVERRIDE only from SYSID_MYGCS, ArduPilot's value semantics and RC_OVERRIDE_TIME
   (:mod:`~sitl.firmware.rc_input`); SET_MODE / DO_SET_MODE, arming checks with ArduCopter's
-  texts and MAV_RESULT_FAILED (:mod:`~sitl.firmware.ardupilot_arming`).
+  texts and MAV_RESULT_FAILED (:mod:`~sitl.firmware.ardupilot_arming`). [AP-RC-1, AP-ARM-1, AP-MD-3]
 * Outputs: SERVOn_FUNCTION per output: RCIN passthrough armed or not, Script outputs from
   :meth:`set_output_pwm_chan_timeout`, MotorN from ArduCopter's idle mixer
   (:mod:`~sitl.firmware.servos`). The plant follows the outputs its airframe maps.
+  [AP-SV-1, AP-SV-2, AP-SV-7]
 * Parameters under ArduPilot's names, types and defaults, C-cast on the wire
   (:mod:`~sitl.firmware.ardupilot_params`); ``--defaults FILE`` loads a parameter file.
+  [AP-PRM-1, AP-PRM-2]
 * Scripting: :attr:`script_host` (None until a Lua host, :class:`sitl.firmware.scripting.
   ScriptHost` with ``srv=self.servos``, is attached) gets every message's bytes with
   ``deliver(frame, chan)`` (GCS_Common.cpp ``raw_packetReceived`` hands every packet to
   scripting) and ``run_due(now_ms)`` at each event (``next_due_ms()`` when it has one); its
   ``motors_initialised`` lets FRAME_CLASS 15 arm and its ``arming_failure`` blocks arming.
+  [AP-SCR-3, AP-SCR-5, AP-ARM-6]
 
 Lockstep: an RC_CHANNELS_OVERRIDE (any of the four actuator messages) from the companion ticks
 the clock as on the core, whatever ArduCopter makes of it.

@@ -1,15 +1,15 @@
 """ArduCopter's arming, disarming and mode changes, with its checks and texts.
 
-Sources (ArduPilot files and functions, below):
+Sources (ArduPilot files and functions; [rule] ids: docs/firmware/ardupilot.md):
 
 * libraries/GCS_MAVLink/GCS_Common.cpp ``handle_command_component_arm_disarm``: param1 1 arms
   (already armed: ACCEPTED), param2 2989 or 21196 skips the checks, a refusal is
   **MAV_RESULT_FAILED**; param1 0 disarms (21196 forces), refused: FAILED; other param1
-  UNSUPPORTED.
+  UNSUPPORTED. [AP-ARM-1]
 * libraries/AP_Arming/AP_Arming.cpp ``AP_Arming::arm``: ``running_arming_checks`` is set while
   the pre-arm and arm checks of a request run, so each failure reads "Arm: <text>"
   (``check_failed``), severity CRITICAL; forced arming runs only ``mandatory_checks`` (RC
-  calibration, serial protocols: healthy in the SITL).
+  calibration, serial protocols: healthy in the SITL). [AP-ARM-2]
 * ArduCopter/AP_Arming.cpp (4.5), in order: ``run_pre_arm_checks``: "Motors: %s" from
   ``AP_Motors::arming_checks`` ("Check frame class and type") and
   ``AP_MotorsMulticopter::arming_checks`` ("no SERVOx_FUNCTION set to Motor%u"), always, and
@@ -18,11 +18,11 @@ Sources (ArduPilot files and functions, below):
   FS_THR_ENABLE): "RC not found", "Throttle below failsafe"; ``mandatory_gps_checks`` "Need
   Position Estimate" in GPS modes; ``alt_checks`` "Need Alt Estimate". Then ``arm_checks``:
   "%s mode not armable"; with checks: "Leaning" (INS bit, ANGLE_MAX), "Throttle too high" (RC
-  bit; manual-throttle modes: any throttle above the RC3 dead zone).
+  bit; manual-throttle modes: any throttle above the RC3 dead zone). [AP-ARM-3, AP-ARM-4]
 * ArduCopter/mode.cpp ``Copter::set_mode``: armed, a mode needing a position is refused
-  without one ("Mode change to %s failed: requires position"); disarmed, any mode.
+  without one ("Mode change to %s failed: requires position"); disarmed, any mode. [AP-MD-2]
 * ArduPilot SITL builds announce "Arming motors" / "Disarming motors"
-  (``AP_Arming_Copter::arm`` / ``disarm``, ``send_arm_disarm_statustext``).
+  (``AP_Arming_Copter::arm`` / ``disarm``, ``send_arm_disarm_statustext``). [AP-ARM-5]
 """
 
 from __future__ import annotations

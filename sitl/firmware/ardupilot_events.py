@@ -2,22 +2,23 @@
 
 It takes the core's failsafe slot (``next_event`` / ``on_step``): ArduCopter has no offboard
 loss and no hold loop of its own for outputs it does not mix. Rules
-(ArduPilot files and functions, below):
+(ArduPilot files and functions; [rule] ids: docs/firmware/ardupilot.md):
 
 * EKF origin: LOCAL_POSITION_NED and position checks need it (GCS_Common.cpp
   ``send_local_position``); the EKF sets it on its first good GPS fix. Modelled: after
   :data:`EKF_ORIGIN_DELAY_S` of simulation time, or of wall time before the first lockstep
   tick (a real flight controller boots before the companion talks; before that tick the
-  simulation clock stands still), so runs stay deterministic from the first tick on.
+  simulation clock stands still), so runs stay deterministic from the first tick on. [AP-SR-3]
 * GCS failsafe (ArduCopter/events.cpp ``failsafe_gcs_check``, ``failsafe_gcs_on_event``): with
   FS_GCS_ENABLE != 0, once our GCS (SYSID_MYGCS: HEARTBEAT or RC override) was seen, after
   FS_GCS_TIMEOUT [s] of silence: ``RC_Channels::clear_overrides()`` (radio_in is not re-read:
   without a receiver the passthrough outputs keep the last override); disarmed: "GCS
   Failsafe"; ``should_disarm_on_failsafe()`` (STABILIZE/ACRO with zero throttle, or landed):
   disarm, "GCS Failsafe - Disarming"; else RTL (1) or LAND (5). Back: "GCS Failsafe Cleared".
+  [AP-EV-1]
 * Auto disarm (ArduCopter/motors.cpp ``auto_disarm_check``): armed, DISARM_DELAY != 0, zero
   throttle and landed for DISARM_DELAY [s] -> disarm. With no throttle on RC3 ArduCopter's
-  land detector sees a landed vehicle whatever the passthrough outputs do.
+  land detector sees a landed vehicle whatever the passthrough outputs do. [AP-EV-2]
 """
 
 from __future__ import annotations

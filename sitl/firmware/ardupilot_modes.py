@@ -1,23 +1,23 @@
 """ArduCopter's flight modes: numbers, HEARTBEAT flags, and which ones arm or need a position.
 
-Sources (ArduPilot files and functions, below):
+Sources (ArduPilot files and functions; [rule] ids: docs/firmware/ardupilot.md):
 
 * Numbers: ArduCopter/mode.h ``enum class Mode::Number``; HEARTBEAT.custom_mode is the number
   (ArduCopter/GCS_Mavlink.cpp ``GCS_Copter::custom_mode``). The vehicle boots in STABILIZE
-  (INITIAL_MODE 0).
+  (INITIAL_MODE 0). [AP-HB-1]
 * base_mode: ``GCS_MAVLINK_Copter::base_mode``: STABILIZE_ENABLED | MANUAL_INPUT_ENABLED |
   CUSTOM_MODE_ENABLED, plus GUIDED_ENABLED in the navigating modes (SAFETY_ARMED is added by
-  the HEARTBEAT builder when armed).
+  the HEARTBEAT builder when armed). [AP-HB-2]
 * Arming: each mode class's ``allows_arming`` (mode.h): RTL, LAND, CIRCLE, BRAKE, SMART_RTL,
   AUTO_RTL, FLIP, AUTOTUNE, AVOID_ADSB and FOLLOW refuse; AUTO only with AUTO_OPTIONS (not
-  modelled: refused). Only STABILIZE, GUIDED and LAND are exercised by the tests.
+  modelled: refused). Only STABILIZE, GUIDED and LAND are exercised by the tests. [AP-MD-1]
 * Position: modes whose ``requires_GPS()`` is true need a position estimate to arm
   (AP_Arming_Copter::mandatory_gps_checks "Need Position Estimate") and to be entered while
   armed (Copter::set_mode "requires position"); disarmed any mode may be entered
-  (``ignore_checks = !motors->armed()``).
+  (``ignore_checks = !motors->armed()``). [AP-MD-2]
 * Requests: MAV_CMD_DO_SET_MODE param1 base mode (uint8 cast), param2 custom mode (uint32
   cast); SET_MODE the same fields (libraries/GCS_MAVLink/GCS_Common.cpp
-  ``handle_command_do_set_mode``, ``handle_set_mode``, ``_set_mode_common``).
+  ``handle_command_do_set_mode``, ``handle_set_mode``, ``_set_mode_common``). [AP-MD-3]
 """
 
 from __future__ import annotations

@@ -3,7 +3,7 @@
 Each default is the firmware's (file in the comment); the MAV_PARAM_TYPE is the AP_Param type
 of the variable (AP_Int8 -> INT8, AP_Int16 -> INT16, AP_Int32 -> INT32, AP_Float -> REAL32),
 which ArduPilot sends C-cast in PARAM_VALUE.param_value (GCS_Param.cpp; capabilities()
-announces MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT). SERVOn_* come from
+announces MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT) [AP-PRM-1, AP-PRM-2]. SERVOn_* come from
 :func:`sitl.firmware.servos.servo_parameters`.
 """
 
@@ -48,7 +48,7 @@ COPTER_PARAMETERS: list[tuple[str, float, int]] = [
 FRAME_MOTORS = {1: 4, 2: 6, 3: 8, 4: 8, 5: 6, 7: 3, 15: 0}
 # FRAME_CLASS 15 (Scripting Matrix): the script adds the motors (none, for dualduct.lua) and
 # its MotorsMatrix:init() initialises them (AP_MotorsMatrix::init): until then the frame
-# counts as not initialised ("Check frame class and type")
+# counts as not initialised ("Check frame class and type"; AP-ARM-6)
 FRAME_SCRIPTING_MATRIX = 15
 
 # FRAME_CLASS -> HEARTBEAT.type (ArduCopter/system.cpp Copter::get_frame_mav_type)

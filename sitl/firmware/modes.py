@@ -4,7 +4,7 @@ PX4 names a mode by a main mode and, under AUTO, a sub mode, packed into HEARTBE
 (px4_custom_mode.h) and requested with MAV_CMD_DO_SET_MODE: param1 with
 MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, param2 the main mode, param3 the sub mode (6 = OFFBOARD).
 The controller boots in AUTO.LOITER (PX4 "Hold"). Another firmware's mode numbering is a new
-:class:`FlightMode`-like class and its own :func:`decode_mode_request`.
+:class:`FlightMode`-like class and its own :func:`decode_mode_request` [PX4-HB-1, PX4-HB-2].
 """
 
 from __future__ import annotations

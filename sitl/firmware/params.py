@@ -12,12 +12,12 @@ drive it (https://mavlink.io/en/services/parameter.html):
   return; newer releases send PARAM_ERROR, which this dialect lacks); PX4's
   ``MavlinkParametersManager::handle_message`` ignores an unknown name too. A value outside a
   range this table declares (the SITL's own check, not a firmware's) is not stored and
-  answered with the value still held, so the GCS sees the set did not take.
+  answered with the value still held, so the GCS sees the set did not take. [AP-PRM-3, PX4-PRM-3]
 
 Integer parameters travel in the float ``param_value``: PX4 copies the int's bytes into the
 float (``MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE``, mavlink_parameters.cpp), ArduPilot
 casts the int to float (``MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_C_CAST``, GCS_Param.cpp).
-``encoding`` picks one.
+``encoding`` picks one [PX4-PRM-3, AP-PRM-2].
 """
 
 from __future__ import annotations

@@ -3,7 +3,7 @@
 Rules, each from the PX4/PX4-Autopilot source (file and function below; committed readings:
 docs/firmware/px4.md):
 
-* HEARTBEAT: MAV_AUTOPILOT_PX4, PX4's custom_mode (:mod:`~sitl.firmware.modes`).
+* HEARTBEAT: MAV_AUTOPILOT_PX4, PX4's custom_mode (:mod:`~sitl.firmware.modes`). [PX4-HB-1]
 * Streams: the companion link is a MAVLINK_MODE_ONBOARD instance (``mavlink_main.cpp``
   ``configure_streams_to_default``): ATTITUDE 100 Hz, LOCAL_POSITION_NED 30 Hz,
   ATTITUDE_QUATERNION 50 Hz until SET_MESSAGE_INTERVAL asks otherwise.
@@ -13,6 +13,7 @@ docs/firmware/px4.md):
   :attr:`position_interval_min_us` carry PX4's skew and EKF rate. Those stamps are the
   estimator's sample times, and a sample goes out once (docs/firmware/px4.md PX4-ST-1,
   PX4-ST-2, PX4-ST-3, :mod:`~sitl.firmware.telemetry`, :mod:`~sitl.firmware.streams`).
+  [PX4-SR-1, PX4-SR-2]
 * TIMESYNC (docs/firmware/px4.md, both versions alike on the wire): requests answered with
   ``hrt_absolute_time()`` in ns (PX4-TS-1, the core's :meth:`~sitl.firmware.commands.
   CommandHandler.timesync`), answers never answered (PX4-TS-2); the onboard link streams
@@ -21,14 +22,15 @@ docs/firmware/px4.md):
   OffboardSignal`) gates OFFBOARD and arming in it, and its loss after COM_OF_LOSS_T is the
   offboard-loss failsafe. SET_POSITION_TARGET_LOCAL_NED publishes it in both versions
   (``handle_message_set_position_target_local_ned``); v1.13's SET_ACTUATOR_CONTROL_TARGET
-  too (``actuator = true``, PR #18581).
+  too (``actuator = true``, PR #18581). [PX4-OB-1, PX4-OB-2, PX4-OB-3]
 * Commands are ACKed as PX4 does, arming and mode refusals TEMPORARILY_REJECTED with PX4's
   texts (:mod:`~sitl.firmware.px4_commander`); parameters under PX4's names
   (:mod:`~sitl.firmware.px4_params`), their changes take effect at once.
+  [PX4-ARM-1, PX4-ARM-2, PX4-ARM-3, PX4-PRM-3]
 * RC_CHANNELS_OVERRIDE and HIL_ACTUATOR_CONTROLS drive no output on PX4 (RC input, HIL only):
-  ignored.
+  ignored. [PX4-ID-2]
 * AUTOPILOT_VERSION (REQUEST_MESSAGE): ``flight_sw_version`` 1.13.3 / 1.14.0 official, sent
-  before the request's COMMAND_ACK (``handle_request_message_command``).
+  before the request's COMMAND_ACK (``handle_request_message_command``). [PX4-ID-1]
 
 Per version, how the six outputs follow the companion:
 
@@ -37,12 +39,13 @@ Per version, how the six outputs follow the companion:
   (:mod:`~sitl.firmware.intake`, as for every profile: its fuzz figures rely on it), and NaN
   too. DO_SET_ACTUATOR is ACKed and drives AUX1-3 of control group 3
   (v1.13 ``handle_message_command_both``), none of the six. Offboard loss: COM_OBL_ACT.
+  [PX4-OB-3, PX4-OB-4, PX4-FS-1]
 * v1.14: SET_ACTUATOR_CONTROL_TARGET is gone (PR #20837); DO_SET_ACTUATOR is ACKed ACCEPTED
   (``Commander::handle_command``) and latched onto the outputs whose PWM_MAIN_FUNCn is an
   actuator set, in any mode while armed or prearmed (:class:`~sitl.firmware.px4_outputs.
   ActuatorSetOutputs`). COMMAND_INT carries x/y as params 5/6 divided by 1e7
   (``handle_message_command_int``). Offboard loss: COM_OBL_RC_ACT; only Disarm/Terminate
-  change the outputs.
+  change the outputs. [PX4-OB-5, PX4-OB-6, PX4-FS-2]
 """
 
 from __future__ import annotations

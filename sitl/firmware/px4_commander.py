@@ -1,25 +1,28 @@
 """PX4's Commander in small, per version: arming checks with PX4's texts and results, the
-OFFBOARD switch rule, and the GCS link.
+OFFBOARD switch rule, and the GCS link ([rule] ids: docs/firmware/px4.md).
 
 Both versions answer a refused arming or mode switch with TEMPORARILY_REJECTED
 (``Commander::handle_command``: ``arming_res == TRANSITION_DENIED``), a refused disarm in the
 air too ("Disarming denied: not landed", ``Commander::disarm``); OFFBOARD without a fresh
 offboard signal is refused with ``printRejectMode``'s "Switching to Offboard is currently not
-available". The landed, level and active-failsafe checks are the SITL's own (as in
-:class:`~sitl.firmware.commander.Commander`), worded per version.
+available" [PX4-ARM-1, PX4-ARM-2, PX4-ARM-3]. The landed, level and active-failsafe checks are
+the SITL's own (as in :class:`~sitl.firmware.commander.Commander`), worded per version
+[PX4-ARM-8].
 
 * v1.13 (``PreFlightCheck/checks/preArmCheck.cpp`` ``Commander::preArmCheck``): manual
   control is required only in manual modes, so OFFBOARD arms without RC or GCS; texts
-  "Arming denied! ...".
+  "Arming denied! ...". [PX4-ARM-4]
 * v1.14 (``HealthAndArmingChecks``): failing checks report their own text, then
   ``Commander::arm`` "Arming denied: Resolve system health failures first".
   ``checks/modeCheck.cpp``: "No offboard signal" (PX4 sends it as an EVENT; the SITL as
   STATUSTEXT, so a MAVLink-only companion can name it). ``checks/rcAndDataLinkCheck.cpp``: no
   RC (COM_RC_IN_MODE != 4 "stick input disabled": the SITL has no RC) or NAV_DLL_ACT > 0
   makes a GCS link required: "Preflight Fail: No connection to the ground control station".
+  [PX4-ARM-5, PX4-ARM-6]
 
 PX4 sends texts longer than STATUSTEXT's 50 characters in chunks (``id``, ``chunk_seq``);
-so does the SITL's :class:`~sitl.firmware.reporting.Reporter` for every personality.
+so does the SITL's :class:`~sitl.firmware.reporting.Reporter` for every personality
+[PX4-ARM-7].
 """
 
 from __future__ import annotations

@@ -1,14 +1,17 @@
 """PX4's offboard signal, its actuator-set outputs and its offboard-loss failsafe.
 
+[Rule] ids: docs/firmware/px4.md.
+
 * :class:`OffboardSignal`: the ``offboard_control_mode`` topic. Arming in and switching to
   OFFBOARD, and the offboard-loss deadline, follow its age against COM_OF_LOSS_T
   (v1.14 ``HealthAndArmingChecks/checks/offboardCheck.cpp`` ``OffboardChecks::checkAndReport``;
-  v1.13 ``Commander::offboard_control_update``), not the actuator commands themselves.
+  v1.13 ``Commander::offboard_control_update``), not the actuator commands themselves. [PX4-OB-1]
 * :func:`setpoint_keepalive`: whether a SET_POSITION_TARGET_LOCAL_NED publishes one
-  (``mavlink_receiver.cpp`` ``handle_message_set_position_target_local_ned``).
+  (``mavlink_receiver.cpp`` ``handle_message_set_position_target_local_ned``). [PX4-OB-2]
 * :class:`ActuatorSetOutputs`: v1.14's "Peripheral via Actuator Set" outputs
-  (``src/lib/mixer_module/functions/FunctionActuatorSet.hpp`` and ``mixer_module.cpp``).
+  (``src/lib/mixer_module/functions/FunctionActuatorSet.hpp`` and ``mixer_module.cpp``). [PX4-OB-5]
 * :class:`Px4v113Failsafe`, :class:`Px4v114Failsafe`: what offboard loss does to the outputs.
+  [PX4-FS-1, PX4-FS-2]
 """
 
 from __future__ import annotations

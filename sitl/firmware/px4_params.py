@@ -8,15 +8,15 @@ comes up configured as README "Real flight controllers" tells a user to configur
 what an unconfigured PX4 does. The offboard-loss timeout and action boot from the SITL's
 :class:`~sitl.firmware.failsafe.FailsafeConfig` (the mission's ``sim.failsafe`` block).
 
-Sources (PX4/PX4-Autopilot files, below):
+Sources (PX4/PX4-Autopilot files; [rule] ids: docs/firmware/px4.md):
 
 * v1.13: src/modules/commander/commander_params.c before the v1.14 failsafe rework
   (COM_OBL_ACT still exists; COM_OF_LOSS_T 0.5 s, COM_PREARM_MODE 1, COM_RC_IN_MODE 0..2 in
-  the stored version; v1.13 added COM_RC_IN_MODE 3/4, not needed on its OFFBOARD path);
+  the stored version; v1.13 added COM_RC_IN_MODE 3/4, not needed on its OFFBOARD path); [PX4-PRM-1]
 * v1.14: commander_params.c with COM_OBL_RC_ACT 7 "Disarm", COM_OF_LOSS_T 1.0 s,
   COM_PREARM_MODE 0; COM_RC_IN_MODE 4 "stick input disabled"
   (HealthAndArmingChecks/checks/rcAndDataLinkCheck.cpp); PWM_MAIN_FUNCn, default 0 Disabled,
-  301..306 "Offboard Actuator Set 1..6" (src/lib/mixer_module/output_functions.yaml).
+  301..306 "Offboard Actuator Set 1..6" (src/lib/mixer_module/output_functions.yaml). [PX4-PRM-2]
 """
 
 from __future__ import annotations

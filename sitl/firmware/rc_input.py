@@ -1,22 +1,22 @@
 """ArduPilot's RC input stage: RC_CHANNELS_OVERRIDE and a receiver into 16 ``radio_in`` values.
 
-Rules (ArduPilot source, file and function below):
+Rules (ArduPilot source, file and function; [rule] ids: docs/firmware/ardupilot.md):
 
 * Overrides are taken only from the ground station, SYSID_MYGCS
   (libraries/GCS_MAVLink/GCS_Common.cpp, ``GCS_MAVLINK::handle_rc_channels_override``: returns
   unless ``gcs().sysid_is_gcs(msg.sysid)``; 4.6+ names the parameter MAV_GCS_SYSID). Only
-  chan1..16 are read: chan17/18 of the message are never used.
+  chan1..16 are read: chan17/18 of the message are never used. [AP-RC-1]
 * chan1..8: every value but UINT16_MAX is set, so 0 releases the channel; chan9..16: 0 and
-  UINT16_MAX are ignored and UINT16_MAX-1 releases (same function).
+  UINT16_MAX are ignored and UINT16_MAX-1 releases (same function). [AP-RC-2]
 * ``RC_Channel::has_override`` (libraries/RC_Channel/RC_Channel.cpp): no override when the
   value is 0; RC_OVERRIDE_TIME < 0 never times out, 0 disables overrides, else an override
-  holds while ``now - last_override_time < RC_OVERRIDE_TIME``.
+  holds while ``now - last_override_time < RC_OVERRIDE_TIME``. [AP-RC-3]
 * ``RC_Channel::update``: override -> radio_in = override; else a receiver ever seen ->
   radio_in = receiver; else radio_in is left as it was. ``RC_Channels::read_input`` only runs
   the update on a new receiver frame or a new override. So with no receiver ever seen the
   last override value persists after the timeout (and after a release); with a receiver the
-  channel returns to the receiver's value once the override has timed out.
-* RC_OPTIONS bit 1 "Ignore MAVLink Overrides" (RC_Channels_VarInfo.h ``_OPTIONS``).
+  channel returns to the receiver's value once the override has timed out. [AP-RC-4]
+* RC_OPTIONS bit 1 "Ignore MAVLink Overrides" (RC_Channels_VarInfo.h ``_OPTIONS``). [AP-RC-5]
 
 :class:`RcInputs` holds this state; time is the flight controller's ``millis()`` [ms]. The
 receiver is simulated by :meth:`RcInputs.receiver_frame` (the SITL has none by default).
@@ -117,7 +117,7 @@ class RcInputs:
     def override_expiry_ms(self) -> int | None:
         """The earliest time an active override times out, None when none can.
 
-        Only matters with a receiver: without one an expiry changes no ``radio_in`` (R16).
+        Only matters with a receiver: without one an expiry changes no ``radio_in`` (AP-RC-4).
         """
         timeout_s = float(self.param("RC_OVERRIDE_TIME"))
         if timeout_s <= 0:

@@ -1,10 +1,11 @@
 """ArduPilot's Lua scripting in the SITL: the shipped ``dualduct.lua`` run by Lua 5.3 (lupa).
 
 :class:`ScriptHost` runs one script with ArduPilot's bindings and rules (libraries/AP_Scripting
-of the stored ArduPilot master; each rule cites its file and function):
+of the stored ArduPilot master; each rule cites its file and function, [rule] ids:
+docs/firmware/ardupilot.md):
 
 * loading (lua_scripts::load_script): a syntax error is reported as ``Lua: Error: ...`` and the
-  script never runs; the chunk's body is the script's first run;
+  script never runs; the chunk's body is the script's first run; [AP-SCR-1]
 * scheduling (lua_scripts::run_next_script): each run returns ``function, delay_ms`` and the
   function runs again ``delay_ms`` after the start of this run; returning nothing ends the
   script quietly; any other result count or types, a Lua error, or more than SCR_VM_I_COUNT
@@ -12,19 +13,19 @@ of the stored ArduPilot master; each rule cites its file and function):
   CRITICAL ``Lua: ...`` STATUSTEXT, re-sent at DEBUG every 10 s, 10 times
   (lua_scripts::run); the error also fails the pre-arm check (AP_Scripting::arming_checks:
   ``Scripting: <error>``). A stopped script's SRV overrides are not released by anyone: they
-  expire by their own timeout (SRV_Channels::set_output_pwm_chan_timeout);
+  expire by their own timeout (SRV_Channels::set_output_pwm_chan_timeout); [AP-SCR-2, AP-SCR-3]
 * memory: the scripting heap is SCR_HEAP_SIZE; here lupa's ``max_memory`` bounds the whole Lua
   state (ArduPilot's heap also holds the bindings), so an allocation beyond it fails as
-  ``not enough memory``;
+  ``not enough memory``; [AP-SCR-4]
 * MAVLink in (AP_Scripting::handle_message, GCS_MAVLINK::raw_packetReceived and update_receive
   in GCS_Common.cpp): frames of registered ids, addressed to this vehicle or broadcast, and
   frames with a bad CRC (passed on whatever their target) are queued with their channel and
   millis() until the queue of ``mavlink:init`` is full (ObjectBuffer::push fails: the newest is
   dropped); the script receives the ``mavlink_message_t`` structure (291 bytes, the 1-byte-sysid
   layout of ArduPilot 4.4..4.6) with the payload zero-filled beyond the wire length and the
-  wire CRC in ``checksum`` (mavlink_frame_char_buffer);
+  wire CRC in ``checksum`` (mavlink_frame_char_buffer); [AP-SCR-5]
 * MAVLink out (lua_mavlink_send_chan): the payload framed as MAVLink 2 with our system and
-  component ids on channel ``chan`` if ``chan`` is a GCS link.
+  component ids on channel ``chan`` if ``chan`` is a GCS link. [AP-SCR-6]
 
 The bindings and the runner are Lua, ``scripting_bindings.lua`` next to this module (package
 data, loaded when the first script starts), so that their argument errors are Lua errors as on
@@ -36,7 +37,7 @@ add_param``, ``mavlink:init / register_rx_msgid / receive_chan / send_chan``,
 ``gcs:send_text``, ``MotorsMatrix:init``. ``millis()`` returns a ``uint32_t_ud`` modelled by a
 table with ``toint``, ``tofloat``, ``+``, ``-``, ``<``, ``<=``, ``==`` (32-bit wrap). The
 sandbox has the base functions, ``math``, ``string``, ``table`` and ``utf8``; ArduPilot's
-``io`` and ``package`` are left out.
+``io`` and ``package`` are left out [AP-SCR-7].
 """
 
 from __future__ import annotations

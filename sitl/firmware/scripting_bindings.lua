@@ -1,4 +1,4 @@
--- ArduPilot's C scripting bindings (libraries/AP_Scripting) as the SITL's ScriptHost models them; no flight controller runs this file
+-- ArduPilot's C scripting bindings as the SITL's ScriptHost models them (docs/firmware/ardupilot.md AP-SCR-7); no FC runs this file
 local py, steps_limit = ...
 local NUM_SERVO_CHANNELS, COMM_BUFFERS, MAX_FUNCTION, MAX_MOTORS = 32, 8, 199, 32
 

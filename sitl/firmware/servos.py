@@ -1,30 +1,30 @@
 """ArduPilot's servo output stage: SERVOn_FUNCTION decides what each of the 16 outputs carries.
 
-Rules (ArduPilot source, file and function below):
+Rules (ArduPilot source, file and function; [rule] ids: docs/firmware/ardupilot.md):
 
 * RCIN passthrough: ``SRV_Channel::output_ch`` (libraries/SRV_Channel/SRV_Channel_aux.cpp)
   copies ``rc().channel(function - k_rcin1)->get_radio_in()`` to an output whose function is
   RCIN1..RCIN16 (51..66), and the input of the same number for k_manual (1). There is no
   arming check: the output follows its input armed or not. Only an output whose
-  SERVOn_FUNCTION says so follows an input.
+  SERVOn_FUNCTION says so follows an input. [AP-SV-1]
 * Every other output (Script1..16 = 94..109 and the rest): :class:`~sitl.firmware.srv_channels.
   SrvChannels`, the one model of ``SRV_Channels::set_output_pwm_chan_timeout`` (the PWM holds
   for ceil(timeout / loop period) main loops; after it a Script output keeps its last PWM
   unless the script gave its function a scaled output), ``set_output_scaled`` and
-  ``calc_pwm`` (:meth:`ServoOutputs.main_loops`, once per main loop).
+  ``calc_pwm`` (:meth:`ServoOutputs.main_loops`, once per main loop). [AP-SV-2, AP-SV-3]
 * Motor1..8 (33..40): ArduCopter's own mixer (AP_MotorsMulticopter::output_to_pwm,
   ``output_logic``). The companion drives no throttle stick, so ArduCopter sits at zero
   throttle: disarmed SHUT_DOWN -> the minimum PWM (RC3_MIN..RC3_MAX range while MOT_PWM_MIN/MAX
-  are 0), armed GROUND_IDLE -> min + MOT_SPIN_ARM x range.
+  are 0), armed GROUND_IDLE -> min + MOT_SPIN_ARM x range. [AP-SV-7]
 * Outputs nothing drives (function 0 and the rest) send no pulses: PWM 0, as SRV_Channel's
-  constructor leaves them ("start with all pwm at zero").
+  constructor leaves them ("start with all pwm at zero"). [AP-SV-5]
 * ``SRV_Channels::find_channel`` (SRV_Channel_aux.cpp): the first output (0-based) with a
-  function.
+  function. [AP-SV-6]
 
 Parameters SERVOn_FUNCTION (default 0), SERVOn_MIN/MAX/TRIM (1100/1900/1500) and
 SERVOn_REVERSED (0) come from SRV_Channel.cpp ``var_info``; they are read live through
 ``param(name)``. Channels are 0-based here as in ArduPilot's C++ and Lua API (``chan``),
-1-based in parameter names.
+1-based in parameter names [AP-SV-8].
 """
 
 from __future__ import annotations

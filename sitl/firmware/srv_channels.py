@@ -1,25 +1,26 @@
 """ArduPilot's servo output stage as the Lua path uses it: functions, overrides, fallbacks.
 
 A model of SRV_Channels / SRV_Channel (ArduPilot libraries/SRV_Channel, the stored master) for
-what ``dualduct.lua`` calls, with the firmware's rules:
+what ``dualduct.lua`` calls, with the firmware's rules ([rule] ids:
+docs/firmware/ardupilot.md):
 
 * :meth:`SrvChannels.find_channel`: the lowest channel whose SERVOn_FUNCTION is the function
-  (SRV_Channels::find_channel);
+  (SRV_Channels::find_channel); [AP-SV-6]
 * :meth:`SrvChannels.set_output_pwm_chan_timeout`: the PWM overrides the channel for
   ``ceil(timeout_ms * 1000 / loop_period_us)`` main loops, at most 65535
   (SRV_Channels::set_output_pwm_chan_timeout); a channel that had no raw PWM before has its
   have_pwm_mask bit cleared again, so it returns to its function's output when the override
-  expires;
+  expires; [AP-SV-2]
 * :meth:`SrvChannels.calc_pwm`, once per main loop: counts the override down and, once it has
   expired, computes the channel's PWM from its function's scaled output (SRV_Channels::calc_pwm,
   SRV_Channel::calc_pwm), unless the channel holds a raw PWM (have_pwm_mask), which it then
   keeps: what older firmware does after every override, hence the script's
-  ``set_output_scaled`` after each one;
+  ``set_output_scaled`` after each one; [AP-SV-3]
 * :meth:`SrvChannels.set_output_scaled` clears the function's channels' have_pwm_mask bits
   (SRV_Channels::set_output_scaled); :meth:`set_range` / :meth:`set_angle` give the function
   a range or angle type (SRV_Channel::set_range / set_angle); PWM from a scaled value follows
   SRV_Channel::pwm_from_range / pwm_from_angle (integer truncation included). A fresh channel
-  holds PWM 0, no pulses (SRV_Channel constructor: "start with all pwm at zero").
+  holds PWM 0, no pulses (SRV_Channel constructor: "start with all pwm at zero"). [AP-SV-4, AP-SV-5]
 
 The SITL personality builds one from its SERVOn_* parameters, calls :meth:`calc_pwm` once per
 main loop and reads :meth:`output_pwm`. Channels are 0-based, as in the bindings.

@@ -3,7 +3,7 @@
 :class:`VehicleStatus` is the state every part reads (PX4's ``vehicle_status`` topic): armed,
 flight mode, offboard-loss failsafe, RC passthrough. HEARTBEAT: base_mode CUSTOM_MODE_ENABLED
 (+ SAFETY_ARMED when armed, + the OFFBOARD flags), custom_mode the PX4 mode, system_status
-STANDBY (disarmed), ACTIVE (armed) or CRITICAL (failsafe).
+STANDBY (disarmed), ACTIVE (armed) or CRITICAL (failsafe) [PX4-HB-1].
 """
 
 from __future__ import annotations
