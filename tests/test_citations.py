@@ -161,11 +161,13 @@ def test_the_checks_catch_planted_citations(files, texts):
     """A bad path, an undefined rule, a rule on the wrong page and a machine path are found."""
     pages = rule_pages(files)
     some_rule = next(r for r in pages if r.startswith("AP-"))
-    planted = {"planted.py": "# sitl/no_such_module.py docs/firmware/px4.md#no-such-heading\n"
-                             "# docs/firmware/px4.md PX4-ZZ-99\n"
-                             f"# docs/firmware/px4.md {some_rule}\n",
-               "docs/firmware/planted.md": "SITL: `no_such_module.py`.\n"}
+    # built from pieces, so that this file itself cites nothing bad
+    sitl, page, no_rule = "sitl/", "docs/firmware/px4.md", "PX4-" + "ZZ-99"
+    planted = {"planted.py": f"# {sitl}no_such_module.py {page}#no-such-heading\n"
+                             f"# {page} {no_rule}\n"
+                             f"# {page} {some_rule}\n",
+               f"{FIRMWARE_DOCS}/planted.md": "SITL: `no_such_module" + ".py`.\n"}
     assert len(missing_paths(planted, files)) == 3
     assert len(bad_rule_citations(planted, pages)) == 2
     assert ABSOLUTE.search("see " + "/ho" + "me/user/notes.md")
-    assert not ABSOLUTE.search("https://example.org/home/x and ~/work/ and sitl/tmp/")
+    assert not ABSOLUTE.search("https://example.org/home/x and ~/work/ and " + sitl + "tmp/")
