@@ -221,11 +221,11 @@ raise SystemExit(main(["fly", {str(mission)!r}, "--connect", "udpin:127.0.0.1:{p
 
 
 @pytest.mark.unit
-def test_the_readme_layout_table_lists_every_module():
-    readme = (ROOT / "README.md").read_text()
-    table = readme[readme.index("## Layout"):readme.index("## Commands")]
+def test_the_architecture_page_lists_every_module():
+    page = (ROOT / "docs" / "architecture.md").read_text()
+    table = page[page.index("## Modules"):]
     listed = set(re.findall(r"`([\w/]+\.py)`", table))
-    wanted = {str(p.relative_to(ROOT / m.split(".")[0])) for m, p in MODULES.items()
+    wanted = {str(p.relative_to(ROOT)) for p in MODULES.values()
               if p.name not in ("__init__.py", "__main__.py")}
     assert len(wanted) > 60
     assert sorted(wanted - listed) == []
