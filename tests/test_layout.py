@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import ast
 import json
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -297,3 +298,15 @@ raise SystemExit(main(["fly", {str(mission)!r}, "--connect", "udpin:127.0.0.1:{p
     summary = json.loads((run / "summary.json").read_text())
     assert summary["passed"] and summary["completed"]
     assert summary["metrics"]["rms_position_m"] < 0.02
+
+
+@pytest.mark.unit
+def test_the_architecture_page_lists_every_module():
+    page = (ROOT / "docs" / "architecture.md").read_text()
+    table = page[page.index("## Modules"):]
+    listed = set(re.findall(r"`([\w/]+\.py)`", table))
+    wanted = {str(p.relative_to(ROOT)) for p in MODULES.values()
+              if p.name not in ("__init__.py", "__main__.py")}
+    assert len(wanted) > 60
+    assert sorted(wanted - listed) == []
+
