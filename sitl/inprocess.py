@@ -31,7 +31,7 @@ import math
 import struct
 import time
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from autopilot.flight.companion import Companion
 from autopilot.flight.config import FlightConfig
@@ -60,6 +60,9 @@ from sitl.firmware.telemetry import (
     autopilot_version_message,
 )
 from sitl.plant import Plant
+
+if TYPE_CHECKING:  # the simulator imports nothing of the control code at run time
+    from autopilot.control.base import Controller
 
 M = mavlink
 _STATE_F32 = struct.Struct("<12f")  # ATTITUDE 6 floats + LOCAL_POSITION_NED 6 floats
@@ -154,7 +157,8 @@ def sample_usec(plant: Plant, clock: SimClock, measured: VehicleState) -> int:
 
 
 def fly_in_process(mission: Mission, plant: Plant, config: FlightConfig | None = None,
-                   failsafe: FailsafeConfig | None = None) -> InProcessResult:
+                   failsafe: FailsafeConfig | None = None,
+                   controller: Controller | None = None) -> InProcessResult:
     """Fly ``mission`` on ``plant`` from its current state, lockstep-exact, in this process.
 
     Parameters
@@ -167,6 +171,8 @@ def fly_in_process(mission: Mission, plant: Plant, config: FlightConfig | None =
         Touchdown detection and land timeout, as for ``dualduct sim``.
     failsafe : FailsafeConfig, optional
         The flight controller's pre-arm level check (``plant.config.failsafe`` by default).
+    controller : Controller, optional
+        The law to fly instead of the one the mission names (a fresh one: it is not reset).
 
     Returns
     -------
@@ -175,7 +181,7 @@ def fly_in_process(mission: Mission, plant: Plant, config: FlightConfig | None =
     wall0 = time.perf_counter()
     clock = SimClock(plant.config.rate_hz)
     firmware = _Firmware(plant, clock, failsafe or plant.config.failsafe)
-    companion = Companion(mission, config)
+    companion = Companion(mission, config, controller=controller)
     companion.heartbeat(heartbeat_message(VehicleStatus()))
     quaternion_steps = clock.steps(1.0 / COMPANION_RATES_HZ[ATTITUDE_QUATERNION])
     last_step = clock.steps(mission.duration + companion.config.land_timeout_s + _LATE_S)

@@ -20,7 +20,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Any
 
-from autopilot.control.laws import make_controller
+from autopilot.control.laws import Controller, make_controller
 from autopilot.control.model import ControlModel
 from autopilot.flight.abort import LossOfControl
 from autopilot.flight.config import FlightConfig
@@ -56,14 +56,20 @@ class Companion:
         Our MAVLink system id.
     note : callable, optional
         ``note(text)`` for events; default: :attr:`events`, stamped with the state's time.
+    controller : Controller, optional
+        The law to fly (any :class:`~autopilot.control.base.Controller`, e.g. one of the
+        user's, :mod:`autopilot.control.law_template`); default: the one the mission's
+        ``controller:`` block names.
     """
 
     def __init__(self, mission: Mission, config: FlightConfig | None = None,
                  send: Callable[[Any], None] | None = None, system: int = 1,
-                 note: Callable[[str], None] | None = None) -> None:
+                 note: Callable[[str], None] | None = None,
+                 controller: Controller | None = None) -> None:
         self.mission = mission
         self.config = cfg = config or FlightConfig()
-        self.controller = make_controller(mission.controller, ControlModel(mission.airframe))
+        self.controller = controller or make_controller(mission.controller,
+                                                        ControlModel(mission.airframe))
         self.profile = output_profile(cfg.output, mission.airframe, cfg.target_system,
                                       cfg.target_component)
         self.outbox: list[Any] = []
