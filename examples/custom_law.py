@@ -1,10 +1,9 @@
 """Write a control law of your own and fly it in process.
 
-The law here keeps the thesis tracking structure (``autopilot.control.base``) and supplies its
-own disturbance-rejection term u2: integral action on the composite error Q, frozen while the
-allocation saturates or the vehicle stands on the ground. A whole law of your own (``update``
-and ``reset``) is the other way in: ``autopilot/control/law_template.py`` states that
-interface with its units, and flies the same way (``controller=`` below).
+This law keeps the thesis tracking structure (``autopilot.control.base``) with a rejection term
+u2 of its own: integral action on the composite error Q, frozen while the allocation saturates
+or the vehicle stands on the ground. A whole law (``update``, ``reset``) flies the same way:
+``autopilot/control/law_template.py`` states that interface with its units.
 
 Run from the repository root::
 
@@ -29,6 +28,9 @@ ROOT = Path(__file__).resolve().parents[1]
 class IntegralTerm:
     """u2 = -ki * integral of Q dt, per channel (rad/s^2, m/s^2), thesis order."""
 
+    integral: list[float]  # of Q dt per channel [rad, m]
+    t: float  # s, mission time of the last step
+
     def __init__(self, ki: float) -> None:
         self.ki = ki  # 1/s
         self.reset()
@@ -43,7 +45,7 @@ class IntegralTerm:
             self.integral = [s + x * dt for s, x in zip(self.integral, q_err, strict=True)]
 
     def estimate(self) -> tuple[float, ...]:
-        return ()  # nothing adaptive to report
+        return ()  # no adaptive estimate to log
 
     def reset(self) -> None:
         self.integral, self.t = [0.0] * 6, 0.0
@@ -51,8 +53,7 @@ class IntegralTerm:
 
 def main() -> int:
     parser = argparse.ArgumentParser(description="Fly a custom law in process.")
-    parser.add_argument("--mission", type=Path,
-                        default=ROOT / "mission_files" / "pitch_hover_30.yaml")
+    parser.add_argument("--mission", type=Path, default=ROOT / "mission_files/pitch_hover_30.yaml")
     parser.add_argument("--ki", type=float, default=0.5, help="integral gain [1/s]")
     args = parser.parse_args()
     mission = load_mission(args.mission)
@@ -64,8 +65,8 @@ def main() -> int:
     result = fly_in_process(mission, plant, controller=law)
     print(f"{mission.name} with law {law.name}: {result.reason}, "
           f"{'passed' if result.passed else 'FAILED'} {' '.join(result.failures)}")
-    for key in ("rms_position_m", "rms_attitude_deg", "tilt_rate_rms_share"):
-        print(f"{key} = {result.metrics[key]:.6g}")
+    print("\n".join(f"{k} = {result.metrics[k]:.6g}" for k in ("rms_position_m",
+                                                              "rms_attitude_deg")))
     return 0 if result.passed else 1
 
 

@@ -39,7 +39,7 @@ def main() -> int:
         result = run_campaign(load_campaign(spec_file), Path(tmp) / "campaign",
                               workers=args.workers, make_plots=False)
         with open(result.folder / "results.csv", newline="") as table:
-            rows = list(csv.DictReader(table))
+            rows = sorted(csv.DictReader(table), key=lambda row: int(row["index"]))
     print(f"{len(rows)} runs in {result.wall_time_s:.1f} s")
     for row in rows:
         print(f"run {row['index']} {row['law']}: mass_scale {float(row['mass_scale']):.3f}, "

@@ -28,14 +28,15 @@ from sitl.plant import Plant
 from sitl.scenario import SimConfig
 
 M = mavlink
-GAINS = dict(l1=(18.3, 6.1, 18.3, 3.9, 3.9, 3.9), l2=(8.3, 2.76, 8.3, 4.7, 4.7, 4.7))
+L1 = (18.3, 6.1, 18.3, 3.9, 3.9, 3.9)  # 1/s, pitch_hover_30's
+L2 = (8.3, 2.76, 8.3, 4.7, 4.7, 4.7)  # 1/s
 FILTER = (20.0, 3.0, 20.0, 4.0, 4.0, 4.0)  # Hz
 
 
 @pytest.mark.unit
 def test_the_template_law_holds_a_level_hover_with_the_weight() -> None:
     airframe = load_airframe("default")
-    law = TemplateLaw(ControlModel(airframe), **GAINS)
+    law = TemplateLaw(ControlModel(airframe), L1, L2)
     hover = VehicleState(0.0, (0.0, 0.0, -2.0), (0.0,) * 3, (0.0,) * 3, (0.0,) * 3)
     out = law.update(0.0, hover, Reference(position=(0.0, 0.0, -2.0)))
     assert sum(out.command.thrust) == pytest.approx(airframe.weight, rel=1e-9)  # N
@@ -49,8 +50,8 @@ def test_the_template_law_holds_a_level_hover_with_the_weight() -> None:
 @pytest.mark.unit
 def test_the_template_law_is_the_nominal_thesis_law_step_for_step() -> None:
     model = ControlModel(load_airframe("default"))
-    template = TemplateLaw(model, **GAINS, accel_filter_hz=FILTER)
-    nominal = TrackingController("nominal", model, list(GAINS["l1"]), list(GAINS["l2"]),
+    template = TemplateLaw(model, L1, L2, FILTER)
+    nominal = TrackingController("nominal", model, list(L1), list(L2),
                                  NominalTerm(), accel_filter_hz=list(FILTER))
     rng = random.Random(3)
     for k in range(50):
