@@ -30,9 +30,10 @@ controller:
     delta_decay_per_s: 0.5
     delta_floor: 0.0              # the gain cap bounds u2's gain; a floor would break rho ~ bound
     rho_max: [3, 3, 3, 2, 2, 2]   # above the disturbance per channel (rad/s^2, m/s^2)
-    max_gain_per_s: 15            # boundary layer delta_j >= rho_j^2 / 15: the bias estimate (below)
-                                  # takes the steady part, u2 the rest; at 60 its small-signal gain
-                                  # and the link latency rang roll and yaw at 3-8 Hz
+    max_gain_per_s: [15, 30, 15, 60, 60, 60]  # boundary layer delta_j >= rho_j^2 / G_j; roll, yaw 15:
+                                  # at 60 that small-signal gain and the link latency rang them at 3-8 Hz
+                                  # (the bias estimate below takes the steady part); pitch 30 keeps
+                                  # 20 ms of latency margin; translation 60 against time-varying forces
     q_filter_rad_s: 1.0           # u2 and adaptation on low-passed Q: full gain at the
                                   # disturbance (1 rad/s), integrator-like roll-off above
     freeze_on_saturation: true
@@ -45,8 +46,8 @@ controller:
   # at 0.48 and 0.28 of their slew rate RMS, past the quarter the acceptance allows; 3 Hz: 0.21)
   accel_filter_hz: [80, 3, 80, 4, 4, 4]  # roll, yaw 80 Hz: less phase lag in their loops than 20
   bias:                           # the steady part of M^-1 d per channel (autopilot/control/bias.py)
-    gain_per_s2: [4, 12, 4, 4, 4, 4]  # Gamma_j [1/s^2]: D_hat settles in (L2_j + k_j) / Gamma_j, k_j <= 15
-                                  # u2's gain; pitch 12: 1.5 s (at 4 a CoM offset left 0.1 deg)
+    gain_per_s2: [4, 12, 4, 4, 4, 4]  # Gamma_j [1/s^2]: D_hat settles in (L2_j + k_j) / Gamma_j, k_j <= G_j
+                                  # u2's gain; pitch 12: 2.7 s (at 4 a CoM offset left 0.1 deg)
     bound: [1, 10, 1, 3, 3, 3]    # rad/s^2, m/s^2: a CoM 3 cm off the pivots is ~9 rad/s^2 of pitch,
                                   # a 15 % mass error 1.5 m/s^2
   predict: true                   # each state moved forward by its measured age + half a period
