@@ -144,7 +144,10 @@ def test_the_pitch_90_hold_is_refused_and_aborts_when_the_margin_is_off(tmp_path
     abort = json.loads(r.stdout)["abort"]
     reached = data["segments"][0]["takeoff"]["duration_s"] + \
         data["segments"][1]["hold"]["transition_s"]  # the reference is at 90 deg from here
-    assert reached < abort["mission_time_s"] < reached + 1.5
+    # the law fights the singular attitude for a moment, then the error passes the abort's bounds
+    # (30 deg, held 0.45 s): seconds after the reference gets there, long before the hold ends
+    assert abort["reason"].startswith("loss of control")
+    assert reached < abort["mission_time_s"] < reached + 3.0
 
 
 # -- replay ----------------------------------------------------------------------------------
