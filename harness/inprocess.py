@@ -2,9 +2,9 @@
 
 :func:`fly_in_process` reproduces a lockstep ``dualduct sim`` flight
 (:mod:`sitl.flight_controller.lockstep`) without MAVLink: the same :class:`~sitl.plant.Plant`, the
-same
-:class:`autopilot.flight.companion.Companion` (phase machine + ``control_step``), and what the
-wire does in between:
+same :class:`autopilot.flight.companion.Companion` (phase machine + ``control_step``), the same
+lockstep counting (:class:`sitl.clock.Frames`: a published state is a frame, its answer runs
+one control period of :func:`sitl.clock.period_steps`), and what the wire does in between:
 
 * the state is measured where the SITL measures it (every control period, and at every
   ATTITUDE_QUATERNION publication, which draws its own noise when it falls between periods),
@@ -48,12 +48,12 @@ from autopilot.types import VehicleState
 from autopilot.vehicle.actuators import controls_valid, denormalize
 from autopilot.wire.endpoint import mavlink
 from autopilot.wire.protocol import FORCE_ARM_DISARM, PX4_MAIN_OFFBOARD
-from sitl.clock import SimClock
+from sitl.clock import Frames, SimClock, period_steps
 from sitl.flight_controller.commander import tilt_deg
 from sitl.flight_controller.failsafe_config import FailsafeConfig
 from sitl.flight_controller.outputs import CUT
 from sitl.flight_controller.status import VehicleStatus, heartbeat_message
-from sitl.flight_controller.streams import COMPANION_RATES_HZ, DEFAULT_CONTROL_PERIOD_S
+from sitl.flight_controller.streams import COMPANION_RATES_HZ
 from sitl.flight_controller.telemetry import (
     ATTITUDE,
     ATTITUDE_QUATERNION,
@@ -102,10 +102,9 @@ class _Firmware:
 
     @property
     def period(self) -> int:
-        """Lockstep control period [steps]
-        (:meth:`sitl.flight_controller.streams.Peer.control_period`)."""
-        steps = [s for s in self.intervals.values() if s]
-        return min(steps) if steps else self.clock.steps(DEFAULT_CONTROL_PERIOD_S)
+        """Lockstep control period [steps]: the interval of ATTITUDE, the state the companion
+        answers (:meth:`sitl.flight_controller.streams.Peer.control_period`)."""
+        return period_steps(self.clock, self.intervals[ATTITUDE])
 
     def command(self, msg: Any) -> int:
         """A COMMAND_LONG of the companion; returns the MAV_RESULT."""
@@ -183,6 +182,7 @@ def fly_in_process(mission: Mission, plant: Plant, config: FlightConfig | None =
     """
     wall0 = time.perf_counter()
     clock = SimClock(plant.config.rate_hz)
+    frames = Frames(clock)
     firmware = _Firmware(plant, clock, failsafe or plant.config.failsafe)
     companion = Companion(mission, config, controller=controller)
     companion.heartbeat(heartbeat_message(VehicleStatus()))
@@ -204,9 +204,11 @@ def fly_in_process(mission: Mission, plant: Plant, config: FlightConfig | None =
                 if state is None:
                     reason = "the state became non-finite (diverged)"
                     break
-                _answer(companion, firmware, state, plant)
-            end = clock.step + firmware.period
-            while clock.step < end:  # stop where a quaternion publication measures
+                frames.published(ms * 1000)
+                _answer(companion, firmware, state, plant)  # the frame's answer, at once
+                frames.tick()
+            end = frames.next_period(firmware.period)
+            while not frames.complete:  # stop where a quaternion publication measures
                 nxt = min(end, (clock.step // quaternion_steps + 1) * quaternion_steps)
                 plant.step(nxt - clock.step)
                 clock.step = nxt

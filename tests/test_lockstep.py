@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import pytest
 
+from sitl.clock import SimClock
 from sitl.flight_controller.lockstep import BOOT_RESEND_S, Answer, Due, Lockstep
 
 pytestmark = pytest.mark.unit
@@ -20,7 +21,7 @@ JUST = 1e-6  # s, "just after" a deadline, clear of floating-point rounding
 
 def running(now: float = 0.0) -> Lockstep:
     """A handshake that has published the state of t = 0 at wall time ``now``."""
-    ls = Lockstep(RATE_HZ, RESEND_S, TIMEOUT_S)
+    ls = Lockstep(SimClock(RATE_HZ), RESEND_S, TIMEOUT_S)
     ls.start(now, 0)
     ls.published(0, read=0, now=now)
     return ls
@@ -68,7 +69,7 @@ def test_the_first_unstamped_answer_ticks_and_its_duplicate_is_stale() -> None:
 
 
 def test_nothing_answers_before_a_state_is_published() -> None:
-    ls = Lockstep(RATE_HZ, RESEND_S, TIMEOUT_S)
+    ls = Lockstep(SimClock(RATE_HZ), RESEND_S, TIMEOUT_S)
     assert ls.answer(0, read=1) is Answer.STALE
     assert ls.stale == 1
 
@@ -138,7 +139,7 @@ def test_real_time_pacing_follows_the_wall_clock_from_where_it_started() -> None
 
 
 def test_disabled_the_handshake_never_ticks_and_paces_in_real_time() -> None:
-    ls = Lockstep(RATE_HZ, RESEND_S, TIMEOUT_S, enabled=False)
+    ls = Lockstep(SimClock(RATE_HZ), RESEND_S, TIMEOUT_S, enabled=False)
     ls.start(2.0, 0)
     ls.published(0, read=0, now=2.0)
     assert ls.realtime

@@ -18,6 +18,7 @@ from autopilot.link.timesync import (
     OffsetFilter,
 )
 from autopilot.wire.dialect import mavlink
+from sitl.clock import SimClock
 from sitl.flight_controller.lockstep import Lockstep
 
 M = mavlink
@@ -177,6 +178,6 @@ def test_a_much_older_position_gives_the_state_its_age(lag_s: float, age_s: floa
 
 
 def test_real_time_tc1_follows_the_wall_clock_between_physics_events() -> None:
-    lockstep = Lockstep(1000.0, 0.05, 1.0, enabled=False)
+    lockstep = Lockstep(SimClock(1000.0), 0.05, 1.0, enabled=False)
     lockstep.start(10.0, 500)  # step 500 = 0.5 s of simulation at wall 10 s
     assert lockstep.pacing_usec(10.0123) == 500_000 + 12_300

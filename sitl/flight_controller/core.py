@@ -101,7 +101,7 @@ class FlightController:
         self.outputs = Outputs(plant, airframe)
         self.acceptance = self.acceptance_type(airframe)
         self.stream = self.stream_type(clock.steps(config.offboard_loss_timeout_s))
-        self.lockstep = Lockstep(clock.rate_hz, config.lockstep_resend_s,
+        self.lockstep = Lockstep(clock, config.lockstep_resend_s,
                                  config.lockstep_timeout_s, enabled=lockstep)
         self.reporter = Reporter([p.link for p in self.peers], self.counters)
         self.commander = self.commander_type(self.status, plant, self.outputs, self.stream,
@@ -298,10 +298,11 @@ class FlightController:
         """Answered: one lockstep period, then on past the slots with no new state (PX4-ST-3)."""
         if self.lockstep.tick(time.monotonic()):
             self.reporter.statustext(M.MAV_SEVERITY_INFO, "Lockstep: companion back")
+        frames = self.lockstep.frames
         period = self.peers[0].control_period(self.clock)
-        self._advance(self._capped(self.clock.step + period))
+        self._advance(self._capped(frames.next_period(period)))
         while self.publisher.state_held and not self._ended():
-            self._advance(self._capped(self.clock.step + period))
+            self._advance(self._capped(frames.next_period(period)))
 
 
 def _data_waiting(link: MavLink) -> bool:

@@ -1,11 +1,14 @@
-"""The lockstep handshake: when the simulation clock may advance, and real-time pacing.
+"""The lockstep handshake over MAVLink: when the simulation clock may advance, re-sends, and
+real-time pacing.
 
 In lockstep the plant advances one control period P per answer of the companion, so a run is
-deterministic whatever the machine's load. The rules, as the companion sees them:
+deterministic whatever the machine's load. The counting (the frame a command answers, the
+periods it runs) is :class:`sitl.clock.Frames`'s, shared with the in-process engine; this
+module adds what the wall clock decides. The rules, as the companion sees them:
 
-1. P is the smaller of the ATTITUDE and LOCAL_POSITION_NED intervals on the companion link
-   (:meth:`sitl.flight_controller.streams.Peer.control_period`; default 20 ms), in whole physics
-   steps.
+1. P is the interval of the state stream the companion answers (ATTITUDE, LOCAL_POSITION_NED
+   while ATTITUDE is off; :meth:`sitl.flight_controller.streams.Peer.control_period`, 20 ms
+   with both off: :func:`sitl.clock.period_steps`), in whole physics steps.
 2. After publishing the state of simulation time t, the SITL processes what arrives in order.
    The first actuator command from the companion that answers this state (any of the four
    kinds, addressed to us, valid or not, armed or not) is the clock tick: the command is
@@ -48,6 +51,8 @@ from __future__ import annotations
 
 import enum
 
+from sitl.clock import Frames, SimClock
+
 BOOT_RESEND_S = 0.1  # s wall, re-send period of the t = 0 state and HEARTBEAT before the first tick
 MAX_PACING_WAIT_S = 0.05  # s wall, longest wait for the next physics event in real time
 
@@ -74,8 +79,9 @@ class Lockstep:
 
     Parameters
     ----------
-    rate_hz : float
-        Physics rate [Hz], for real-time pacing.
+    clock : SimClock
+        Simulation time; its physics rate paces real time, its :class:`~sitl.clock.Frames`
+        (:attr:`frames`) count the lockstep.
     resend_s : float
         Wall time without a tick before the published state is re-sent [s].
     timeout_s : float
@@ -84,24 +90,31 @@ class Lockstep:
         False: no handshake, physics always follows the wall clock.
     """
 
-    def __init__(self, rate_hz: float, resend_s: float, timeout_s: float,
+    def __init__(self, clock: SimClock, resend_s: float, timeout_s: float,
                  enabled: bool = True) -> None:
-        self.rate_hz = rate_hz
+        self.rate_hz = clock.rate_hz
+        self.frames = Frames(clock)
         self.resend_s = resend_s
         self.timeout_s = timeout_s
         self.enabled = enabled
         self.started = False  # the first tick was seen
-        self.answered = True  # the last published state has had its tick
-        self.state_usec = 0  # us, time of the last published companion state
-        self._published_read = 0  # the companion link's read handled when that state went out
         self.fallback = False  # pacing in real time while the companion is silent
-        self.ticks = 0
         self.stale = 0  # duplicate answers and answers to older states, ignored
         self.resends = 0  # states re-sent because no answer came
         self._last_tick_wall = 0.0  # s wall, the last tick or the publication after it
         self._last_resend_wall = 0.0  # s wall, the start or the last re-send
         self._pacing_base = (0.0, 0)  # (s wall, step) at which real-time pacing started
         self.paced = False  # the pacing base is set (start, or a fallback)
+
+    @property
+    def ticks(self) -> int:
+        """Answers that advanced the clock."""
+        return self.frames.ticks
+
+    @property
+    def answered(self) -> bool:
+        """True when the last published state has had its tick."""
+        return self.frames.answered
 
     @property
     def realtime(self) -> bool:
@@ -120,9 +133,7 @@ class Lockstep:
         (:attr:`~autopilot.wire.endpoint.MavLink.reads`) was being handled: it waits for its
         answer, and the companion's time to give it starts now (a stall of the SITL between
         the tick and this publication is not the companion's)."""
-        self.answered = False
-        self.state_usec = state_usec
-        self._published_read = read
+        self.frames.published(state_usec, read)
         self._last_tick_wall = max(self._last_tick_wall, now)
 
     def answer(self, stamp: int, read: int) -> Answer:
@@ -137,15 +148,12 @@ class Lockstep:
         """
         if not self.enabled:
             return Answer.NONE
-        answers_state = stamp == self.state_usec if stamp else read > self._published_read
-        if not self.fallback:
-            if self.answered or not answers_state:
-                self.stale += 1
-                return Answer.STALE
-            return Answer.TICK
-        if not self.answered and answers_state:
-            return Answer.TICK  # the companion is back
-        return Answer.NONE
+        if self.frames.answers(stamp, read):
+            return Answer.TICK  # (in the fallback: the companion is back)
+        if self.fallback:
+            return Answer.NONE
+        self.stale += 1
+        return Answer.STALE
 
     def tick(self, now: float) -> bool:
         """Record the tick of an :data:`Answer.TICK` at wall time ``now`` [s].
@@ -155,8 +163,7 @@ class Lockstep:
         bool
             True when the tick ends a real-time fallback.
         """
-        self.answered = True
-        self.ticks += 1
+        self.frames.tick()
         self._last_tick_wall = now
         self.started = True
         resumed = self.fallback
@@ -181,7 +188,7 @@ class Lockstep:
             return Due.NOTHING
         if now - self._last_tick_wall > self.timeout_s:
             self.fallback = True
-            self.answered = True  # only a state published from now on can resume the clock
+            self.frames.release()  # only a state published from now on resumes the clock
             self._pacing_base = (now, step)
             self.paced = True
             return Due.FALLBACK

@@ -26,7 +26,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from autopilot.wire.endpoint import MavLink, mavlink
-from sitl.clock import SimClock
+from sitl.clock import SimClock, period_steps
 from sitl.flight_controller.telemetry import ATTITUDE, LOCAL_POSITION_NED, STATE_IDS, Telemetry
 from sitl.scenario import FaultsConfig
 
@@ -46,7 +46,6 @@ GCS_RATES_HZ = {HEARTBEAT: 1.0, M.MAVLINK_MSG_ID_SYS_STATUS: 1.0, LOCAL_POSITION
                 M.MAVLINK_MSG_ID_ACTUATOR_OUTPUT_STATUS: 2.0}
 LOCKSTEP_IDS = (ATTITUDE, LOCAL_POSITION_NED)  # the state the companion answers
 ONE_SHOT_IDS = frozenset({M.MAVLINK_MSG_ID_AUTOPILOT_VERSION})  # requestable, never streamed
-DEFAULT_CONTROL_PERIOD_S = 0.02  # s, lockstep period with both state streams off
 
 
 @dataclass(slots=True)
@@ -124,9 +123,9 @@ class Peer:
         return ATTITUDE if self.streams[ATTITUDE].steps is not None else LOCAL_POSITION_NED
 
     def control_period(self, clock: SimClock) -> int:
-        """Lockstep control period [physics steps]: the interval of :attr:`lockstep_id`."""
-        steps = self.streams[self.lockstep_id].steps
-        return steps if steps else clock.steps(DEFAULT_CONTROL_PERIOD_S)
+        """Lockstep control period [physics steps] on this link: the interval of
+        :attr:`lockstep_id` (:func:`sitl.clock.period_steps`)."""
+        return period_steps(clock, self.streams[self.lockstep_id].steps)
 
 
 class Publisher:
