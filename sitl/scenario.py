@@ -53,7 +53,7 @@ YAML schema (defaults shown)::
       failsafe:                            # the flight controller's (CLI flags override)
         offboard_loss_timeout_s: 0.5       # s sim time without a valid command (COM_OF_LOSS_T)
         action: disarm                     # disarm, hold-trim or land (COM_OBL_RC_ACT)
-    initial:
+    initial:                               # read by autopilot.mission.initial, bounds there
       position_m: [0, 0, 0]                # m, NED; z < 0 starts in the air, 0 on the ground
       velocity_m_s: [0, 0, 0]              # m/s, NED
       attitude_deg: [0, 0, 0]              # deg, roll, pitch, yaw (ZYX); tilted on the ground:
@@ -73,6 +73,7 @@ from pathlib import Path
 from typing import Any
 
 from autopilot.config import ConfigError, Section, load_yaml
+from autopilot.mission.initial import InitialState, parse_initial
 from autopilot.types import ZERO3, Vec3
 from sitl.flight_controller.failsafe_config import (
     FAILSAFE_ACTIONS,
@@ -194,16 +195,6 @@ class FaultsConfig:
 
 
 @dataclass(frozen=True)
-class InitialState:
-    """Initial truth state; on the ground at the origin by default."""
-
-    position_m: Vec3 = ZERO3  # m, NED (z < 0 is above the ground)
-    velocity_m_s: Vec3 = ZERO3  # m/s, NED
-    attitude_rad: Vec3 = ZERO3  # rad, roll, pitch, yaw (YAML: attitude_deg)
-    rates_rad_s: Vec3 = ZERO3  # rad/s, body FRD (YAML: rates_deg_s)
-
-
-@dataclass(frozen=True)
 class SimConfig:
     """Everything the plant needs besides the airframe."""
 
@@ -304,7 +295,7 @@ class SimConfig:
             ground=_parse_ground(top.section("ground", None)),
             faults=_parse_faults(top.section("faults", None)),
             failsafe=_parse_failsafe(top.section("failsafe", None)),
-            initial=_parse_initial(Section(initial, source, "initial")),
+            initial=parse_initial(Section(initial, source, "initial")),
             source=source,
         )
         top.done()
@@ -417,19 +408,3 @@ def _parse_failsafe(s: Section) -> FailsafeConfig:
     return dataclasses.replace(d, offboard_loss_timeout_s=timeout, action=action)
 
 
-def _parse_initial(s: Section) -> InitialState:
-    position = s.vector3("position_m", ZERO3, minimum=-100000.0, maximum=100000.0)
-    if position[2] > 0.0:
-        raise s.error("position_m[2]", f"z = {position[2]} m NED is below the ground (z <= 0)")
-    attitude = s.vector3("attitude_deg", ZERO3, minimum=-180.0, maximum=180.0)
-    if abs(attitude[1]) > 90.0:
-        raise s.error("attitude_deg[1]", f"pitch must lie within -90..90 deg, got {attitude[1]}")
-    out = InitialState(
-        position_m=position,
-        velocity_m_s=s.vector3("velocity_m_s", ZERO3, minimum=-1000.0, maximum=1000.0),
-        attitude_rad=_deg3(attitude),
-        rates_rad_s=s.vector3("rates_deg_s", ZERO3, minimum=-10000.0, maximum=10000.0,
-                              scale=_DEG),
-    )
-    s.done()
-    return out

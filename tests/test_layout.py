@@ -17,9 +17,11 @@ from processes import ENV, ROOT, stop
 PACKAGES = ("autopilot", "sitl", "harness")
 # What the simulator may use of the autopilot: the vocabulary both sides share (plain types and
 # frames, config loading, geodesy, the airframe and actuator model, the MAVLink wire, the
-# child-process contract of dualduct sim, the files a real flight controller runs for us).
+# child-process contract of dualduct sim, the files a real flight controller runs for us, the
+# mission's initial: block).
 SHARED = ("autopilot.types", "autopilot.frames", "autopilot.config", "autopilot.geodesy",
-          "autopilot.vehicle", "autopilot.wire", "autopilot.processes", "autopilot.fc_files")
+          "autopilot.vehicle", "autopilot.wire", "autopilot.processes", "autopilot.fc_files",
+          "autopilot.mission.initial")
 # The one edge from the autopilot into the harness: dualduct commands that need the simulator
 # import the harness inside the command function (never at module level).
 LAZY_CLI_EDGE = ("autopilot.cli", "harness")

@@ -3,6 +3,9 @@
 * :mod:`~autopilot.mission.schema`: the mission YAML (airframe, initial pose, controller,
   segments, acceptance; the ``sim:`` block is the SITL's) -> a validated
   :class:`~autopilot.mission.schema.Mission`; errors name the file and the dotted field;
+* :mod:`~autopilot.mission.initial`: the ``initial:`` block (the truth state at t = 0),
+  validated once for the mission and the SITL's plant (shared vocabulary: the simulator may
+  import it);
 * :mod:`~autopilot.mission.references`: reference trajectories behind
   ``trajectory.update(t) -> Reference`` (minimum-jerk transitions, holds, the thesis helix,
   6-DOF waypoints) with analytic derivatives, NED and ZYX Euler angles;

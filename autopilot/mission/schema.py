@@ -2,7 +2,8 @@
 
 Top-level keys: ``name``, ``description``, ``airframe``, ``seed``, ``initial`` (the
 mission's start pose: where the SITL puts the vehicle, and the pose that falls on the measured
-start, see ``start`` below), ``start``, ``controller`` (law, rate and gains, see
+start, see ``start`` below; its keys and bounds: :mod:`autopilot.mission.initial`),
+``start``, ``controller`` (law, rate and gains, see
 :func:`autopilot.control.laws.controller_config`), ``segments`` (the reference), ``acceptance``
 (what a run must reach) and ``sim`` (disturbances, wind, noise, faults: read only by the SITL).
 Angles in degrees, NED/FRD. Segment kinds:
@@ -61,6 +62,7 @@ from autopilot.config import MAX_FILE_BYTES, ConfigError, Section, load_yaml
 from autopilot.control.laws import ControllerConfig, controller_config
 from autopilot.control.trim import hover_trim
 from autopilot.flight.abort import AbortConfig, abort_config
+from autopilot.mission.initial import parse_initial
 from autopilot.mission.plan_import import load_plan, load_waypoints
 from autopilot.mission.references import Helix, Pose, Segment, Trajectory, Transition, hold
 from autopilot.mission.start import StartedTrajectory, StartRule, start_refusal, start_rule
@@ -304,15 +306,8 @@ def mission_from_dict(data: Any, source: str) -> Mission:
     airframe = load_airframe(top.string("airframe", "default"))
     seed = int(top.number("seed", 0, integer=True, minimum=0))
     ini = top.section("initial", {})
-    pos = ini.vector3("position_m", [0.0, 0.0, 0.0], minimum=-1e4, maximum=1e4)
-    att = ini.vector3("attitude_deg", [0.0, 0.0, 0.0], minimum=-180.0, maximum=180.0,
-                      scale=_DEG)
-    ini.raw("velocity_m_s", None)  # read by the SITL
-    ini.raw("rates_deg_s", None)
-    ini.done()
-    if pos[2] > 0.0:
-        raise ini.error("position_m", "down must be <= 0: the ground is at z = 0 (NED)")
-    initial = Pose(pos, att)
+    state = parse_initial(ini)  # the plant starts from the same block (sitl.scenario)
+    initial = Pose(state.position_m, state.attitude_rad)
     _check_attitude(ini, "attitude_deg", initial, airframe)
     controller = _checked_gains(top, controller_config(top.section("controller", {})))
     segs, kinds, transitions = _segments(top, airframe, initial)

@@ -298,11 +298,10 @@ class FlightController:
         """Answered: one lockstep period, then on past the slots with no new state (PX4-ST-3)."""
         if self.lockstep.tick(time.monotonic()):
             self.reporter.statustext(M.MAV_SEVERITY_INFO, "Lockstep: companion back")
-        frames = self.lockstep.frames
         period = self.peers[0].control_period(self.clock)
-        self._advance(self._capped(frames.next_period(period)))
+        self._advance(self._capped(self.lockstep.frames.next_period(period)))
         while self.publisher.state_held and not self._ended():
-            self._advance(self._capped(frames.next_period(period)))
+            self._advance(self._capped(self.lockstep.frames.next_period(period)))
 
 
 def _data_waiting(link: MavLink) -> bool:
