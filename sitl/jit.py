@@ -4,7 +4,7 @@
 four times are float arithmetic on tuples, which numba compiles as they are: :func:`integrator`
 hands the plant either those pure-Python functions or numba's compilation of the very same code
 objects (no second copy of the physics). The compiled step gives the same numbers (no fast-math:
-IEEE operations in the source's order; ``tests/test_dynamics.py`` holds them to 1e-12).
+IEEE operations in the source's order; ``tests/sitl/test_dynamics.py`` holds them to 1e-12).
 
 Pure Python is the default. ``DUALDUCT_JIT=on`` (inherited by the SITL child of ``dualduct
 sim``) selects the compiled step when numba is installed (``pip install -e '.[fast]'``); without

@@ -52,7 +52,7 @@ How to add an effect
     :func:`~sitl.dynamics.actuator_loads` (if it follows from the actuators) or to
     :func:`~sitl.dynamics.rigid_body_derivative` (if it depends on the body state), in plain
     float math; add it as its own key to :func:`~sitl.wrench.wrench_by_effect` in vector form;
-    and add a test in ``tests/test_plant_consistency.py`` that the two agree.
+    and add a test in ``tests/sitl/test_plant_consistency.py`` that the two agree.
 """
 
 from __future__ import annotations

@@ -18,7 +18,8 @@ from pymavlink import mavutil
 
 ROOT = Path(__file__).resolve().parents[1]
 ENV = dict(os.environ, PYTHONPATH=str(ROOT))
-SHARED_LOGS = ROOT.parent / "shared" / "logs"  # real logs of other projects, beside the clone
+# real logs of other projects, beside the clone unless DUALDUCT_SHARED_LOGS names the folder
+SHARED_LOGS = Path(os.environ.get("DUALDUCT_SHARED_LOGS", ROOT.parent / "shared" / "logs"))
 
 
 def dualduct(*args: str, timeout: float = 300.0) -> subprocess.CompletedProcess:
@@ -69,7 +70,7 @@ def fly_short(tmp: Path, *extra: str) -> Path:
 
 
 def shared_log(name: str) -> Path:
-    """A log of ``../shared/logs``; absent, the test skips, or fails in CI (CI always has it)."""
+    """A log of ``SHARED_LOGS``; absent, the test skips, or fails in CI (CI always has it)."""
     path = SHARED_LOGS / name
     if not path.exists():
         if os.environ.get("CI"):

@@ -5,7 +5,7 @@ A SITL that cannot start, a refused arm, the loss-of-control abort (a disturbanc
 pitch authority, and the pitch-90 hold with the singularity margin switched off in the
 autopilot process), replays of a log moved out of its run folder or against another mission,
 a tlog with flipped bytes, and a lockstep sample of the generated missions of
-``tests/test_inputs.py``.
+``tests/autopilot/test_inputs.py``.
 """
 
 from __future__ import annotations

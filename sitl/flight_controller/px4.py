@@ -84,7 +84,8 @@ ONBOARD_RATES_HZ = {**COMPANION_RATES_HZ, M.MAVLINK_MSG_ID_ATTITUDE: 100.0,
 # and the EKF2 filter period that bounds its rate (EKF2_PREDICT_US = 10000 us, ekf2_params.c):
 # 0 for now: switched on after merging wt-auto's pairing, pitch_hover_30 flies (0.53 cm,
 # 0.13 deg on both versions) but the *_disturbed missions miss the tilt-rate RMS share
-# (pitch_hover_30_disturbed 0.2548 > 0.25) and tests/test_logs.py counts unskewed pairs
+# (pitch_hover_30_disturbed 0.2548 > 0.25) and tests/autopilot/logs/test_logs.py counts
+# unskewed pairs
 PX4_POSITION_PHASE_MS = 3.0
 PX4_POSITION_INTERVAL_MIN_US = 10000.0
 

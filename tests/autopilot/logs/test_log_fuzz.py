@@ -12,9 +12,6 @@ for no traceback.
 
 from __future__ import annotations
 
-import argparse
-import contextlib
-import io
 import json
 import os
 from pathlib import Path
@@ -23,9 +20,9 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from log_commands import run_cli
 from processes import SHARED_LOG_NAMES, dualduct, shared_log
 
-from autopilot.cli.logs import replay_command, report_command
 from autopilot.logs.ulog import CompleteReads
 
 # damaged copies per log and run (Hypothesis, derandomized); a soak raises it
@@ -70,16 +67,6 @@ DAMAGE = st.fixed_dictionaries({
     "keep": st.one_of(st.just(1.0), st.floats(0.0, 1.0)),
     "head": st.booleans(),
 })
-
-
-def run_cli(command: str, path: Path, as_json: bool) -> tuple[int, str, str]:
-    """``dualduct replay|report PATH [--json]`` in this process: exit code, stdout, stderr."""
-    args = argparse.Namespace(log=str(path), mission=None, json=as_json, reference="auto",
-                              force=False, to=None, out=None)
-    out, err = io.StringIO(), io.StringIO()
-    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-        code = (replay_command if command == "replay" else report_command)(args)
-    return code, out.getvalue(), err.getvalue()
 
 
 def check_cli(path: Path, as_json: bool, commands: tuple[str, ...] = ("replay", "report")

@@ -8,9 +8,9 @@ the wall clock by hand.
 from __future__ import annotations
 
 from collections.abc import Callable
-from pathlib import Path
 
 import pytest
+from processes import ROOT
 
 from autopilot.flight.errors import FlightError
 from autopilot.flight.flight_config import FlightConfig
@@ -44,7 +44,7 @@ PX4_1_14_0 = 0x010E00FF  # AUTOPILOT_VERSION.flight_sw_version of PX4 v1.14.0 (o
 CUSTOM = M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
 ACCEPTED = M.MAV_RESULT_ACCEPTED
 DT = 0.004  # s between states (250 Hz)
-MISSION_FILE = Path(__file__).resolve().parents[1] / "mission_files" / "pitch_hover_30.yaml"
+MISSION_FILE = ROOT / "mission_files" / "pitch_hover_30.yaml"
 
 
 @pytest.fixture(scope="module")

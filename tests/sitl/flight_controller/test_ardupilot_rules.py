@@ -1,6 +1,6 @@
 """ArduPilot's rules one module at a time, in process: RC input, servo outputs, modes, the
 ``ardupilot-rc-override`` encoding and the refusal advice (the personality over MAVLink:
-tests/test_ardupilot_personality.py)."""
+tests/sitl/flight_controller/test_ardupilot_personality.py)."""
 
 from __future__ import annotations
 

@@ -27,9 +27,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from log_commands import run_cli
 from processes import dualduct
 from pymavlink import DFReader
-from test_log_fuzz import run_cli
 
 from autopilot.geodesy import geodetic_to_local_ned
 from autopilot.logs import LogError, read_log

@@ -1,10 +1,10 @@
 """The ``ardupilot-copter`` personality over MAVLink, as ArduCopter answers this autopilot.
 
 Most tests run the personality in the test process on real UDP loopback links (as
-tests/test_firmware.py does with the core) and drive it message by message; lockstep moves
-simulation time only on answers, so they are deterministic. One test sets parameters with
-MAVProxy's ``param set`` against a ``python -m sitl`` child, and two fly ``dualduct sim`` end to
-end. Every rule tested is cited in the module that implements it.
+tests/sitl/flight_controller/test_core.py does with the core) and drive it message by message;
+lockstep moves simulation time only on answers, so they are deterministic. One test sets
+parameters with MAVProxy's ``param set`` against a ``python -m sitl`` child, and two fly
+``dualduct sim`` end to end. Every rule tested is cited in the module that implements it.
 """
 
 from __future__ import annotations

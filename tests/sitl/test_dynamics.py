@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
+from processes import ROOT
 
 from autopilot.frames import euler_to_quaternion
 from sitl.actuator_dynamics import lag_slew_clip
@@ -17,7 +18,7 @@ from sitl.dynamics import external_loads, ground_contact, held_inputs, rk4_step
 
 pytestmark = pytest.mark.unit
 
-SITL = Path(__file__).resolve().parent.parent / "sitl"
+SITL = ROOT / "sitl"
 NO_LOADS = (0.0,) * 9
 MASS, IXX, IYY, IZZ = 2.0, 0.05, 0.08, 0.1
 BODY = (0.0,) * 6 + (False, 1.0 / MASS, IXX, IYY, IZZ)  # no drag
