@@ -18,6 +18,7 @@ import pytest
 import yaml
 from hypothesis import HealthCheck, given, settings
 from missions import MISSIONS
+from processes import ROOT
 
 from autopilot.cli import build_parser, main
 from autopilot.config import MAX_FILE_BYTES, ConfigError, load_yaml
@@ -33,7 +34,6 @@ from autopilot.mission.schema import (
     mission_from_dict,
 )
 
-ROOT = Path(__file__).resolve().parents[1]
 HOVER_30 = ROOT / "mission_files" / "pitch_hover_30.yaml"
 BASE = yaml.safe_load(HOVER_30.read_text())
 

@@ -22,6 +22,7 @@ from pathlib import Path
 from typing import Any
 
 import pytest
+from processes import ROOT
 
 from autopilot.vehicle.actuators import to_actuator_set
 from autopilot.wire.addresses import free_udp_port
@@ -31,7 +32,6 @@ from autopilot.wire.tlog_writer import TlogWriter
 pytestmark = pytest.mark.process  # real sockets and separate processes
 
 M = mavlink
-ROOT = Path(__file__).resolve().parents[1]
 HOVER = 6.5 * 9.8 / 2.0 / 60.0  # normalised trim thrust: m g / 2 of 60 N per duct
 CUT = [0.0] * 6
 TRIM = [HOVER, HOVER, 0.0, 0.0, 0.0, 0.0]

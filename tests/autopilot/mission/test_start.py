@@ -7,11 +7,11 @@ the mission's ``initial``.
 from __future__ import annotations
 
 import math
-from pathlib import Path
 from typing import Any
 
 import pytest
 import yaml
+from processes import ROOT
 
 from autopilot.config import ConfigError
 from autopilot.mission.references import Pose
@@ -20,7 +20,6 @@ from autopilot.types import Reference
 
 pytestmark = pytest.mark.unit
 
-ROOT = Path(__file__).resolve().parents[1]
 DEG = math.pi / 180.0
 START = Pose((2.5, 0.0, 0.0), (0.0, 0.0, 40 * DEG))  # on the ground, 2.5 m N, 40 deg yaw
 

@@ -13,12 +13,11 @@ import time
 from pathlib import Path
 
 import pytest
+from processes import ROOT
 
 from autopilot.wire.addresses import free_udp_port
 from autopilot.wire.endpoint import MavLink, mavlink
 from autopilot.wire.tlog_writer import TlogWriter
-
-ROOT = Path(__file__).resolve().parents[1]
 
 
 def _packets(n: int) -> list[bytes]:
