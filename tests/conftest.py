@@ -1,10 +1,12 @@
-"""What every test module shares: the two markers, the hypothesis profile and the flown run
+"""What every test module shares: the three markers, the hypothesis profile and the flown run
 folder.
 
 Markers: a test that opens a socket or starts a process is marked ``process`` (per module with
-``pytestmark``, or per test); every other test is a ``unit`` test, and unit tests are kept
-honest: inside one, creating a socket or a child process fails the test. ``python -m pytest -m
-unit`` runs the fast in-process tests alone.
+``pytestmark``, or per test); an in-process test that takes seconds (a whole mission flown or
+integrated, a long property run) is marked ``slow``; every other test is a ``unit`` test.
+In-process tests are kept honest: inside a ``unit`` or ``slow`` test, creating a socket or a
+child process fails the test. ``python -m pytest -m unit`` runs the fast inner loop alone;
+the full suite runs all three.
 """
 
 from __future__ import annotations
@@ -14,6 +16,7 @@ import subprocess
 from pathlib import Path
 from typing import Any
 
+import property_budget
 import pytest
 from hypothesis import settings
 from processes import fly_short
@@ -25,11 +28,15 @@ settings.register_profile("dualduct", deadline=None, derandomize=True)
 settings.load_profile("dualduct")
 
 
+def pytest_configure(config: pytest.Config) -> None:
+    property_budget.UNIT_LOOP = config.getoption("markexpr") == "unit"
+
+
 def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
     for item in items:
         if "flown_run" in getattr(item, "fixturenames", ()):
             item.add_marker(pytest.mark.process)  # it reads a flight flown in SITL processes
-        if item.get_closest_marker("process") is None:
+        if item.get_closest_marker("process") is None and item.get_closest_marker("slow") is None:
             item.add_marker(pytest.mark.unit)
 
 

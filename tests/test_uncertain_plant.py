@@ -19,6 +19,8 @@ from processes import ROOT
 from harness.campaign.single_run import fly_run
 from harness.campaign.spec import campaign_from_dict
 
+pytestmark = pytest.mark.slow  # each test flies whole shipped missions
+
 PLANT = {"mass_scale": 1.12, "com_s_m": 0.015, "com_h_m": 0.03, "sensor_latency_s": 0.008}
 STEADY_PLANT = {**PLANT, "com_s_m": 0.012, "com_h_m": 0.0}
 # late, noisy and biased sensors on the nominal airframe

@@ -5,6 +5,7 @@ import math
 import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from property_budget import examples
 
 from autopilot.control.model import rotation
 from autopilot.frames import (
@@ -28,7 +29,7 @@ pitch = st.floats(-1.4, 1.4)
 vec3 = st.tuples(finite, finite, finite)
 
 
-@settings(max_examples=200, deadline=None)
+@settings(max_examples=examples(200), deadline=None)
 @given(vec3, vec3, st.tuples(angle, pitch, angle), vec3)
 def test_state_round_trip(pos, vel, att, rates):
     s = VehicleState(1.5, pos, vel, att, rates)

@@ -19,6 +19,7 @@ import yaml
 from hypothesis import HealthCheck, given, settings
 from missions import MISSIONS
 from processes import ROOT
+from property_budget import examples
 
 from autopilot.cli import build_parser, main
 from autopilot.config import MAX_FILE_BYTES, ConfigError, load_yaml
@@ -325,7 +326,7 @@ def test_continuous_saturation_aborts_and_can_be_disabled_only_explicitly():
 
 
 
-@settings(max_examples=300, deadline=None, derandomize=True,
+@settings(max_examples=examples(300), deadline=None, derandomize=True,
           suppress_health_check=[HealthCheck.too_slow])
 @given(MISSIONS)
 def test_a_generated_mission_loads_or_is_refused_naming_a_field(data):

@@ -11,6 +11,7 @@ import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from processes import ROOT
+from property_budget import examples
 
 from autopilot.frames import euler_to_quaternion
 from sitl.actuator_dynamics import lag_slew_clip
@@ -150,7 +151,7 @@ def test_thrust_near_the_weight_leaves_the_gear_little_to_hold_a_moment_with() -
 unit = st.floats(-1.0, 1.0)
 
 
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=examples(300), deadline=None)
 @given(q=st.tuples(unit, unit, unit, unit).filter(lambda v: sum(c * c for c in v) > 0.01),
        rates=st.tuples(*(st.floats(-20.0, 20.0),) * 3), vz=st.floats(-1.0, 3.0),
        gear=st.floats(0.01, 1.0), inertia=st.tuples(*(st.floats(0.01, 1.0),) * 3),

@@ -27,10 +27,12 @@ def hover30():
             for law in ("nominal", "robust", "adaptive") for dist in (False, True)}
 
 
+@pytest.mark.slow
 def test_nominal_converges_without_disturbance(hover30):
     assert hover30[("nominal", False)]["max_err_last_5s"] < 1e-6
 
 
+@pytest.mark.slow
 def test_adaptive_rejects_the_thesis_disturbance(hover30):
     nominal, adaptive = hover30[("nominal", True)], hover30[("adaptive", True)]
     assert adaptive["max_err_last_5s"] * 10 < nominal["max_err_last_5s"]
@@ -38,6 +40,7 @@ def test_adaptive_rejects_the_thesis_disturbance(hover30):
     assert adaptive["max_err_last_5s"] < 1e-2 * adaptive["max_err_first_5s"]
 
 
+@pytest.mark.slow
 def test_robust_stays_inside_its_ultimate_bound():
     run = simulate(Case("hover45", "robust", True))
     settled = run.t > 5.0
@@ -45,6 +48,7 @@ def test_robust_stays_inside_its_ultimate_bound():
     assert run.q_norm[:100].max() > 1.0  # and it did start outside
 
 
+@pytest.mark.slow
 def test_adaptive_tracks_the_helix():
     m = simulate(Case("helix", "adaptive", True)).metrics
     assert m["max_pos_err_last_5s"] < 1e-2
@@ -116,7 +120,7 @@ def test_a_huge_disturbance_is_a_diverged_row_with_plots(tmp_path):
     assert len(paths) == 3 and all(p.read_bytes()[:4] == b"\x89PNG" for p in paths)
 
 
-@pytest.mark.unit
+@pytest.mark.slow
 def test_the_whole_table_names_the_cases_that_diverge(capsys):
     # 10 s: every nominal disturbed case meets the singularity before 8.3 s
     assert main(["reproduce", "--duration", "10"]) == 0

@@ -77,6 +77,7 @@ def test_sparse_feedback_is_noted():
     assert "sparser than the 4 ms control steps" in m["note"]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["test.BIN", "pyulog_sample_px4_events.ulg"])
 def test_a_real_flight_controllers_log_has_no_tilt_tracking_and_says_why(name, tmp_path,
                                                                          capsys):

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from property_budget import examples
 
 from autopilot.control.allocation import allocate, feasible, hover_force
 from autopilot.control.model import ControlModel
@@ -61,7 +62,7 @@ def test_hover_force_at_pitch_is_weight_in_body_axes(model):
     assert f[0] > 0  # weight carried partly along body x: ducts tilt forward
 
 
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=examples(300), deadline=None)
 @given(st.lists(st.floats(-300, 300), min_size=6, max_size=6),
        st.tuples(st.floats(-0.5, 0.5), st.floats(-1.2, 1.2), st.floats(-3, 3)))
 def test_output_always_within_limits_and_finite(model, u, attitude):

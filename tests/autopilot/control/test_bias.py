@@ -46,6 +46,7 @@ def _with_bias(config: ControllerConfig, on: bool) -> ControllerConfig:
     return replace(config, bias=BiasOptions(gain=gain, bound=(5.0,) * 6))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("law", ["nominal", "adaptive"])
 def test_a_constant_torque_and_force_leave_no_steady_error_with_the_estimate(law):
     if law == "nominal":

@@ -93,6 +93,7 @@ def _mean(t: np.ndarray, rho: np.ndarray, a: float, b: float) -> np.ndarray:
     return rho[(t >= a) & (t < b)].mean(axis=0)
 
 
+@pytest.mark.slow
 def test_the_estimate_settles_at_the_stated_factor_of_the_bound_up_and_down():
     t, rho = _fly_steps(_config())
     # d = M D at the hold pose is exactly D in the channels the law adapts: the factor is
@@ -105,6 +106,7 @@ def test_the_estimate_settles_at_the_stated_factor_of_the_bound_up_and_down():
     assert np.all(late < 0.05 * 2.0 * FACTOR * BOUND)
 
 
+@pytest.mark.slow
 def test_without_leakage_the_estimate_keeps_what_it_learnt():
     t, rho = _fly_steps(_config("none"))
     before, after = _mean(t, rho, OFF - 1.0, OFF), rho[-1]
@@ -146,6 +148,7 @@ def _constant_run() -> int:
     raise AssertionError("no constant draw")
 
 
+@pytest.mark.slow
 def test_on_the_sitl_plant_the_campaign_rows_show_the_estimate_following_the_bound(tmp_path):
     index = _constant_run()
     sigma, capped = (fly_run(SPEC, index, law) for law in ("sigma", "capped"))

@@ -86,6 +86,7 @@ def test_every_shared_log_itself_replays_and_reports_or_says_why(name):
     check_cli(shared_log(name), as_json=True)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", SHARED_LOG_NAMES)
 def test_damaged_copies_of_every_shared_log_never_crash_replay_or_report(name, tmp_path):
     blob = shared_log(name).read_bytes()

@@ -16,6 +16,7 @@ from typing import Any
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from property_budget import examples
 
 from autopilot.wire.codec import HOT_MESSAGES, LeanCodec
 from autopilot.wire.dialect import mavlink
@@ -126,7 +127,7 @@ def _assert_same_counters(lean: Any, ref: Any) -> None:
 
 # -- encoding --------------------------------------------------------------------------------
 
-@settings(max_examples=400, deadline=None)
+@settings(max_examples=examples(400), deadline=None)
 @given(msg=hot_messages(), state=link_states())
 def test_packs_the_bytes_pymavlink_packs(msg: Any, state: dict[str, Any]) -> None:
     ours, theirs = _mav(state), _mav(state)
@@ -174,7 +175,7 @@ others = st.sampled_from([M.MAVLink_heartbeat_message(6, 8, 0, 0, 4, 3),
                           M.MAVLink_command_ack_message(400, 0, 0, 0, 1, 191)])
 
 
-@settings(max_examples=400, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=examples(400), deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(msgs=st.lists(st.one_of(hot_messages(), others), min_size=1, max_size=4),
        sender=link_states(), receiver=receivers)
 def test_parses_what_pymavlink_parses(msgs: list[Any], sender: dict[str, Any],
@@ -205,7 +206,7 @@ def damaged(draw: st.DrawFn) -> bytes:
     return bytes(data)
 
 
-@settings(max_examples=600, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=examples(600), deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(data=damaged(), receiver=receivers)
 def test_rejects_what_pymavlink_rejects(data: bytes,
                                         receiver: tuple[bytes | None, bool, int]) -> None:

@@ -103,6 +103,7 @@ def test_the_draw_perturbs_the_plant_and_the_controller_keeps_its_model(tmp_path
     assert "seed" not in spec.mission_data["sim"]  # the spec itself is untouched
 
 
+@pytest.mark.slow
 def test_a_run_flies_in_process_and_repeats_exactly(tmp_path):
     spec = _spec(tmp_path)
     a, b = fly_run(spec, 1, "adaptive"), fly_run(spec, 1, "adaptive")
@@ -113,6 +114,7 @@ def test_a_run_flies_in_process_and_repeats_exactly(tmp_path):
     assert c["rms_position_m"] != a["rms_position_m"]
 
 
+@pytest.mark.slow
 def test_a_draw_past_the_pitch_authority_still_lands_on_its_gear_and_disarms():
     # run 5 of the shipped campaign: the centre of mass 2.7 cm aft and 2.1 cm low; the vehicle
     # hovers pitched -7 deg, and on a plant without landing gear it stayed so on the ground,
