@@ -1,4 +1,4 @@
-"""Crash safety (issue 6 item 5): SIGKILL of the SITL mid-flight.
+"""Crash safety: SIGKILL of the SITL mid-flight.
 
 ``dualduct fly`` and a lockstep ``python -m sitl`` run as separate processes over UDP on
 127.0.0.1. Once the vehicle is airborne the SITL is killed; the autopilot must enter its
@@ -24,7 +24,7 @@ from autopilot.wire.endpoint import MavLink
 pytestmark = pytest.mark.process  # real sockets and separate processes
 
 WAIT = 60.0  # s, bound of every wall-clock wait
-MAX_LOST_S = 0.5  # issue 6: at most 0.5 s of log lost to a SIGKILL
+MAX_LOST_S = 0.5  # s, the most of the SITL's tlog a SIGKILL may lose
 
 
 def test_killing_the_sitl_triggers_the_autopilot_failsafe_and_a_bounded_abort(tmp_path):

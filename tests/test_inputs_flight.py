@@ -1,5 +1,5 @@
-"""No input makes it unsafe or silent (issue 14): the rows of the issue's table that need a
-flight controller, with ``dualduct`` and the SITL as separate processes over UDP.
+"""No input makes it unsafe or silent: the bad inputs that need a flight controller, with
+``dualduct`` and the SITL as separate processes over UDP.
 
 A SITL that cannot start, a refused arm, the loss-of-control abort (a disturbance beyond the
 pitch authority, and the pitch-90 hold with the singularity margin switched off in the

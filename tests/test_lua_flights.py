@@ -1,6 +1,6 @@
 """The ``ardupilot-lua`` profile end to end: the autopilot, the ``ardupilot-copter`` SITL
 personality and the very ``dualduct.lua`` that ``dualduct firmware ardupilot-lua`` installs,
-run by the SITL's Lua host (issue 15)."""
+run by the SITL's Lua host."""
 
 from __future__ import annotations
 

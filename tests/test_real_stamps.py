@@ -1,4 +1,4 @@
-"""Issue 10 part 2 end to end: real stamps, real starts, the companion's own traffic.
+"""Real stamps, real starts and the companion's own traffic, end to end.
 
 Processes: ``dualduct sim`` (SITL child in lockstep) and, for skewed stamps, a SITL child whose
 position stream is published 3 ms after the attitude (``tests/skewed_sitl.py``) flown by
@@ -24,7 +24,7 @@ from autopilot.wire.output_profiles import PROFILE_CLASSES
 
 pytestmark = pytest.mark.process
 
-OFFSET = ("2.5", "0", "40")  # m N, m E, deg yaw: the issue's acceptance case
+OFFSET = ("2.5", "0", "40")  # m N, m E, deg yaw: a vehicle standing away from the mission's initial
 COMPANION = 191  # our component id
 
 

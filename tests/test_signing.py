@@ -1,4 +1,4 @@
-"""MAVLink 2 signing end to end (issue 6 item 4).
+"""MAVLink 2 signing end to end: a signed flight, forged and replayed commands dropped.
 
 Separate processes over UDP on 127.0.0.1: ``dualduct sim``/``fly`` and ``python -m sitl``. Signing
 is pymavlink's (``setup_signing`` via :class:`autopilot.wire.endpoint.MavLink`); forged packets are

@@ -1,5 +1,6 @@
-"""No input makes the autopilot unsafe or silent (issue 14), in-process: one test per row of
-the issue's table that needs no flight, plus a Hypothesis test over generated missions.
+"""No input makes the autopilot unsafe or silent, in-process: bad flags, missions, log and
+output paths, foreign bytes and error series that need no flight, plus a Hypothesis test over
+generated missions.
 
 Flags are parsed by the real ``dualduct`` parser, missions loaded by the real schema, the
 loss-of-control watch fed synthetic error series. The rows that need a flight controller

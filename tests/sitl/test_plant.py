@@ -1,4 +1,4 @@
-"""Physics of the SITL plant, its environment, sensors and scenario parsing (issue 3)."""
+"""Physics of the SITL plant, its environment, sensors and scenario parsing."""
 
 from __future__ import annotations
 

@@ -1,4 +1,5 @@
-"""The thesis's results, reproduced on the control model (issue 2 acceptance)."""
+"""The thesis's results reproduced on the control model: the nominal, robust and adaptive laws
+on the pitched hovers and the helix, and the cases that diverge at the Euler singularity."""
 
 import json
 import math

@@ -40,6 +40,6 @@ def test_trim_cli_json():
     r = subprocess.run([sys.executable, "-m", "autopilot", "trim", "--airframe", "thesis_table",
                         "--attitude", "0", "45", "0", "--json"], capture_output=True, text=True,
                        timeout=60)
-    assert r.returncode == 1  # infeasible (issue 14): the JSON is still printed
+    assert r.returncode == 1  # infeasible: the JSON is still printed
     out = json.loads(r.stdout)
     assert out["feasible"] is False and out["thrust_n"][0] > 60.0

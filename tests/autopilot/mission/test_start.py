@@ -1,7 +1,7 @@
 """autopilot.mission.start: missions flown from the measured start, or pinned and refused.
 
-The acceptance case of issue 10: the vehicle stands 2.5 m north and 40 deg of yaw away from
-the mission's ``initial``.
+The case flown: the vehicle stands 2.5 m north and 40 deg of yaw away from the mission's
+``initial``.
 """
 
 from __future__ import annotations

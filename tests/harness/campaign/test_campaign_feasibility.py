@@ -1,4 +1,4 @@
-"""Feasibility per draw (issue 20): the margined trim check along a mission's reference, the
+"""Feasibility per draw: the margined trim check along a mission's reference, the
 campaign rows' trim columns, the summary over feasible draws, and results tables written
 before the columns existed."""
 
