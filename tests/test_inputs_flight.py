@@ -1,11 +1,11 @@
-"""No input makes it unsafe or silent (issue 14): the rows of the issue's table that need a
-flight controller, with ``dualduct`` and the SITL as separate processes over UDP.
+"""No input makes it unsafe or silent: the bad inputs that need a flight controller, with
+``dualduct`` and the SITL as separate processes over UDP.
 
 A SITL that cannot start, a refused arm, the loss-of-control abort (a disturbance beyond the
 pitch authority, and the pitch-90 hold with the singularity margin switched off in the
 autopilot process), replays of a log moved out of its run folder or against another mission,
 a tlog with flipped bytes, and a lockstep sample of the generated missions of
-``tests/test_inputs.py``.
+``tests/autopilot/test_inputs.py``.
 """
 
 from __future__ import annotations

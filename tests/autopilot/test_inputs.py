@@ -1,5 +1,6 @@
-"""No input makes the autopilot unsafe or silent (issue 14), in-process: one test per row of
-the issue's table that needs no flight, plus a Hypothesis test over generated missions.
+"""No input makes the autopilot unsafe or silent, in-process: bad flags, missions, log and
+output paths, foreign bytes and error series that need no flight, plus a Hypothesis test over
+generated missions.
 
 Flags are parsed by the real ``dualduct`` parser, missions loaded by the real schema, the
 loss-of-control watch fed synthetic error series. The rows that need a flight controller
@@ -18,6 +19,8 @@ import pytest
 import yaml
 from hypothesis import HealthCheck, given, settings
 from missions import MISSIONS
+from processes import ROOT
+from property_budget import examples
 
 from autopilot.cli import build_parser, main
 from autopilot.config import MAX_FILE_BYTES, ConfigError, load_yaml
@@ -33,7 +36,6 @@ from autopilot.mission.schema import (
     mission_from_dict,
 )
 
-ROOT = Path(__file__).resolve().parents[1]
 HOVER_30 = ROOT / "mission_files" / "pitch_hover_30.yaml"
 BASE = yaml.safe_load(HOVER_30.read_text())
 
@@ -325,7 +327,7 @@ def test_continuous_saturation_aborts_and_can_be_disabled_only_explicitly():
 
 
 
-@settings(max_examples=300, deadline=None, derandomize=True,
+@settings(max_examples=examples(300), deadline=None, derandomize=True,
           suppress_health_check=[HealthCheck.too_slow])
 @given(MISSIONS)
 def test_a_generated_mission_loads_or_is_refused_naming_a_field(data):
