@@ -23,8 +23,8 @@ one control period of :func:`sitl.clock.period_steps`), and what the wire does i
   (:mod:`sitl.flight_controller.commander`).
 
 So the metrics equal those of the MAVLink flight of the same mission, airframe and seed
-(``tests/test_campaign_process.py`` checks it). Not modelled: link faults, telemetry freezes
-and the offboard-loss failsafe (no command is ever missing here).
+(``tests/harness/campaign/test_campaign_process.py`` checks it). Not modelled: link faults,
+telemetry freezes and the offboard-loss failsafe (no command is ever missing here).
 """
 
 from __future__ import annotations
