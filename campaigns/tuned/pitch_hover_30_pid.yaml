@@ -1,4 +1,4 @@
-# dualduct tune mission_files/pitch_hover_30.yaml --law pid --runs 8 --seed 7 --budget 30 --campaign campaigns/pitch_hover_30.yaml --start campaigns/tuned/pitch_hover_30_pid.yaml
+# dualduct tune mission_files/pitch_hover_30.yaml --law pid --runs 8 --seed 7 --budget 30 --campaign campaigns/pitch_hover_30.yaml --start campaigns/tuned/pitch_hover_30_pid_round3.yaml
 # tuned with the steady-disturbance estimate, prediction and filters of the mission in place (the PID uses none of them)
 # cost 3.255 at the start, 3.116 tuned; factors on the starting gains: pos_p x1.18, vel_p x0.86, vel_i x1.31, att_p x1.04, rate_p x0.97, rate_i x0.95
 law: pid
