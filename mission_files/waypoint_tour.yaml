@@ -43,7 +43,9 @@ controller:
   # Hz, low-pass of nu per channel: pitch 3 Hz, not the default 10 (the lateral tilts carry
   # pitch; at 10 and 5 Hz a pitched hover with 8 ms latency and doubled sensor noise moved them
   # at 0.48 and 0.28 of their slew rate RMS, past the quarter the acceptance allows; 3 Hz: 0.21)
-  accel_filter_hz: [80, 3, 80, 4, 4, 4]  # roll, yaw 80 Hz: less phase lag in their loops than 20
+  accel_filter_hz: [80, 3, 20, 4, 4, 4]  # roll 80 Hz: less phase lag in its loop than 20; yaw 20:
+                                  # at 80 the tour's heading changes moved the tilts at 0.23 of their
+                                  # slew rate RMS (p99 0.89), at 20 Hz 0.14 (0.41)
   bias:                           # the steady part of M^-1 d per channel (autopilot/control/bias.py)
     gain_per_s2: [4, 12, 4, 4, 4, 4]  # Gamma_j [1/s^2]: D_hat settles in (L2_j + k_j) / Gamma_j, k_j <= G_j
                                   # u2's gain; pitch 12: 2.7 s (at 4 a CoM offset left 0.1 deg)
