@@ -12,6 +12,12 @@ the SITL's own (as in :class:`~sitl.flight_controller.commander.Commander`), wor
 * v1.13 (``PreFlightCheck/checks/preArmCheck.cpp`` ``Commander::preArmCheck``): manual
   control is required only in manual modes, so OFFBOARD arms without RC or GCS; texts
   "Arming denied! ...". [PX4-ARM-4]
+* v1.13 RC loss in OFFBOARD (``state_machine_helper.cpp`` ``set_nav_state``): the switch is
+  accepted on the offboard signal alone (``main_state_transition``), but with ``rc_signal_lost``
+  (always: the SITL's PX4 has no RC, ``Commander::Commander`` marks it lost until found) and
+  COM_RCL_EXCEPT without bit 2 the navigation state, which HEARTBEAT reports and the outputs
+  follow, is the NAV_RCL_ACT action: the companion's commands are not applied. Armed, PX4 says
+  "Failsafe enabled: No manual control stick input". [PX4-RC-1, PX4-RC-2, PX4-RC-3]
 * v1.14 (``HealthAndArmingChecks``): failing checks report their own text, then
   ``Commander::arm`` "Arming denied: Resolve system health failures first".
   ``checks/modeCheck.cpp``: "No offboard signal" (PX4 sends it as an EVENT; the SITL as
@@ -31,12 +37,16 @@ from collections.abc import Callable
 from typing import Any
 
 from autopilot.wire.endpoint import mavlink
-from autopilot.wire.protocol import FORCE_ARM_DISARM
+from autopilot.wire.protocol import (
+    FORCE_ARM_DISARM,
+    PX4_AUTO_LAND,
+    PX4_MAIN_AUTO,
+)
 from sitl.clock import SimClock
 from sitl.flight_controller.commander import Commander
 from sitl.flight_controller.modes import decode_mode_request
 from sitl.flight_controller.params import ParameterTable
-from sitl.flight_controller.px4_params import RC_DISABLED
+from sitl.flight_controller.px4_params import RC_DISABLED, RCL_EXCEPT_OFFBOARD
 
 M = mavlink
 REJECTED = M.MAV_RESULT_TEMPORARILY_REJECTED
@@ -44,6 +54,12 @@ NO_OFFBOARD_SIGNAL = "No offboard signal"
 NO_GCS = "Preflight Fail: No connection to the ground control station"
 RESOLVE_FIRST = "Arming denied: Resolve system health failures first"
 OFFBOARD_UNAVAILABLE = "Switching to Offboard is currently not available"
+NO_RC_FAILSAFE = "Failsafe enabled: No manual control stick input"  # enable_failsafe, no_rc
+# NAV_RCL_ACT values whose action is a navigation mode (link_loss_actions_t): Hold 1, Return 2,
+# Land 3. Without a global position (the SITL has none) set_link_loss_nav_state falls through
+# Return and Hold to AUTO_LAND on the local position [PX4-RC-3]
+RCL_ACT_MODES = {1: (PX4_MAIN_AUTO, PX4_AUTO_LAND), 2: (PX4_MAIN_AUTO, PX4_AUTO_LAND),
+                 3: (PX4_MAIN_AUTO, PX4_AUTO_LAND)}
 
 
 class GcsLink:
@@ -119,7 +135,34 @@ class Px4Commander(Commander):
 
 
 class Px4v113Commander(Px4Commander):
-    """v1.13: "Arming denied! ..." and no RC or GCS requirement in OFFBOARD."""
+    """v1.13: "Arming denied! ..." and no RC or GCS requirement to arm in OFFBOARD; without RC
+    OFFBOARD needs COM_RCL_EXCEPT bit 2, else the RC-loss action flies [PX4-RC-1]."""
+
+    def rc_loss_in_offboard(self) -> bool:
+        """True when OFFBOARD would take the RC-loss failsafe: no RC (the SITL's PX4 never has
+        one) and no Offboard bit in COM_RCL_EXCEPT (``set_nav_state``) [PX4-RC-1]."""
+        return not int(self.params["COM_RCL_EXCEPT"]) & RCL_EXCEPT_OFFBOARD
+
+    def set_mode(self, base: float, main: float, sub: float) -> int:
+        mode, _ = decode_mode_request(base, main, sub)
+        if mode is None or not mode.offboard or not self.offboard_signal() or \
+                not self.rc_loss_in_offboard():
+            return super().set_mode(base, main, sub)
+        # main_state_transition accepts OFFBOARD; set_nav_state flies NAV_RCL_ACT [PX4-RC-2]
+        if self.status.armed:
+            self.text(NO_RC_FAILSAFE)
+        action = int(self.params["NAV_RCL_ACT"])
+        fallback = RCL_ACT_MODES.get(action)
+        if fallback is None:
+            # Terminate (5) and Lockdown (6) stop the outputs; the mode is left as it is
+            if self.status.armed:
+                self.disarm(f"RC loss action {action}: outputs stopped",
+                            M.MAV_SEVERITY_CRITICAL)
+                self.announce()
+                self.after_change()
+            return M.MAV_RESULT_ACCEPTED
+        result = super().set_mode(base, *fallback)
+        return M.MAV_RESULT_ACCEPTED if result == M.MAV_RESULT_ACCEPTED else result
 
     def arming_failures(self) -> list[str]:
         reason = self.sitl_failure()

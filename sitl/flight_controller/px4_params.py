@@ -18,6 +18,9 @@ Sources (PX4/PX4-Autopilot files; [rule] ids: docs/firmware/px4.md):
   COM_PREARM_MODE 0; COM_RC_IN_MODE 4 "stick input disabled"
   (HealthAndArmingChecks/checks/rcAndDataLinkCheck.cpp); PWM_MAIN_FUNCn, default 0 Disabled,
   301..306 "Offboard Actuator Set 1..6" (src/lib/mixer_module/output_functions.yaml). [PX4-PRM-2]
+* both: NAV_RCL_ACT default 2 Return (1 Hold, 2 Return, 3 Land, 5 Terminate, 6 Disarm/Lockdown),
+  COM_RCL_EXCEPT default 0, bit 2 (value 4) Offboard; the setup sets COM_RCL_EXCEPT = 4, since
+  without RC PX4 1.13 flies the RC-loss action instead of OFFBOARD. [PX4-RC-1, PX4-RC-4]
 """
 
 from __future__ import annotations
@@ -36,6 +39,8 @@ ACTUATOR_SET_1 = 301  # PWM_MAIN_FUNCn of "Peripheral via Actuator Set 1" (outpu
 ACTUATOR_SETS = 6  # Offboard_Actuator_Set: start 301, count 6
 MAIN_OUTPUTS = 8  # PWM_MAIN_FUNC1..8 (an FMU's MAIN outputs)
 RC_DISABLED = 4  # COM_RC_IN_MODE "stick input disabled" (v1.14 rcAndDataLinkCheck.cpp)
+RCL_EXCEPT_OFFBOARD = 1 << 2  # COM_RCL_EXCEPT bit 2 "Offboard" (RCLossExceptionBits)
+NAV_RCL_ACT_RETURN = 2  # NAV_RCL_ACT's default (commander_params.c, v1.13 and v1.14)
 
 # v1.13 COM_OBL_ACT (no RC): -1 Disabled, 0 Land, 1 Hold, 2 Return, 3 Terminate, 4 Lockdown.
 # Return is flown as the land loop (the SITL has no home to return to); Terminate and Lockdown
@@ -69,9 +74,13 @@ class Px4Param:
 
 
 def common_params(config: FailsafeConfig, system_id: int, rc_in_mode: Px4Param,
-                  loss_default: float, prearm_default: int) -> list[Px4Param]:
+                  loss_default: float, prearm_default: int,
+                  rcl_except_max: int) -> list[Px4Param]:
     """The parameters both versions hold (their defaults differ where noted)."""
     return [
+        # the README's setup: RC loss ignored in OFFBOARD (the SITL has no RC) [PX4-RC-4]
+        Px4Param("COM_RCL_EXCEPT", 0, RCL_EXCEPT_OFFBOARD, minimum=0, maximum=rcl_except_max),
+        Px4Param("NAV_RCL_ACT", NAV_RCL_ACT_RETURN, minimum=1, maximum=6),
         Px4Param("MAV_SYS_ID", 1, system_id, minimum=1, maximum=250),  # reboot required
         Px4Param("COM_OF_LOSS_T", loss_default, config.offboard_loss_timeout_s, integer=False,
                  minimum=0.0, maximum=60.0),
@@ -85,7 +94,7 @@ def common_params(config: FailsafeConfig, system_id: int, rc_in_mode: Px4Param,
 def v113_params(config: FailsafeConfig, system_id: int) -> list[Px4Param]:
     """PX4 v1.13: offboard loss by COM_OBL_ACT (no RC, as in the SITL) or COM_OBL_RC_ACT."""
     return [*common_params(config, system_id,
-                           Px4Param("COM_RC_IN_MODE", 0, minimum=0, maximum=2), 0.5, 1),
+                           Px4Param("COM_RC_IN_MODE", 0, minimum=0, maximum=2), 0.5, 1, 7),
             Px4Param("COM_OBL_ACT", 0, OBL_ACT_FROM_CONFIG_V113[config.action],
                      minimum=-1, maximum=4),
             Px4Param("COM_OBL_RC_ACT", 0, minimum=-1, maximum=7)]
@@ -96,7 +105,7 @@ def v114_params(config: FailsafeConfig, system_id: int, airframe: Airframe) -> l
     setup_funcs = output_function_setup(airframe)
     return [*common_params(config, system_id,
                            Px4Param("COM_RC_IN_MODE", 3, RC_DISABLED, minimum=0, maximum=4),
-                           1.0, 0),
+                           1.0, 0, 31),
             Px4Param("COM_OBL_RC_ACT", 0, OBL_RC_ACT_FROM_CONFIG_V114[config.action],
                      minimum=0, maximum=7),
             *(Px4Param(f"PWM_MAIN_FUNC{n}", 0, setup_funcs.get(n), minimum=0, maximum=2095)

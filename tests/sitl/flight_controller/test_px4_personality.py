@@ -27,6 +27,7 @@ from autopilot.wire.protocol import PX4_MAIN_OFFBOARD, decode_flight_sw_version,
 from sitl.flight_controller.identity import COMPONENT_ID, SYSTEM_ID
 from sitl.flight_controller.outputs import CUT
 from sitl.flight_controller.px4 import Px4, Px4v113, Px4v114
+from sitl.flight_controller.px4_commander import NO_RC_FAILSAFE
 from sitl.plant import Plant
 from sitl.scenario import SimConfig
 
@@ -262,6 +263,54 @@ def test_v113_each_com_obl_act_value(v113: Bench, value: int, armed: bool,
         assert applied(v113) == tuple(round(v, 6) for v in (hover, hover, 0, 0, 0, 0))
     else:
         assert applied(v113) == outputs
+
+
+def test_v113_boots_with_the_documented_rc_loss_exception_over_px4s_defaults(
+        v113: Bench) -> None:
+    """COM_RCL_EXCEPT boots at the README's 4 (bit 2 Offboard), PX4's default 0; NAV_RCL_ACT
+    at PX4's 2 Return (docs/firmware/px4.md PX4-RC-4)."""
+    from sitl.flight_controller.px4_params import v113_params
+
+    defaults = {p.name: p for p in v113_params(v113.fc.config, SYSTEM_ID)}
+    assert defaults["COM_RCL_EXCEPT"].default == 0 and defaults["NAV_RCL_ACT"].default == 2
+    assert v113.fc.params["COM_RCL_EXCEPT"] == 4 and v113.fc.params["NAV_RCL_ACT"] == 2
+
+
+def test_v113_without_rc_and_px4s_default_offboard_is_the_rc_loss_action(v113: Bench) -> None:
+    """PX4-RC-1/2/3: the switch is accepted, but the navigation state (HEARTBEAT) is
+    NAV_RCL_ACT's AUTO.LAND and the companion's group 0 drives nothing."""
+    assert v113.param_set("COM_RCL_EXCEPT", 0).param_value == bytewise(0)
+    v113.deliver(v113.target(CUT))
+    assert v113.offboard() == M.MAV_RESULT_ACCEPTED
+    assert not v113.fc.status.mode.offboard and v113.fc.status.mode.name == "AUTO.LAND"
+    v113.arm()
+    v113.deliver(v113.target(TRIM))
+    assert applied(v113) == CUT  # the actuator controls are dropped
+    assert NO_RC_FAILSAFE not in v113.texts()  # enable_failsafe reports only when armed
+
+
+def test_v113_armed_switch_to_offboard_without_rc_reports_the_failsafe(v113: Bench) -> None:
+    v113.param_set("COM_RCL_EXCEPT", 0)
+    v113.param_set("NAV_RCL_ACT", 3)  # Land
+    assert v113.arm() == M.MAV_RESULT_ACCEPTED  # in Hold, on the ground
+    v113.texts()
+    v113.deliver(v113.target(CUT))
+    assert v113.offboard() == M.MAV_RESULT_ACCEPTED
+    assert NO_RC_FAILSAFE in v113.texts()
+    assert not v113.fc.status.mode.offboard
+
+
+def test_v113_the_offboard_bit_of_com_rcl_except_gives_offboard_without_rc(v113: Bench) -> None:
+    v113.param_set("COM_RCL_EXCEPT", 0)
+    v113.deliver(v113.target(CUT))
+    v113.offboard()
+    assert not v113.fc.status.mode.offboard
+    assert v113.param_set("COM_RCL_EXCEPT", 4).param_value == bytewise(4)
+    v113.deliver(v113.target(CUT))
+    assert v113.offboard() == M.MAV_RESULT_ACCEPTED and v113.fc.status.mode.offboard
+    assert v113.arm() == M.MAV_RESULT_ACCEPTED
+    v113.deliver(v113.target(TRIM))
+    assert applied(v113) == TRIM
 
 
 # -- v1.14 -----------------------------------------------------------------------------------
