@@ -41,7 +41,7 @@ def _print_summary(summary: dict, as_json: bool) -> None:
     m = summary.get("metrics", {})
     verdict = "ABORTED" if summary.get("abort") else "PASSED" if summary.get("passed") \
         else "REFUSED" if summary.get("start_refused") or summary.get("firmware_refused") \
-        else "FAILED"
+        or summary.get("setup_refused") else "FAILED"
     print(f"{summary['mission']}: {verdict}", end="")
     if m.get("samples"):
         print(f"  RMS position {m['rms_position_m'] * 100:.2f} cm, RMS attitude "
@@ -191,9 +191,10 @@ def _fly(args: argparse.Namespace) -> int:
 
 def _exit_code(summary: dict) -> int:
     # the flight controller refused a command (its setup), runs a firmware the output profile
-    # cannot fly, or the mission pins a start the vehicle is not at
+    # cannot fly, has a parameter to change first, or the mission pins a start the vehicle is
+    # not at
     if summary.get("refused") or summary.get("start_refused") or \
-            summary.get("firmware_refused"):
+            summary.get("firmware_refused") or summary.get("setup_refused"):
         return EXIT_BAD_INPUT
     if summary.get("abort"):
         return EXIT_ABORTED

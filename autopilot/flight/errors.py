@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-__all__ = ["FirmwareRefused", "FlightError", "StartRefused"]
+__all__ = ["FirmwareRefused", "FlightError", "SetupRefused", "StartRefused"]
 
 
 class FlightError(RuntimeError):
@@ -15,3 +15,8 @@ class StartRefused(FlightError):
 
 class FirmwareRefused(FlightError):
     """The flight controller runs a firmware release the output profile cannot fly."""
+
+
+class SetupRefused(FlightError):
+    """The flight controller's parameters would keep the output profile from flying (a PX4
+    that would take the RC-loss failsafe instead of OFFBOARD)."""

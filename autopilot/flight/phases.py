@@ -16,7 +16,10 @@ The sequence (README, "Real flight controllers")::
     SETUP      -> OFFBOARD   both stream requests accepted, the firmware version settled and a
                              first state (a refused servo feedback is an event, not a failure);
                              a firmware the output profile cannot fly is refused
-                             (:class:`FirmwareRefused`); one that does not say is flown
+                             (:class:`FirmwareRefused`); one that does not say is flown. A
+                             PX4 whose COM_RCL_EXCEPT / COM_RC_IN_MODE would turn OFFBOARD into
+                             the RC-loss failsafe is refused (:class:`SetupParams`,
+                             :class:`SetupRefused`)
     OFFBOARD   -> ARMING     offboard mode confirmed, after 10 answered states (PX4 wants a
                              setpoint stream first); RC override profiles skip the mode change.
                              A mission pinned to absolute coordinates is refused
@@ -55,6 +58,7 @@ from typing import Any
 
 from autopilot.flight.errors import FlightError, StartRefused
 from autopilot.flight.fc_release import FirmwareQuery, FirmwareRefusal
+from autopilot.flight.fc_setup import SetupParams
 from autopilot.flight.flight_config import FlightConfig
 from autopilot.link.command_client import CommandAnswer, CommandClient
 from autopilot.mission.references import Pose
@@ -168,6 +172,7 @@ class FlightPhases:
         self._phase_since = clock()
         self._intervals_us = stream_intervals_us(mission.controller.rate_hz, config)
         self.firmware = FirmwareQuery(commands, note, firmware, clock)
+        self.setup_params = SetupParams(commands.post, commands.target, note, clock)
 
     @property
     def flying(self) -> bool:
@@ -253,6 +258,9 @@ class FlightPhases:
             if a is not None and not a.accepted:
                 raise a.refusal("flight controller refused the stream rate request")
         if not self.firmware.settled(self.fc_autopilot):  # FirmwareRefused: not flown
+            return
+        if self.offboard_mode and not self.setup_params.settled(  # SetupRefused: not flown
+                self.fc_autopilot, self.firmware.version):
             return
         if (feedback := answers.get(_FEEDBACK)) is not None:  # optional: noted, never fatal
             self._note(_feedback_event(feedback, self.config.servo_feedback_hz))

@@ -227,6 +227,8 @@ class Flight:
             self.phases.on_extended_sys_state(msg)
         elif mtype == "AUTOPILOT_VERSION":
             self.companion.autopilot_version(msg)
+        elif mtype == "PARAM_VALUE":
+            self.phases.setup_params.on_param_value(msg)
         elif mtype == "COMMAND_ACK":
             self.commands.on_ack(msg)
         elif mtype == "STATUSTEXT":

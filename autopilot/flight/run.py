@@ -27,7 +27,7 @@ import numpy as np
 from autopilot import __version__
 from autopilot.config import MAX_FILE_BYTES, ConfigError
 from autopilot.flight.companion import AUTOPILOT_COMPONENT
-from autopilot.flight.errors import FirmwareRefused, FlightError, StartRefused
+from autopilot.flight.errors import FirmwareRefused, FlightError, SetupRefused, StartRefused
 from autopilot.flight.flight_config import FlightConfig
 from autopilot.flight.metrics import acceptance_verdict, tracking_metrics
 from autopilot.flight.process import Flight
@@ -133,7 +133,7 @@ def fly(mission: Mission, endpoint: str, folder: Path, config: FlightConfig,
                        lock_peer=from_fc)
         flight = Flight(link, mission, config, progress, peer_gone)
         refusal: CommandError | None = None  # the FC refused a command: exit 2
-        refused = firmware_refused = False
+        refused = firmware_refused = setup_refused = False
         try:
             result = flight.run()
             error = None
@@ -144,6 +144,7 @@ def fly(mission: Mission, endpoint: str, folder: Path, config: FlightConfig,
                 refusal = exc.__cause__
             refused = isinstance(exc, StartRefused)
             firmware_refused = isinstance(exc, FirmwareRefused)
+            setup_refused = isinstance(exc, SetupRefused)
             if require_signed and link.signing_guard.rejected:
                 error += (f"; dropped {link.signing_guard.rejected} unsigned or badly signed "
                           "packets (--require-signed: does the FC sign with this key?)")
@@ -170,6 +171,8 @@ def fly(mission: Mission, endpoint: str, folder: Path, config: FlightConfig,
             summary["start_refused"] = True  # not flown: the mission's start pose is elsewhere
         if firmware_refused:
             summary["firmware_refused"] = True  # not armed: the output profile needs newer
+        if setup_refused:
+            summary["setup_refused"] = True  # not armed: a parameter of the FC to change
     else:
         metrics = tracking_metrics(mission, result.log)
         passed, failures = acceptance_verdict(mission, metrics)

@@ -196,6 +196,10 @@ class CommandClient:
         self._pending: dict[tuple[int, float], _Pending] = {}  # (command, param1) -> pending
         self._answers: dict[tuple[int, float], CommandAnswer] = {}
 
+    def post(self, msg: Any) -> None:
+        """Queue a message that is no command (no ACK, no retry), e.g. a PARAM_REQUEST_READ."""
+        self._send(msg)
+
     def send(self, command: int, *params: float, required: bool = True) -> None:
         """Send a COMMAND_LONG (up to seven params, the rest 0); forget its previous answer.
 

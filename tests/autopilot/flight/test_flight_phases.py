@@ -7,6 +7,7 @@ the wall clock by hand.
 
 from __future__ import annotations
 
+import struct
 from collections.abc import Callable
 
 import pytest
@@ -61,17 +62,32 @@ class Rig:
         self.mission = mission
         self.now = 0.0  # s, wall clock
         self.t = 0.0  # s, state time
-        self.sent: list = []
+        self.sent: list = []  # COMMAND_LONGs (PARAM_REQUEST_READs: param_requests)
+        self.param_requests: list = []
         self.texts: list = []  # STATUSTEXTs the phases sent
         self.events: list[str] = []
         self.thrust_share = 0.9  # commanded thrust / weight: below it, as a landing commands
-        self.commands = CommandClient(self.sent.append, target_system=1, target_component=1,
+        # the FC's answers to PARAM_REQUEST_READ: the documented PX4 setup (docs/real-flight-
+        # controllers.md); a name missing here is never answered
+        self.fc_params: dict[str, int] = {"COM_RCL_EXCEPT": 4, "COM_RC_IN_MODE": 4}
+        self.commands = CommandClient(self._send, target_system=1, target_component=1,
                                       system=1, component=M.MAV_COMP_ID_ONBOARD_COMPUTER,
                                       clock=lambda: self.now)
         self.phases = FlightPhases(mission, config or FlightConfig(), self.commands,
                                    offboard_mode=offboard_mode, note=self.events.append,
                                    clock=lambda: self.now, say=self.texts.append,
                                    firmware=firmware)
+
+    def _send(self, msg) -> None:
+        if msg.get_type() != "PARAM_REQUEST_READ":
+            self.sent.append(msg)
+            return
+        self.param_requests.append(msg.param_id)
+        name = msg.param_id if isinstance(msg.param_id, str) else msg.param_id.decode()
+        if name in self.fc_params:  # PX4's bytewise int32
+            value = struct.unpack("<f", struct.pack("<i", self.fc_params[name]))[0]
+            self.phases.setup_params.on_param_value(M.MAVLink_param_value_message(
+                name.encode(), value, M.MAV_PARAM_TYPE_INT32, 2, 0))
 
     def heartbeat(self, custom_mode: int = 0,
                   autopilot: int = M.MAV_AUTOPILOT_PX4) -> None:
@@ -183,8 +199,9 @@ def test_a_flight_goes_through_every_phase(mission) -> None:
     assert rig.phases.phase is Phase.SETUP  # the firmware version is still awaited
     rig.version()
     rig.state()
-    assert rig.phases.phase is Phase.OFFBOARD and rig.events[-2:] == ["firmware PX4 1.14.0",
-                                                                       "streams at 250 Hz"]
+    assert rig.phases.phase is Phase.OFFBOARD and rig.events[-3:] == [
+        "firmware PX4 1.14.0", "FC parameters COM_RCL_EXCEPT=4, COM_RC_IN_MODE=4",
+        "streams at 250 Hz"]
     while rig.phases.answered < SETPOINTS_BEFORE_OFFBOARD:  # PX4 wants setpoints first
         rig.state()
         assert rig.sent_commands()[-1][0] == REQUEST
@@ -614,5 +631,65 @@ def test_an_accepted_request_without_the_message_is_asked_again(mission) -> None
         assert [c for c, _, _ in rig.sent_commands()].count(REQUEST) == min(
             n + 1, VERSION_REQUESTS)
     assert rig.phases.phase is Phase.OFFBOARD
-    assert rig.events[-2] == (f"firmware version unknown (no AUTOPILOT_VERSION after "
+    assert rig.events[-3] == (f"firmware version unknown (no AUTOPILOT_VERSION after "
                               f"{VERSION_REQUESTS} accepted requests): flying on")
+
+
+# -- the setup parameters (PX4 RC loss, docs/firmware/px4.md PX4-RC-1..5) ----------------------
+
+@pytest.mark.parametrize(("raw", "params", "refused"), [
+    (PX4_1_13_3, {"COM_RCL_EXCEPT": 0, "COM_RC_IN_MODE": 4}, "PX4 1.13"),  # RC_IN_MODE no help
+    (PX4_1_13_3, {"COM_RCL_EXCEPT": 4, "COM_RC_IN_MODE": 0}, None),
+    (PX4_1_13_3, {"COM_RCL_EXCEPT": 7, "COM_RC_IN_MODE": 0}, None),  # other bits are fine
+    (PX4_1_14_0, {"COM_RCL_EXCEPT": 0, "COM_RC_IN_MODE": 3}, "PX4 may take"),  # cautious
+    (PX4_1_14_0, {"COM_RCL_EXCEPT": 0, "COM_RC_IN_MODE": 4}, None),
+    (PX4_1_14_0, {"COM_RCL_EXCEPT": 4, "COM_RC_IN_MODE": 3}, None),
+    (0, {"COM_RCL_EXCEPT": 0, "COM_RC_IN_MODE": 4}, "PX4 1.13"),  # version unknown: 1.13's
+])
+def test_a_px4_setup_that_turns_offboard_into_the_rc_loss_failsafe_is_refused(
+        mission, raw: int, params: dict[str, int], refused: str | None) -> None:
+    from autopilot.flight.errors import SetupRefused
+
+    rig = Rig(mission)
+    rig.fc_params = params
+    _setup_answered(rig)
+    rig.version(raw)
+    if refused is None:
+        rig.state()
+        assert rig.phases.phase is Phase.OFFBOARD
+        return
+    with pytest.raises(SetupRefused, match=rf"^{refused}.*set COM_RCL_EXCEPT=4 \(bit 2 "
+                                           rf"Offboard; now 0\)"):
+        rig.state()
+    assert [c for c, _, _ in rig.sent_commands()] == [INTERVAL, INTERVAL, REQUEST]  # no arm
+
+
+def test_unreported_setup_parameters_are_asked_again_then_flown(mission) -> None:
+    from autopilot.flight.fc_setup import PARAM_REQUESTS, PARAM_WAIT_S
+
+    rig = Rig(mission)
+    rig.fc_params = {}  # a firmware without them ignores the request (PX4-PRM-3)
+    _setup_answered(rig)
+    rig.version(PX4_1_13_3)
+    rig.state()
+    for _ in range(PARAM_REQUESTS):
+        assert rig.phases.phase is Phase.SETUP
+        rig.now += PARAM_WAIT_S
+        rig.state()
+    assert rig.phases.phase is Phase.OFFBOARD
+    assert len(rig.param_requests) == 2 * PARAM_REQUESTS
+    assert "FC parameters none; not reported: COM_RCL_EXCEPT, COM_RC_IN_MODE" in rig.events
+
+
+def test_the_setup_parameters_are_not_asked_of_other_firmwares_or_rc_profiles(mission) -> None:
+    for autopilot, offboard_mode in ((M.MAV_AUTOPILOT_ARDUPILOTMEGA, True),
+                                     (M.MAV_AUTOPILOT_PX4, False)):
+        rig = Rig(mission, offboard_mode=offboard_mode)
+        rig.fc_params = {"COM_RCL_EXCEPT": 0}
+        rig.heartbeat(autopilot=autopilot)
+        rig.state()
+        rig.ack(INTERVAL)
+        rig.ack(INTERVAL)
+        rig.version(PX4_1_13_3)
+        rig.state()
+        assert rig.phases.phase is Phase.OFFBOARD and rig.param_requests == []
