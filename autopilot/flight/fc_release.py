@@ -8,6 +8,7 @@ from collections.abc import Callable
 from typing import Any
 
 from autopilot.flight.errors import FirmwareRefused
+from autopilot.flight.fc_setup import SetupParams
 from autopilot.link.command_client import CommandClient
 from autopilot.wire.endpoint import mavlink
 from autopilot.wire.protocol import FirmwareVersion, autopilot_name, decode_flight_sw_version
@@ -42,11 +43,15 @@ class FirmwareQuery:
         (:meth:`~autopilot.wire.output_profiles.OutputProfile.firmware_refusal`).
     clock : callable
         Wall clock [s].
+    check_setup : bool
+        Then read the setup parameters the profile depends on (:class:`~autopilot.flight.
+        fc_setup.SetupParams`: PX4's RC-loss exception for OFFBOARD) before settling.
     """
 
     def __init__(self, commands: CommandClient, note: Callable[[str], None],
                  refusal: FirmwareRefusal | None = None,
-                 clock: Callable[[], float] = time.monotonic) -> None:
+                 clock: Callable[[], float] = time.monotonic, check_setup: bool = False
+                 ) -> None:
         self.commands = commands
         self._note = note
         self._refusal = refusal or (lambda _autopilot, _version: None)
@@ -57,6 +62,15 @@ class FirmwareQuery:
         self.label: str | None = None  # "PX4 1.13.3" or "unknown", once settled
         self._requests = 0
         self._asked_at = 0.0  # s wall of the last request
+        self.setup = SetupParams(commands.post, commands.target, note, clock)
+        self._check_setup = check_setup
+
+    def take(self, msg: Any) -> None:
+        """Take an AUTOPILOT_VERSION or PARAM_VALUE of the flight controller."""
+        if msg.get_type() == "AUTOPILOT_VERSION":
+            self.on_autopilot_version(msg)
+        else:
+            self.setup.on_param_value(msg)
 
     def ask(self) -> None:
         """Request AUTOPILOT_VERSION (again)."""
@@ -70,16 +84,19 @@ class FirmwareQuery:
         self.version = decode_flight_sw_version(msg.flight_sw_version)
 
     def settled(self, autopilot: int) -> bool:
-        """True once the version is known or stays unknown (noted then, once).
+        """True once the version is known or stays unknown (noted then, once), and with
+        ``check_setup`` the setup parameters read too.
 
         Raises
         ------
         FirmwareRefused
             A known release of a firmware ``autopilot`` (HEARTBEAT.autopilot) the output
             profile does not fly.
+        SetupRefused
+            A setup the profile cannot fly with (:meth:`SetupParams.settled`).
         """
         if self.label is not None:
-            return True
+            return not self._check_setup or self.setup.settled(autopilot, self.version)
         if self.raw is not None:
             if self.version is None:
                 self.unknown = f"flight_sw_version 0x{self.raw:08X}"
@@ -101,4 +118,4 @@ class FirmwareQuery:
         refusal = self._refusal(autopilot, self.version)
         if refusal is not None:
             raise FirmwareRefused(refusal)
-        return True
+        return not self._check_setup or self.setup.settled(autopilot, self.version)

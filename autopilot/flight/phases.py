@@ -18,8 +18,8 @@ The sequence (README, "Real flight controllers")::
                              a firmware the output profile cannot fly is refused
                              (:class:`FirmwareRefused`); one that does not say is flown. A
                              PX4 whose COM_RCL_EXCEPT / COM_RC_IN_MODE would turn OFFBOARD into
-                             the RC-loss failsafe is refused (:class:`SetupParams`,
-                             :class:`SetupRefused`)
+                             the RC-loss failsafe is refused (:class:`~autopilot.flight.
+                             fc_setup.SetupParams`, :class:`SetupRefused`)
     OFFBOARD   -> ARMING     offboard mode confirmed, after 10 answered states (PX4 wants a
                              setpoint stream first); RC override profiles skip the mode change.
                              A mission pinned to absolute coordinates is refused
@@ -58,7 +58,6 @@ from typing import Any
 
 from autopilot.flight.errors import FlightError, StartRefused
 from autopilot.flight.fc_release import FirmwareQuery, FirmwareRefusal
-from autopilot.flight.fc_setup import SetupParams
 from autopilot.flight.flight_config import FlightConfig
 from autopilot.link.command_client import CommandAnswer, CommandClient
 from autopilot.mission.references import Pose
@@ -171,8 +170,7 @@ class FlightPhases:
         self._forced_disarm = False
         self._phase_since = clock()
         self._intervals_us = stream_intervals_us(mission.controller.rate_hz, config)
-        self.firmware = FirmwareQuery(commands, note, firmware, clock)
-        self.setup_params = SetupParams(commands.post, commands.target, note, clock)
+        self.firmware = FirmwareQuery(commands, note, firmware, clock, check_setup=offboard_mode)
 
     @property
     def flying(self) -> bool:
@@ -257,10 +255,7 @@ class FlightPhases:
         for a in (answers[msg_id] for msg_id in _STREAMS):
             if a is not None and not a.accepted:
                 raise a.refusal("flight controller refused the stream rate request")
-        if not self.firmware.settled(self.fc_autopilot):  # FirmwareRefused: not flown
-            return
-        if self.offboard_mode and not self.setup_params.settled(  # SetupRefused: not flown
-                self.fc_autopilot, self.firmware.version):
+        if not self.firmware.settled(self.fc_autopilot):  # Firmware/SetupRefused: not flown
             return
         if (feedback := answers.get(_FEEDBACK)) is not None:  # optional: noted, never fatal
             self._note(_feedback_event(feedback, self.config.servo_feedback_hz))

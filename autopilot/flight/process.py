@@ -225,10 +225,8 @@ class Flight:
             self.phases.on_heartbeat(msg)
         elif mtype == "EXTENDED_SYS_STATE":
             self.phases.on_extended_sys_state(msg)
-        elif mtype == "AUTOPILOT_VERSION":
-            self.companion.autopilot_version(msg)
-        elif mtype == "PARAM_VALUE":
-            self.phases.setup_params.on_param_value(msg)
+        elif mtype in ("AUTOPILOT_VERSION", "PARAM_VALUE"):  # its release and setup
+            self.phases.firmware.take(msg)
         elif mtype == "COMMAND_ACK":
             self.commands.on_ack(msg)
         elif mtype == "STATUSTEXT":

@@ -67,8 +67,8 @@ class Rig:
         self.texts: list = []  # STATUSTEXTs the phases sent
         self.events: list[str] = []
         self.thrust_share = 0.9  # commanded thrust / weight: below it, as a landing commands
-        # the FC's answers to PARAM_REQUEST_READ: the documented PX4 setup (docs/real-flight-
-        # controllers.md); a name missing here is never answered
+        # the FC's answers to PARAM_REQUEST_READ: the documented PX4 setup
+        # (docs/real-flight-controllers.md); a name missing here is never answered
         self.fc_params: dict[str, int] = {"COM_RCL_EXCEPT": 4, "COM_RC_IN_MODE": 4}
         self.commands = CommandClient(self._send, target_system=1, target_component=1,
                                       system=1, component=M.MAV_COMP_ID_ONBOARD_COMPUTER,
@@ -86,7 +86,7 @@ class Rig:
         name = msg.param_id if isinstance(msg.param_id, str) else msg.param_id.decode()
         if name in self.fc_params:  # PX4's bytewise int32
             value = struct.unpack("<f", struct.pack("<i", self.fc_params[name]))[0]
-            self.phases.setup_params.on_param_value(M.MAVLink_param_value_message(
+            self.phases.firmware.take(M.MAVLink_param_value_message(
                 name.encode(), value, M.MAV_PARAM_TYPE_INT32, 2, 0))
 
     def heartbeat(self, custom_mode: int = 0,
