@@ -22,7 +22,7 @@ from pathlib import Path
 
 import pytest
 
-pytestmark = pytest.mark.unit
+pytestmark = pytest.mark.process  # runs `git ls-files`, a child process
 
 ROOT = Path(__file__).resolve().parents[1]
 FIRMWARE_DOCS = "docs/firmware"

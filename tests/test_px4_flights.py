@@ -12,6 +12,7 @@ import struct
 import subprocess
 import sys
 from pathlib import Path
+from typing import Any
 
 import pytest
 from processes import ENV, ROOT, dualduct, fly_short, read_tlog, short_mission, stop
@@ -94,26 +95,38 @@ def test_px4_actuator_set_on_px4_113_is_refused_before_arming_naming_the_version
     assert beats and not any(m.base_mode & M.MAV_MODE_FLAG_SAFETY_ARMED for m in beats)
 
 
-def test_a_parameter_set_by_a_gcs_changes_what_px4_114_arms_with(tmp_path: Path) -> None:
-    """COM_RC_IN_MODE set back to PX4's default (3) over MAVLink, the way a GCS does it
-    (pymavlink param_set_send, bytewise int32): arming then needs a GCS link, and one GCS
-    HEARTBEAT gives it."""
-    mission = short_mission(tmp_path)
+def _sitl_with_gcs(firmware: str, mission: Path) -> tuple[subprocess.Popen, Any, int]:
+    """A lockstep SITL of ``firmware`` with a ground-station link: (SITL, the GCS connection,
+    the companion port to fly on)."""
     companion, ground = free_udp_port(), free_udp_port()
     sitl = subprocess.Popen(
-        [sys.executable, "-m", "autopilot", "sitl", "--firmware", "px4-1.14", "--mission",
+        [sys.executable, "-m", "autopilot", "sitl", "--firmware", firmware, "--mission",
          str(mission), "--companion", f"udpout:127.0.0.1:{companion}", "--gcs",
          f"udpout:127.0.0.1:{ground}", "--lockstep", "--exit-with-parent", "--quiet"],
         env=ENV, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     gcs = mavutil.mavlink_connection(f"udpin:127.0.0.1:{ground}", source_system=255,
                                      source_component=M.MAV_COMP_ID_MISSIONPLANNER)
+    return sitl, gcs, companion
+
+
+def _set_int_param(gcs: Any, name: str, value: int) -> None:
+    """PARAM_SET of an INT32 as a GCS sends it (pymavlink param_set_send, bytewise), checked
+    against the PARAM_VALUE answer."""
+    wire = struct.unpack("<f", struct.pack("<i", value))[0]
+    gcs.param_set_send(name, wire, M.MAV_PARAM_TYPE_INT32)
+    answer = gcs.recv_match(type="PARAM_VALUE", blocking=True, timeout=10,
+                            condition=f"PARAM_VALUE.param_id=='{name}'")
+    assert answer is not None and answer.param_value == wire
+
+
+def test_a_parameter_set_by_a_gcs_changes_what_px4_114_arms_with(tmp_path: Path) -> None:
+    """COM_RC_IN_MODE set back to PX4's default (3) over MAVLink, the way a GCS does it:
+    arming then needs a GCS link, and one GCS HEARTBEAT gives it."""
+    mission = short_mission(tmp_path)
+    sitl, gcs, companion = _sitl_with_gcs("px4-1.14", mission)
     try:
         assert gcs.wait_heartbeat(timeout=20) is not None
-        three = struct.unpack("<f", struct.pack("<i", 3))[0]
-        gcs.param_set_send("COM_RC_IN_MODE", three, M.MAV_PARAM_TYPE_INT32)
-        value = gcs.recv_match(type="PARAM_VALUE", blocking=True, timeout=10,
-                               condition="PARAM_VALUE.param_id=='COM_RC_IN_MODE'")
-        assert value is not None and value.param_value == three
+        _set_int_param(gcs, "COM_RC_IN_MODE", 3)
         fly = ("fly", str(mission), "--connect", f"udpin:127.0.0.1:{companion}", "--output",
                "px4-actuator-set", "--no-report")
         r = dualduct(*fly, "--log", str(tmp_path / "refused"), timeout=120)
@@ -125,6 +138,36 @@ def test_a_parameter_set_by_a_gcs_changes_what_px4_114_arms_with(tmp_path: Path)
         gcs.mav.heartbeat_send(M.MAV_TYPE_GCS, M.MAV_AUTOPILOT_INVALID, 0, 0, 0)
         r = dualduct(*fly, "--log", str(tmp_path / "flown"), timeout=120)
         assert r.returncode == 0, r.stdout[-2000:]
+    finally:
+        gcs.close()
+        stop(sitl)
+
+
+def test_px4_113_with_the_default_com_rcl_except_is_refused_and_with_4_flies(
+        tmp_path: Path) -> None:
+    """PX4 1.13 without RC (docs/firmware/px4.md PX4-RC-1..4): with PX4's default
+    COM_RCL_EXCEPT the SITL flies the RC-loss action instead of OFFBOARD and ``dualduct fly``
+    refuses before any mode or arm command, naming the parameter; with 4 it flies."""
+    mission = short_mission(tmp_path)
+    sitl, gcs, companion = _sitl_with_gcs("px4-1.13", mission)
+    try:
+        assert gcs.wait_heartbeat(timeout=20) is not None
+        _set_int_param(gcs, "COM_RCL_EXCEPT", 0)  # PX4's default: a fresh board
+        fly = ("fly", str(mission), "--connect", f"udpin:127.0.0.1:{companion}", "--output",
+               "actuator-target", "--no-report")
+        r = dualduct(*fly, "--log", str(tmp_path / "refused"), timeout=120)
+        assert r.returncode == 2, r.stdout[-2000:]
+        assert "set COM_RCL_EXCEPT=4 (bit 2 Offboard; now 0)" in r.stdout
+        summary = json.loads((tmp_path / "refused" / "summary.json").read_text())
+        assert summary["setup_refused"] and not summary["completed"]
+        sent = {m.command for m in read_tlog(tmp_path / "refused" / "autopilot.tlog")
+                if m.get_type() == "COMMAND_LONG"}
+        assert not {M.MAV_CMD_COMPONENT_ARM_DISARM, M.MAV_CMD_DO_SET_MODE} & sent
+        _set_int_param(gcs, "COM_RCL_EXCEPT", 4)  # the documented setup
+        r = dualduct(*fly, "--log", str(tmp_path / "flown"), timeout=120)
+        assert r.returncode == 0, r.stdout[-2000:]
+        flown = json.loads((tmp_path / "flown" / "summary.json").read_text())
+        assert "FC parameters COM_RCL_EXCEPT=4, COM_RC_IN_MODE=0" in " ".join(flown["events"])
     finally:
         gcs.close()
         stop(sitl)
